@@ -1,0 +1,10 @@
+//! The scalar algebra of the source document: no batches, no `unsafe`.
+
+pub mod dual;
+pub mod dual_quat;
+pub mod dual_quat_construction;
+pub mod dual_quat_interpolation;
+pub mod dual_vec;
+pub mod line;
+pub mod quat;
+pub mod screw;
