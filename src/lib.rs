@@ -32,3 +32,8 @@ pub use algebra::line::{DLine, Line};
 pub use algebra::quat::QuatExt;
 pub use algebra::screw::{DScrew, Screw};
 pub use glam;
+
+/// The README's example, compiled and run as a doc test.
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;

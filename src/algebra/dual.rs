@@ -391,7 +391,7 @@ mod tests {
     #[test]
     fn powi_zero_and_negative() {
         let d = Dual::new(2.0f64, 3.0);
-        assert_eq!(d.powi(0), Dual::ONE);
+        assert_eq!(d.powi(0), Dual::<f64>::ONE);
         // d^-1 must equal recip(d).
         let r = d.powi(-1);
         assert!((r.real - 0.5).abs() < 1e-15 && (r.dual + 0.75).abs() < 1e-15);

@@ -137,7 +137,7 @@ macro_rules! impl_dual_quat_core {
             #[must_use]
             pub fn try_normalize(self) -> Option<Self> {
                 let n2 = self.real.length_squared();
-                if !(n2 > 0.0) || !self.is_finite() || !n2.is_finite() {
+                if n2.is_nan() || n2 <= 0.0 || !self.is_finite() || !n2.is_finite() {
                     return None;
                 }
                 let n = self.normalize();

@@ -214,7 +214,7 @@ macro_rules! impl_dual_quat_interpolation {
                         return None;
                     }
                     let sw = if q.real.dot(pivot) < 0.0 { -w } else { w };
-                    acc = acc + q * sw;
+                    acc += q * sw;
                     wsum += w;
                 }
                 if wsum == 0.0 {

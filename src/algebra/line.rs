@@ -270,7 +270,7 @@ macro_rules! impl_line {
             pub fn closest_points(&self, other: &Self) -> Option<($vec, $vec)> {
                 let c = self.direction.cross(other.direction);
                 let c2 = c.length_squared();
-                if !(c2.sqrt() > Self::PARALLEL_EPSILON) {
+                if c2.is_nan() || c2.sqrt() <= Self::PARALLEL_EPSILON {
                     return None;
                 }
                 let a1 = self.closest_point_to_origin();

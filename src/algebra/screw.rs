@@ -100,7 +100,7 @@ macro_rules! impl_screw {
                 let dv = $vec::new(q.dual.x, q.dual.y, q.dual.z);
                 let s = rv.length();
                 let t = q.translation();
-                if !(s > $t::EPSILON) {
+                if s.is_nan() || s <= $t::EPSILON {
                     if !q.is_finite() {
                         let nan = $vec::splat($t::NAN);
                         return $screw::new(
