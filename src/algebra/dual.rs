@@ -93,6 +93,11 @@ macro_rules! impl_dual {
 
             /// The reciprocal `1/a − ε b/a²` (source §1.5, `dual_recip`). A zero real part
             /// gives infinities/NaN as `1.0 / 0.0` does.
+            /// ```
+            /// # use dualquat::Dual;
+            /// let r = Dual::new(2.0f64, 3.0).recip(); // 1/2 − ε 3/4
+            /// assert_eq!(r, Dual::new(0.5, -0.75));
+            /// ```
             #[inline]
             #[must_use]
             pub fn recip(self) -> Self {
@@ -101,13 +106,20 @@ macro_rules! impl_dual {
             }
 
             /// `self^n = aⁿ + ε n b aⁿ⁻¹` (source §1.6, `dual_power`) for an integer power.
+            /// ```
+            /// # use dualquat::Dual;
+            /// assert_eq!(Dual::new(2.0f64, 1.0).powi(3), Dual::new(8.0, 12.0)); // 2³ + ε 3·1·2²
+            /// ```
             #[inline]
             #[must_use]
             pub fn powi(self, n: i32) -> Self {
                 if n == 0 {
                     return Self::ONE;
                 }
-                let an1 = self.real.powi(n - 1);
+                let an1 = match n.checked_sub(1) {
+                    Some(m) => self.real.powi(m),
+                    None => self.real.powf(n as $t - 1.0),
+                };
                 Self::new(an1 * self.real, n as $t * self.dual * an1)
             }
 
@@ -124,6 +136,10 @@ macro_rules! impl_dual {
             }
 
             /// `√a + ε b/(2√a)` (source §1.6, `dual_sqrt`); defined for `a > 0`.
+            /// ```
+            /// # use dualquat::Dual;
+            /// assert_eq!(Dual::new(4.0f64, 1.0).sqrt(), Dual::new(2.0, 0.25));
+            /// ```
             #[inline]
             #[must_use]
             pub fn sqrt(self) -> Self {
@@ -132,6 +148,11 @@ macro_rules! impl_dual {
             }
 
             /// `sin a + ε b cos a` (source §1.7, `dual_sin`).
+            /// ```
+            /// # use dualquat::Dual;
+            /// let s = Dual::new(0.0f64, 2.0).sin(); // sin 0 + ε 2 cos 0
+            /// assert_eq!(s, Dual::new(0.0, 2.0));
+            /// ```
             #[inline]
             #[must_use]
             pub fn sin(self) -> Self {
@@ -172,6 +193,12 @@ macro_rules! impl_dual {
             }
 
             /// `eᵃ + ε b eᵃ`.
+            /// ```
+            /// # use dualquat::Dual;
+            /// let e = Dual::new(0.0f64, 3.0).exp();
+            /// assert_eq!(e, Dual::new(1.0, 3.0));
+            /// assert!((e.ln() - Dual::new(0.0, 3.0)).real.abs() < 1e-15);
+            /// ```
             #[inline]
             #[must_use]
             pub fn exp(self) -> Self {
@@ -198,6 +225,12 @@ macro_rules! impl_dual {
 
             /// The four-quadrant arc tangent of `self / x` as a dual number:
             /// `atan2(a, c) + ε (c b − a d)/(a² + c²)` for `self = a + ε b`, `x = c + ε d`.
+            /// ```
+            /// # use dualquat::Dual;
+            /// // atan2(y, x) at y = 1, x = 1 with dy = 1, dx = 0: π/4 + ε (1·1 − 1·0)/2.
+            /// let a = Dual::new(1.0f64, 1.0).atan2(Dual::new(1.0, 0.0));
+            /// assert!((a.real - core::f64::consts::FRAC_PI_4).abs() < 1e-15 && (a.dual - 0.5).abs() < 1e-15);
+            /// ```
             #[inline]
             #[must_use]
             pub fn atan2(self, x: Self) -> Self {

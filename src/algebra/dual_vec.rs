@@ -54,6 +54,14 @@ macro_rules! impl_dual_vec {
             }
 
             /// The dual dot product `v₁·v₂ + ε (v₁·w₂ + w₁·v₂)` (source §2.4).
+            /// ```
+            /// # use dualquat::{DDualVec3, Dual};
+            /// # use glam::DVec3;
+            /// let a = DDualVec3::new(DVec3::X, DVec3::new(0.0, 1.0, 0.0));
+            /// let b = DDualVec3::new(DVec3::new(1.0, 2.0, 0.0), DVec3::new(3.0, 0.0, 0.0));
+            /// // 1 + ε (1·3 + 1·2)
+            /// assert_eq!(a.dot(b), Dual::new(1.0, 5.0));
+            /// ```
             #[inline]
             #[must_use]
             pub fn dot(self, rhs: Self) -> Dual<$t> {
@@ -65,6 +73,15 @@ macro_rules! impl_dual_vec {
 
             /// The dual cross product `v₁×v₂ + ε (v₁×w₂ + w₁×v₂)` (source §2.5); it does not
             /// commute.
+            /// ```
+            /// # use dualquat::DDualVec3;
+            /// # use glam::DVec3;
+            /// let a = DDualVec3::new(DVec3::X, DVec3::ZERO);
+            /// let b = DDualVec3::new(DVec3::Y, DVec3::Z);
+            /// let c = a.cross(b); // x × y + ε (x × z + 0)
+            /// assert_eq!(c, DDualVec3::new(DVec3::Z, -DVec3::Y));
+            /// assert_eq!(b.cross(a), -c);
+            /// ```
             #[inline]
             #[must_use]
             pub fn cross(self, rhs: Self) -> Self {
@@ -83,6 +100,13 @@ macro_rules! impl_dual_vec {
 
             /// The point of the line `v + ε w` closest to the origin, `v × w / |v|²` (the
             /// source's `dualquat_getRad`). A zero real part gives NaN components.
+            /// ```
+            /// # use dualquat::DDualVec3;
+            /// # use glam::DVec3;
+            /// // The source's case 3: P = (10, 0, 0) + ε (0, 15, −20) gives R = (0, 2, 1.5).
+            /// let p = DDualVec3::new(DVec3::new(10.0, 0.0, 0.0), DVec3::new(0.0, 15.0, -20.0));
+            /// assert_eq!(p.closest_point_to_origin(), DVec3::new(0.0, 2.0, 1.5));
+            /// ```
             #[inline]
             #[must_use]
             pub fn closest_point_to_origin(self) -> $vec {
