@@ -749,6 +749,151 @@ macro_rules! impl_tests {
                 }
             }
 
+            // More of the algebra: non-unit inputs, screws built directly, quaternions,
+            // nlerp, Plücker constructors, general dual vectors.
+            proptest! {
+                #[test]
+                fn ln_screw_powf_normalise_first(m in motion(), a in sc(0.2, 5.0), b in sc(-5.0, 5.0)) {
+                    // Q̂ times the dual number a + εb (written out) is not a unit; the contract
+                    // says ln, to_screw and powf normalise first, so nothing changes.
+                    let q = m.q;
+                    let g = Dq::from_real_dual(q.real * a, q.dual * a + q.real * b);
+                    let s = m.t.length() + b.abs() / a;
+                    near!(err_dq(g.ln(), q.ln()), tol(s), "ln(q â) = ln(q)");
+                    let (s1, s2) = (g.to_screw(), q.to_screw());
+                    near!((s1.angle.real - s2.angle.real).abs(), tol(PI), "to_screw θ of q â");
+                    near!(err_motion(Dq::from_screw(s1), q), tol(s), "to_screw(q â) is q's motion");
+                    near!(err_motion(g.powf(0.5), q.powf(0.5)), tol(s), "powf(q â)");
+                    let ts = g.try_sclerp(Dq::IDENTITY, 0.25);
+                    prop_assert!(ts.is_some());
+                    near!(err_motion(ts.unwrap(), q.sclerp(Dq::IDENTITY, 0.25)), tol(s), "try_sclerp normalises");
+                }
+
+                #[test]
+                fn from_screw_is_the_screw_motion(c0 in point(), n in unit_vec(), th in sc(-6.0, 6.0),
+                                                  d in sc(-50.0, 50.0), p in point()) {
+                    // Rotation θ about the line through c0 along n, then d along it (f64, glam).
+                    let axis = L::from_point_direction(c0, n);
+                    let q = Dq::from_screw(Sc::new(axis, Dual::new(th, d)));
+                    let (cw, nw) = (c0.wide(), n.wide().normalize());
+                    let rw = glam::DQuat::from_axis_angle(nw, th.wide());
+                    let want = rw.mul_vec3(p.wide() - cw) + cw + nw * d.wide();
+                    let s = p.length() + 2.0 * c0.length() + d.abs();
+                    near!(err_v64(q.transform_point3(p).wide(), want), tol64(s), "from_screw moves p");
+                    prop_assert!(q.is_normalized());
+                    // And back: θ in [0, π] (the same motion as θ − 2π or −θ about −n).
+                    let thw = th.wide().rem_euclid(core::f64::consts::TAU);
+                    let (th_c, d_c, flip) = if thw <= PI64 { (thw, d.wide(), 1.0) } else { (core::f64::consts::TAU - thw, -d.wide(), -1.0) };
+                    prop_assume!(th_c > 1e-2 && th_c < PI64 - 1e-2);
+                    let back = q.to_screw();
+                    near!((back.angle.real.wide() - th_c).abs(), tol64(PI), "θ back");
+                    near!((back.angle.dual.wide() - d_c).abs(), tol64(s) / th_c.min(1.0), "d back");
+                    near!(err_v64(back.axis.direction().wide(), nw * flip), tol64(1.0) / th_c.min(1.0), "axis back");
+                    near!(back.axis.distance_to_point(c0), tol(s) / th_c.min(1.0) as T, "axis through c0");
+                }
+
+                #[test]
+                fn quaternion_ext(n in unit_vec(), a in angle(), tau in sc(-2.0, 2.0), k in sc(0.2, 5.0), v in point()) {
+                    use dualquat::QuatExt;
+                    let r = Q::from_axis_angle(n, a);
+                    let l = QuatExt::ln(r);
+                    // w ≥ 0 here, so ln r = ½ a n.
+                    near!(err_v(xyz(l), n * (0.5 * a)), tol(PI), "ln of a unit quaternion");
+                    near!(l.w.abs(), tol(1.0), "ln |r| = 0");
+                    near!(err_q(QuatExt::exp(l), r), tol(1.0), "exp(ln r)");
+                    let want = glam::DQuat::from_axis_angle(n.wide(), tau.wide() * a.wide());
+                    let got = QuatExt::powf(r, tau).wide();
+                    near!((got - want).length().min((got + want).length()), tol64(4.0), "powf vs from_axis_angle(n, τ a)");
+                    let g = r * k;
+                    near!(err_q(g * g.general_inverse(), Q::IDENTITY), tol(1.0), "general inverse");
+                    near!(err_q(QuatExt::ln(g), Q::from_xyzw(l.x, l.y, l.z, k.ln())), tol(PI), "ln of a non-unit");
+                    let x = r.sandwich(Q::from_xyzw(v.x, v.y, v.z, 0.0));
+                    near!(err_v(xyz(x), r.mul_vec3(v)), tol(v.length()), "sandwich = rotation");
+                    prop_assert_eq!(Q::from_wxyz(r.to_wxyz()), r);
+                    prop_assert_eq!(r.to_wxyz(), [r.w, r.x, r.y, r.z]);
+                }
+
+                #[test]
+                fn nlerp(a in motion(), b in motion(), t in sc(0.0, 1.0)) {
+                    let st = a.t.length() + b.t.length();
+                    near!(err_dq(a.q.nlerp(b.q, 0.0), a.q), tol(st), "nlerp(0)");
+                    near!(err_motion(a.q.nlerp(b.q, 1.0), b.q), tol(st), "nlerp(1)");
+                    let m = a.q.nlerp(b.q, t);
+                    prop_assert!(m.is_normalized());
+                    near!(err_motion(a.q.nlerp(-b.q, t), m), tol(st), "nlerp(a, -b)");
+                    let (wa, wb) = (w8(a.q), w8(b.q));
+                    let wb = if wa.r.dot(wb.r) < 0.0 { wb.neg() } else { wb };
+                    let lin = wa.scale(1.0 - t.wide()).add(wb.scale(t.wide()));
+                    let cond = 1.0 / lin.r.length();
+                    prop_assume!(cond < 10.0);
+                    near!(w8(m).motion_err(lin.normalize_dual()), tol64(st) * cond, "nlerp vs f64");
+                }
+
+                #[test]
+                fn plucker_constructors(p in point(), n in unit_vec(), k in sc(0.1, 10.0), lam in sc(-20.0, 20.0),
+                                        m in motion(), q in point()) {
+                    let l = L::from_point_direction(p, n);
+                    let sp = p.length();
+                    let pl = L::from_plucker(n * k, l.moment() * k + n * lam);
+                    near!(err_v(pl.direction(), l.direction()), tol(1.0), "from_plucker direction / |direction|");
+                    near!(err_v(pl.moment(), l.moment()), tol(sp + lam.abs()), "from_plucker moment, component along n removed");
+                    prop_assert!(L::try_from_point_direction(p, V::ZERO).is_none());
+                    prop_assert!(L::try_through(p, p).is_none());
+                    prop_assert!(L::try_from_plucker(V::ZERO, p).is_none());
+                    prop_assert!(L::try_from_point_direction(p, V::new(T::NAN, 0.0, 1.0)).is_none());
+                    let lt = L::try_through(p, p + n * k).unwrap();
+                    near!(err_v(lt.direction(), n), tol(sp / k), "through direction");
+                    near!(err_v(lt.moment(), p.cross(n)), tol(sp * (1.0 + sp / k)), "through moment");
+                    // point_at, distance_to_point, reversed.
+                    near!(l.distance_to_point(l.point_at(lam)), tol(sp + lam.abs()), "point_at is on the line");
+                    let perp = n.any_orthonormal_vector();
+                    near!((l.distance_to_point(p + n * lam + perp * k) - k).abs(), tol(sp + lam.abs() + k), "distance_to_point");
+                    let rv = l.reversed();
+                    prop_assert_eq!((rv.direction(), rv.moment()), (-l.direction(), -l.moment()));
+                    // inverse_transform_line undoes transform_line; the moved line holds the moved point.
+                    let st = m.t.length();
+                    let back = m.q.inverse_transform_line(m.q.transform_line(l));
+                    near!(err_v(back.direction(), l.direction()), tol(1.0), "inverse_transform_line direction");
+                    near!(err_v(back.moment(), l.moment()), tol(sp + st), "inverse_transform_line moment");
+                    let ml = m.q.transform_line(&l);
+                    near!(ml.distance_to_point(m.q.transform_point3(p)), tol(sp + st), "moved line holds the moved point");
+                    let _ = q;
+                }
+
+                #[test]
+                fn transform_general_dual_vec(m in motion(), v in vbox(10.0), w in vbox(10.0)) {
+                    // Q̂ (v + ε w) Q̂* for any dual vector: r v r* + ε (r w r* + t × r v r*).
+                    let got = m.q.transform_dual_vec(DV::new(v, w));
+                    let (r, t) = (m.r.wide(), m.t.wide());
+                    let vr = r.mul_vec3(v.wide());
+                    let wr = r.mul_vec3(w.wide()) + t.cross(vr);
+                    let s = 10.0 * (1.0 + m.t.length());
+                    near!(err_v64(got.real.wide(), vr), tol64(10.0), "real");
+                    near!(err_v64(got.dual.wide(), wr), tol64(s), "dual");
+                    let x = m.q.sandwich(Dq::from_dual_vec(DV::new(v, w)));
+                    near!(x.real.w.abs() + x.dual.w.abs(), tol(s), "sandwich of a dual vector is pure");
+                }
+
+                #[test]
+                fn common_perpendicular(p1 in point(), n1 in unit_vec(), p2 in point(), n2 in unit_vec()) {
+                    let (l1, l2) = (L::from_point_direction(p1, n1), L::from_point_direction(p2, n2));
+                    let s = n1.wide().cross(n2.wide()).length();
+                    prop_assume!(s > 1e-2);
+                    let sc2 = (p1.length() + p2.length()) / (s * s) as T;
+                    let (c1, c2) = l1.closest_points(&l2).unwrap();
+                    let cp = l1.common_perpendicular(&l2).unwrap();
+                    let nw = (n1.wide().cross(n2.wide())).normalize();
+                    near!(err_v64(cp.direction().wide(), nw), tol64(1.0 / s as T), "direction n1 × n2");
+                    near!(cp.distance_to_point(c1) + cp.distance_to_point(c2), tol(sc2), "through both closest points");
+                    // It meets both lines at right angles: dual angle π/2 + ε 0 with each.
+                    for l in [l1, l2] {
+                        let da = cp.dual_angle(&l);
+                        near!((da.real - PI / 2.0).abs(), tol(1.0 / s as T), "right angle");
+                        near!(da.dual.abs(), tol(sc2), "meets the line");
+                    }
+                }
+            }
+
             /// `fd(a + εb)` against `f(a) + ε b f'(a)` with f' by a central difference in f64;
             /// `scale` is the distance to the nearest singularity (the step is 1e-5 of it, the
             /// truncation error ~1e-10 relative).
