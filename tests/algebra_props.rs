@@ -911,6 +911,76 @@ macro_rules! impl_tests {
                 Ok(())
             }
 
+
+            // Dual numbers over the whole exponent range: where the exact result (computed in
+            // f64 by a well-scaled formula) is a normal number of the type, the code gives it.
+            proptest! {
+                #[test]
+                fn dual_functions_over_the_exponent_range(
+                    m in 1.0f64..10.0, k in -0.9f64..0.9, neg in any::<bool>(), n in -4i32..=4,
+                    t in -3.0f64..3.0, b in -10.0f64..10.0, m2 in 1.0f64..10.0, k2 in -0.9f64..0.9,
+                    d in -10.0f64..10.0, u in -1.0f64..1.0, v in -1.0f64..1.0,
+                ) {
+                    let e10 = f64::from(T::MAX_10_EXP);
+                    let pos = T::narrow(m * 10f64.powf((k * e10).round()));
+                    let a = if neg { -pos } else { pos };
+                    let a2 = T::narrow(m2 * 10f64.powf((k2 * e10).round()));
+                    let (b, d) = (T::narrow(b), T::narrow(d));
+                    let t = T::narrow(t);
+                    // A value we can compare with: finite, and zero or normal in T.
+                    let ok = |x: f64| x.is_finite() && (x == 0.0 || (x.abs() >= T::MIN_POSITIVE.wide() && x.abs() <= T::MAX.wide()));
+                    let rel = |got: T, want: f64| ((got.wide() - want) / want.abs().max(T::MIN_POSITIVE.wide())).abs();
+                    let check = |what: &str, got: T, want: f64| -> Result<(), TestCaseError> {
+                        if ok(want) && (want == 0.0 || ok(want * 16.0) && ok(want / 16.0)) {
+                            near!(rel(got, want), tol64(4.0), "{what}: {got:e} vs {want:e}");
+                        }
+                        Ok(())
+                    };
+                    let (aw, bw, a2w, dw) = (a.wide(), b.wide(), a2.wide(), d.wide());
+                    // powi: aⁿ + ε n b aⁿ⁻¹ (f64 has the range for f32's values; for f64 the
+                    // reference is only taken where its own intermediate aⁿ⁻¹ is normal).
+                    let p = Dual::new(a, b).powi(n);
+                    check("powi real", p.real, aw.powi(n))?;
+                    if ok(aw.powi(n - 1)) {
+                        check("powi dual", p.dual, f64::from(n) * bw * aw.powi(n - 1))?;
+                    }
+                    // powf on a > 0.
+                    let p = Dual::new(pos, b).powf(t);
+                    let pw = pos.wide();
+                    check("powf real", p.real, pw.powf(t.wide()))?;
+                    if ok(pw.powf(t.wide() - 1.0)) {
+                        check("powf dual", p.dual, t.wide() * bw * pw.powf(t.wide() - 1.0))?;
+                    }
+                    // recip and division: b₁/a₂ − (a₁/a₂)(b₂/a₂).
+                    let r = Dual::new(a, b).recip();
+                    check("recip real", r.real, 1.0 / aw)?;
+                    check("recip dual", r.dual, -(bw / aw) / aw)?;
+                    let q = Dual::new(a, b) / Dual::new(a2, d);
+                    check("div real", q.real, aw / a2w)?;
+                    check("div dual", q.dual, bw / a2w - (aw / a2w) * (dw / a2w))?;
+                    // atan2 of (u s + ε b, v s + ε d): (v b − u d) / ((u² + v²) s).
+                    prop_assume!(u.hypot(v) > 0.1);
+                    let (y, x) = (T::narrow(u * pw), T::narrow(v * pw));
+                    let at = Dual::new(y, b).atan2(Dual::new(x, d));
+                    let (yw, xw) = (y.wide() / pw, x.wide() / pw);
+                    check("atan2 real", at.real, yw.atan2(xw))?;
+                    check("atan2 dual", at.dual, (xw * bw - yw * dw) / (yw * yw + xw * xw) / pw)?;
+                }
+            }
+
+            #[test]
+            fn powf_of_zero_follows_the_real_function() {
+                run(|| {
+                    for t in [0.5 as T, 1.0, 2.0, 3.5] {
+                        let p = Dual::new(0.0 as T, 0.0).powf(t);
+                        prop_assert_eq!(p.real, (0.0 as T).powf(t), "0^{}", t);
+                        let p = Dual::new(0.0 as T, 1.0).powi(2);
+                        prop_assert_eq!(p, Dual::new(0.0, 0.0));
+                    }
+                    Ok(())
+                });
+            }
+
             // ------------------------------------------------------------ degenerate cases
 
             /// Angles next to 0 and to π, in both types (the f32 run takes them rounded).

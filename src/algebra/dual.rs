@@ -120,7 +120,9 @@ macro_rules! impl_dual {
                     Some(m) => self.real.powi(m),
                     None => self.real.powf(n as $t - 1.0),
                 };
-                Self::new(an1 * self.real, n as $t * self.dual * an1)
+                // The real part is `aⁿ` itself, not `aⁿ⁻¹ · a`: the intermediate `aⁿ⁻¹` can
+                // underflow or overflow where `aⁿ` is representable (`powi(-1)` of `1e25f32`).
+                Self::new(self.real.powi(n), n as $t * self.dual * an1)
             }
 
             /// `self^t = aᵗ + ε t b aᵗ⁻¹` for a real power (source §1.6). For `a < 0` and a
@@ -132,7 +134,9 @@ macro_rules! impl_dual {
                     return Self::ONE;
                 }
                 let at1 = self.real.powf(t - 1.0);
-                Self::new(at1 * self.real, t * self.dual * at1)
+                // The real part is `aᵗ` itself (`0ᵗ = 0` for `t > 0`, where `aᵗ⁻¹ · a` is
+                // `∞ · 0 = NaN`; and no overflow of `aᵗ⁻¹` where `aᵗ` is representable).
+                Self::new(self.real.powf(t), t * self.dual * at1)
             }
 
             /// `√a + ε b/(2√a)` (source §1.6, `dual_sqrt`); defined for `a > 0`.
@@ -234,11 +238,11 @@ macro_rules! impl_dual {
             #[inline]
             #[must_use]
             pub fn atan2(self, x: Self) -> Self {
-                let r2 = self.real * self.real + x.real * x.real;
-                Self::new(
-                    self.real.atan2(x.real),
-                    (x.real * self.dual - self.real * x.dual) / r2,
-                )
+                // Scaled by r = hypot(a, c): `a² + c²` overflows or underflows where the
+                // derivative is representable (|a|, |c| beyond ~1e19 or below ~1e-19 in f32).
+                let r = self.real.hypot(x.real);
+                let (sa, sc) = (self.real / r, x.real / r);
+                Self::new(self.real.atan2(x.real), (sc * self.dual - sa * x.dual) / r)
             }
 
             /// `(a₁ + ε b₁)(a₂ + ε b₂) = a₁a₂ + ε (b₁a₂ + a₁b₂)` (source §1.3, `dual_mul`).
@@ -255,10 +259,10 @@ macro_rules! impl_dual {
             #[inline]
             #[must_use]
             pub fn div_dual(self, rhs: Self) -> Self {
-                Self::new(
-                    self.real / rhs.real,
-                    (rhs.real * self.dual - self.real * rhs.dual) / (rhs.real * rhs.real),
-                )
+                // Written b₁/a₂ − (a₁/a₂)(b₂/a₂): the same value, without `a₂²`, which
+                // overflows or underflows where the quotient is representable.
+                let q = self.real / rhs.real;
+                Self::new(q, self.dual / rhs.real - q * (rhs.dual / rhs.real))
             }
         }
 
