@@ -18,6 +18,8 @@
 mod common;
 
 use common::{apply64, err_v64, ln_closed64, nanmax, screw_params64, screw_power64, Dq64, Prec};
+use dualquat::{DDualQuat, DualQuat};
+use glam::{DVec3, Quat};
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
 
@@ -929,13 +931,16 @@ macro_rules! impl_tests {
                     let t = T::narrow(t);
                     // A value we can compare with: finite, and zero or normal in T.
                     let ok = |x: f64| x.is_finite() && (x == 0.0 || (x.abs() >= T::MIN_POSITIVE.wide() && x.abs() <= T::MAX.wide()));
-                    let rel = |got: T, want: f64| ((got.wide() - want) / want.abs().max(T::MIN_POSITIVE.wide())).abs();
-                    let check = |what: &str, got: T, want: f64| -> Result<(), TestCaseError> {
-                        if ok(want) && (want == 0.0 || ok(want * 16.0) && ok(want / 16.0)) {
-                            near!(rel(got, want), tol64(4.0), "{what}: {got:e} vs {want:e}");
+                    // Relative to `mag`, the size of the terms that a difference cancels.
+                    let rel = |got: T, want: f64, mag: f64| ((got.wide() - want) / mag.max(T::MIN_POSITIVE.wide())).abs();
+                    let check_m = |what: &str, got: T, want: f64, mag: f64| -> Result<(), TestCaseError> {
+                        let mag = mag.max(want.abs());
+                        if ok(want) && ok(mag) && (want == 0.0 || ok(want * 16.0) && ok(want / 16.0)) {
+                            near!(rel(got, want, mag), tol64(4.0), "{what}: {got:e} vs {want:e}");
                         }
                         Ok(())
                     };
+                    let check = |what: &str, got: T, want: f64| check_m(what, got, want, 0.0);
                     let (aw, bw, a2w, dw) = (a.wide(), b.wide(), a2.wide(), d.wide());
                     // powi: aⁿ + ε n b aⁿ⁻¹ (f64 has the range for f32's values; for f64 the
                     // reference is only taken where its own intermediate aⁿ⁻¹ is normal).
@@ -957,14 +962,17 @@ macro_rules! impl_tests {
                     check("recip dual", r.dual, -(bw / aw) / aw)?;
                     let q = Dual::new(a, b) / Dual::new(a2, d);
                     check("div real", q.real, aw / a2w)?;
-                    check("div dual", q.dual, bw / a2w - (aw / a2w) * (dw / a2w))?;
+                    check_m("div dual", q.dual, bw / a2w - (aw / a2w) * (dw / a2w),
+                        (bw / a2w).abs() + ((aw / a2w) * (dw / a2w)).abs())?;
                     // atan2 of (u s + ε b, v s + ε d): (v b − u d) / ((u² + v²) s).
                     prop_assume!(u.hypot(v) > 0.1);
                     let (y, x) = (T::narrow(u * pw), T::narrow(v * pw));
                     let at = Dual::new(y, b).atan2(Dual::new(x, d));
                     let (yw, xw) = (y.wide() / pw, x.wide() / pw);
                     check("atan2 real", at.real, yw.atan2(xw))?;
-                    check("atan2 dual", at.dual, (xw * bw - yw * dw) / (yw * yw + xw * xw) / pw)?;
+                    let r2 = yw * yw + xw * xw;
+                    check_m("atan2 dual", at.dual, (xw * bw - yw * dw) / r2 / pw,
+                        ((xw * bw).abs() + (yw * dw).abs()) / r2 / pw)?;
                 }
             }
 
@@ -979,6 +987,30 @@ macro_rules! impl_tests {
                     }
                     Ok(())
                 });
+            }
+
+
+            // Homogeneity: normalize, ln, to_screw and the inverse of s·Q̂ for s over a wide
+            // range of magnitudes (|r|² stays a normal number of the type).
+            proptest! {
+                #[test]
+                fn scale_invariance_over_the_exponent_range(m in motion(), h in general_dq(), k in -0.4f64..0.4) {
+                    let s = T::narrow(10f64.powf((k * f64::from(T::MAX_10_EXP)).round()));
+                    let g = m.q * s;
+                    let st = m.t.length();
+                    let sh = h.dual.length() / h.real.length();
+                    near!(err_dq((h * s).normalize(), h.normalize()), tol(sh), "normalize(s h), s = {s:e}");
+                    near!(err_dq((h * s).inverse() * s, h.inverse()), tol(sh) * (1.0 + sh) / h.real.length(),
+                        "inverse(s h) s, s = {s:e}");
+                    near!(err_dq(g.normalize(), m.q), tol(st), "normalize(s q), s = {s:e}");
+                    prop_assert!(g.try_normalize().is_some(), "try_normalize(s q), s = {s:e}");
+                    near!(err_dq(g.ln(), m.q.ln()), tol(st), "ln(s q), s = {s:e}");
+                    near!(err_motion(Dq::from_screw(g.to_screw()), m.q), tol(st), "to_screw(s q), s = {s:e}");
+                    // (s Q̂)⁻¹ = Q̂⁻¹ / s: compare s · inverse with the conjugate.
+                    near!(err_dq(g.inverse() * s, m.q.conjugate()), tol(st), "inverse(s q) s, s = {s:e}");
+                    let n = g.norm();
+                    near!((n.real / s - 1.0).abs() + (n.dual / s).abs(), tol(st), "norm(s q) = s, s = {s:e}");
+                }
             }
 
             // ------------------------------------------------------------ degenerate cases
@@ -1123,3 +1155,28 @@ macro_rules! impl_tests {
 
 impl_tests!(f32_props, f32, DualQuat, Quat, Vec3, Mat4, Affine3A, Line, DualVec3, Screw);
 impl_tests!(f64_props, f64, DDualQuat, DQuat, DVec3, DMat4, DAffine3, DLine, DDualVec3, DScrew);
+
+// f32 against f64 on the same input (DESIGN: "f32 paths vs an f64 computation of the same
+// input: relative error ≤ 1e-6", relative to max(1, |p|, |t|)).
+proptest! {
+    #[test]
+    fn f32_agrees_with_f64(
+        ax in (-1.0f64..1.0, 0.0f64..core::f64::consts::TAU),
+        ang in -3.1f64..3.1, t in (-100.0f64..100.0, -100.0f64..100.0, -100.0f64..100.0),
+        p in (-100.0f64..100.0, -100.0f64..100.0, -100.0f64..100.0), u in 0.0f64..1.0,
+    ) {
+        let r = (1.0 - ax.0 * ax.0).sqrt();
+        let n = DVec3::new(r * ax.1.cos(), r * ax.1.sin(), ax.0).as_vec3().normalize();
+        let (t, p) = (DVec3::new(t.0, t.1, t.2).as_vec3(), DVec3::new(p.0, p.1, p.2).as_vec3());
+        let q = DualQuat::from_rotation_translation(Quat::from_axis_angle(n, ang as f32), t);
+        let qd = q.as_ddualquat();
+        let scale = 1.0f64.max(p.length().into()).max(t.length().into());
+        let (a, b) = (q.transform_point3(p).as_dvec3(), qd.transform_point3(p.as_dvec3()));
+        near!(err_v64(a, b) / scale, 1e-6, "transform_point3 f32 vs f64");
+        let (a, b) = ((q * q).transform_point3(p).as_dvec3(), (qd * qd).transform_point3(p.as_dvec3()));
+        near!(err_v64(a, b) / scale, 1e-6, "q² f32 vs f64");
+        let e = DualQuat::IDENTITY.sclerp(q, u as f32).transform_point3(p).as_dvec3();
+        let f = DDualQuat::IDENTITY.sclerp(qd, u).transform_point3(p.as_dvec3());
+        near!(err_v64(e, f) / scale, 1e-6, "sclerp f32 vs f64");
+    }
+}
