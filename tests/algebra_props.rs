@@ -361,7 +361,9 @@ macro_rules! impl_tests {
                             "axis point {p:?} moves by d n");
                     }
                     // θ and d against the rotation's own axis (f64), where that axis is defined:
-                    // below |v| ~ ε the crate takes the motion as a pure translation.
+                    // below |v| ~ ε the crate takes the motion as a pure translation (correct
+                    // to ε, see the round trip above; its axis is then t/|t|). The axis is
+                    // v/|v| with v rounded to ε: direction and d are known to ε/|v|.
                     let r = m.r.wide();
                     let r = if r.w < 0.0 { -r } else { r };
                     let sv = r.xyz().length();
@@ -421,7 +423,8 @@ macro_rules! impl_tests {
                     let (t2, _, _) = screw_params64(w8(mid.conjugate() * qb));
                     near!((t1 - t2).abs(), tol64(1.0), "equal θ either side of the midpoint");
                     // Constant speed: the motion from u to u + h does not depend on u, and is
-                    // h times the whole screw.
+                    // h times the whole screw. Each step is a product of two ScLERP results,
+                    // each a chain of ~4 products and ln/exp (≈ tol each): 4 tol.
                     let step = |u: T| qa.sclerp(qb, u).conjugate() * qa.sclerp(qb, u + h);
                     let (s1, s2) = (step(u1), step(u2));
                     near!(err_motion(s1, s2), 4.0 * tol(st), "steps at {u1} and {u2} differ");
