@@ -479,6 +479,15 @@ macro_rules! impl_tests {
                     near!(err_dq(m.q.normalize(), m.q), tol(st), "normalize leaves a unit DQ");
                     // q times the dual number a + εb, written out: normalize divides it out.
                     let scaled = Dq::from_real_dual(m.q.real * a, m.q.dual * a + m.q.real * b);
+                    near!(err_dq(m.q * Dual::new(a, b), scaled), tol(st * a + b.abs()), "Q̂ * Dual");
+                    // w-first arrays and the dual-vector embedding.
+                    let w = m.q.to_wxyz();
+                    prop_assert_eq!(w, [m.q.real.w, m.q.real.x, m.q.real.y, m.q.real.z,
+                                        m.q.dual.w, m.q.dual.x, m.q.dual.y, m.q.dual.z]);
+                    prop_assert_eq!(Dq::from_wxyz(w), m.q);
+                    let dv = DV::new(xyz(g.real), xyz(g.dual));
+                    prop_assert_eq!(Dq::from_dual_vec(dv).to_dual_vec(), dv);
+                    prop_assert!(Dq::from_dual_vec(dv).real.w == 0.0 && Dq::from_dual_vec(dv).dual.w == 0.0);
                     near!(err_dq(scaled.normalize(), m.q), tol(st + b.abs() / a), "normalize(q (a + εb))");
                     // norm² = norm_squared (dual numbers), = Q̂ Q̂* (source 4.5), = |r|² + ε 2 r·d.
                     let (nn, ns) = (g.norm(), g.norm_squared());
