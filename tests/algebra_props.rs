@@ -612,10 +612,14 @@ macro_rules! impl_tests {
                     prop_assume!(r > 0.1);
                     // The directional derivative of atan2 along (b, d), by central difference.
                     let got = Dual::new(y, b).atan2(Dual::new(x, d));
-                    let f = |h: f64| (y.wide() + h * b.wide()).atan2(x.wide() + h * d.wide());
+                    // For x < 0 the step could cross the branch cut on the negative x axis: there,
+                    // difference atan2(−y, −x), which differs by a constant (±π) and has its cut
+                    // on the positive x axis.
+                    let sgn = if x < 0.0 { -1.0 } else { 1.0 };
+                    let f = |h: f64| (sgn * (y.wide() + h * b.wide())).atan2(sgn * (x.wide() + h * d.wide()));
                     let hh = 1e-5 * r;
                     let deriv = (f(hh) - f(-hh)) / (2.0 * hh);
-                    near!((got.real.wide() - f(0.0)).abs(), tol64(PI), "atan2 real");
+                    near!((got.real.wide() - y.wide().atan2(x.wide())).abs(), tol64(PI), "atan2 real");
                     let mag = (b.abs() + d.abs()).wide() / r;
                     near!((got.dual.wide() - deriv).abs(), (tol64(1.0) + 1e-8) * (mag + 1.0), "atan2 dual");
                 }
@@ -697,7 +701,7 @@ macro_rules! impl_tests {
                 }
 
                 #[test]
-                fn skew_lines(p1 in point(), n1 in unit_vec(), p2 in point(), n2 in unit_vec()) {
+                fn skew_lines(p1 in point(), n1 in unit_vec(), p2 in point(), n2 in unit_vec(), m in motion()) {
                     let (l1, l2) = (L::from_point_direction(p1, n1), L::from_point_direction(p2, n2));
                     let (pw1, pw2) = (p1.wide(), p2.wide());
                     let (nw1, nw2) = (n1.wide().normalize(), n2.wide().normalize());
@@ -715,6 +719,18 @@ macro_rules! impl_tests {
                     near!((da.dual.wide() - d_ref).abs(), tol64(sd), "d vs |(p2−p1)·(n1×n2)|/|n1×n2| (signed)");
                     near!((l1.distance(&l2).wide() - d_ref.abs()).abs(), tol64(sd), "distance");
                     near!((l1.distance(&l2) - l2.distance(&l1)).abs(), tol(sd), "distance symmetric");
+                    // Symmetric as a dual angle; reversing one line gives π − θ − ε d.
+                    let ba = l2.dual_angle(&l1);
+                    near!((ba.real - da.real).abs() + (ba.dual - da.dual).abs(), tol(sd), "dual angle symmetric");
+                    let rv = l1.dual_angle(&l2.reversed());
+                    near!((rv.real - (PI - da.real)).abs(), tol(1.0 / s as T), "reversed: π − θ");
+                    near!((rv.dual + da.dual).abs(), tol(sd), "reversed: −d");
+                    // A rigid motion keeps the dual angle.
+                    let (q1, q2) = (m.q.transform_line(l1), m.q.transform_line(l2));
+                    let mv = q1.dual_angle(&q2);
+                    let sm = sd + 2.0 * m.t.length() / s as T;
+                    near!((mv.real - da.real).abs(), tol(1.0 / s as T), "moved lines: θ");
+                    near!((mv.dual - da.dual).abs(), tol(sm), "moved lines: d");
                     let cd = da.cos();
                     let dot = l1.to_dual_vec().dot(l2.to_dual_vec());
                     near!((cd.real - dot.real).abs(), tol(1.0), "cos θ̂ = dual dot (real)");
