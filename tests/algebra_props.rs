@@ -1103,6 +1103,31 @@ macro_rules! impl_tests {
                 });
             }
 
+            /// A relative half-turn with w exactly ±0 is a tie: both ways round are shortest
+            /// paths, and the sign of the zero picks one (so `sclerp(a, -b)` may take the other
+            /// way round here, the one place where it differs from `sclerp(a, b)`). Either way
+            /// the path is a screw of angle t·π ending at ±b.
+            #[test]
+            fn half_turn_tie_is_a_shortest_path() {
+                run(|| {
+                    let t = V::new(3.0, -1.0, 2.0);
+                    let b = Dq::from_rotation_translation(Q::from_xyzw(0.0, 0.0, 1.0, 0.0), t);
+                    for bb in [b, -b] {
+                        near!(err_motion(Dq::IDENTITY.sclerp(bb, 1.0), b), tol(t.length()), "end at ±b");
+                        for u in [0.25 as T, 0.5, 0.75] {
+                            let m = Dq::IDENTITY.sclerp(bb, u);
+                            prop_assert!(m.is_finite() && m.is_normalized());
+                            let (th, _, _) = screw_params64(w8(m));
+                            near!((th - u.wide() * PI64).abs(), tol64(PI), "θ(t) = t π at t = {u}");
+                            // The same |d| per unit angle: the screw of b has |d| = |t·z| = 2.
+                            near!((m.to_screw().angle.dual.wide().abs() - 2.0 * u.wide()).abs(), tol64(t.length()),
+                                "d(t) = t d at t = {u}");
+                        }
+                    }
+                    Ok(())
+                });
+            }
+
             #[test]
             fn identity_and_pure_translation() {
                 run(|| {
