@@ -536,7 +536,7 @@ macro_rules! impl_tests {
                     prop_assert!(got.is_normalized());
                     // Kavan's DLB written here in f64.
                     let pivot = w8(inf[0].1).r;
-                    let mut acc = Dq64 { r: glam::DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0), d: glam::DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0) };
+                    let mut acc = Dq64::ONE.scale(0.0);
                     let mut wsum = 0.0;
                     for &(w, q) in &inf {
                         let q = w8(q);
@@ -813,7 +813,11 @@ macro_rules! impl_tests {
                     prop_assert!(q.is_normalized());
                     // And back: θ in [0, π] (the same motion as θ − 2π or −θ about −n).
                     let thw = th.wide().rem_euclid(core::f64::consts::TAU);
-                    let (th_c, d_c, flip) = if thw <= PI64 { (thw, d.wide(), 1.0) } else { (core::f64::consts::TAU - thw, -d.wide(), -1.0) };
+                    let (th_c, d_c, flip) = if thw <= PI64 {
+                        (thw, d.wide(), 1.0)
+                    } else {
+                        (core::f64::consts::TAU - thw, -d.wide(), -1.0)
+                    };
                     prop_assume!(th_c > 1e-2 && th_c < PI64 - 1e-2);
                     let back = q.to_screw();
                     near!((back.angle.real.wide() - th_c).abs(), tol64(PI), "θ back");
@@ -958,7 +962,10 @@ macro_rules! impl_tests {
                     let (b, d) = (T::narrow(b), T::narrow(d));
                     let t = T::narrow(t);
                     // A value we can compare with: finite, and zero or normal in T.
-                    let ok = |x: f64| x.is_finite() && (x == 0.0 || (x.abs() >= T::MIN_POSITIVE.wide() && x.abs() <= T::MAX.wide()));
+                    let ok = |x: f64| {
+                        x.is_finite()
+                            && (x == 0.0 || (x.abs() >= T::MIN_POSITIVE.wide() && x.abs() <= T::MAX.wide()))
+                    };
                     // Relative to `mag`, the size of the terms that a difference cancels.
                     let rel = |got: T, want: f64, mag: f64| ((got.wide() - want) / mag.max(T::MIN_POSITIVE.wide())).abs();
                     let check_m = |what: &str, got: T, want: f64, mag: f64| -> Result<(), TestCaseError> {
@@ -1188,7 +1195,8 @@ macro_rules! impl_tests {
                             let xi = Dq::from_real_dual(Q::from_xyzw(a.x, a.y, a.z, w), Q::from_xyzw(b.x, b.y, b.z, wd));
                             let got = w8(xi.exp());
                             let want = w8(xi).exp_series();
-                            let e = got.r.to_array().iter().zip(want.r.to_array()).chain(got.d.to_array().iter().zip(want.d.to_array()))
+                            let e = got.r.to_array().iter().zip(want.r.to_array())
+                                .chain(got.d.to_array().iter().zip(want.d.to_array()))
                                 .fold(0.0f64, |m, (x, y)| nanmax(m, (x - y).abs()));
                             near!(e, tol64(4.0), "exp at φ = {phi:e}, w = {w}: {got:?} vs {want:?}");
                         }
