@@ -1135,6 +1135,44 @@ macro_rules! impl_tests {
                 });
             }
 
+            /// DESIGN "Bad input": NaN and infinities propagate, nothing panics, and the `try_`
+            /// forms say `None`.
+            #[test]
+            fn non_finite_input_propagates() {
+                run(|| {
+                    let good = Dq::from_rotation_translation(Q::from_rotation_y(0.7), V::new(1.0, 2.0, 3.0));
+                    for bad in [T::NAN, T::INFINITY, T::NEG_INFINITY] {
+                        let cases = [
+                            Dq::from_real_dual(Q::from_xyzw(bad, 0.0, 0.0, 1.0), good.dual),
+                            Dq::from_real_dual(good.real, Q::from_xyzw(0.0, bad, 0.0, 0.0)),
+                        ];
+                        for q in cases {
+                            prop_assert!(!q.ln().is_finite(), "ln {q:?}");
+                            prop_assert!(!q.exp().is_finite(), "exp {q:?}");
+                            prop_assert!(!q.powf(0.5).is_finite(), "powf {q:?}");
+                            prop_assert!(!good.sclerp(q, 0.5).is_finite(), "sclerp {q:?}");
+                            prop_assert!(good.try_sclerp(q, 0.5).is_none(), "try_sclerp {q:?}");
+                            prop_assert!(q.try_normalize().is_none(), "try_normalize {q:?}");
+                            prop_assert!(q.try_to_screw().is_none(), "try_to_screw {q:?}");
+                            let s = q.to_screw();
+                            prop_assert!(!(s.angle.is_finite() && s.axis.is_finite()), "to_screw {q:?}");
+                            prop_assert!(blend(&[(1.0, good), (1.0, q)]).is_none(), "blend {q:?}");
+                            prop_assert!(!q.transform_point3(V::ONE).is_finite(), "transform_point3 {q:?}");
+                            prop_assert!(!q.inverse().is_finite(), "inverse {q:?}");
+                            let _ = (q.normalize(), q.norm(), q.transform_line(L::X_AXIS), q.to_mat4());
+                        }
+                        prop_assert!(good.try_sclerp(good, bad).is_none());
+                        prop_assert!(blend(&[(bad, good)]).is_none());
+                        prop_assert!(Dq::try_spatial(bad, V::X, V::ZERO).is_none());
+                        prop_assert!(Dq::try_spatial(0.5, V::X, V::splat(bad)).is_none());
+                        let m = M4::from_cols_array(&[bad; 16]);
+                        prop_assert!(Dq::try_from_mat4(&m).is_none());
+                        prop_assert!(Dual::new(bad, 1.0).sin().is_nan() || !Dual::new(bad, 1.0).sin().is_finite());
+                    }
+                    Ok(())
+                });
+            }
+
             #[test]
             fn identity_and_pure_translation() {
                 run(|| {
