@@ -12,6 +12,7 @@
 
 use crate::algebra::dual_quat::{DDualQuat, DualQuat};
 use crate::algebra::quat::QuatExt;
+use core::borrow::Borrow;
 use glam::{Affine3A, DAffine3, DMat3, DMat4, DQuat, DVec3, Mat3, Mat4, Quat, Vec3};
 
 macro_rules! impl_dual_quat_construction {
@@ -140,7 +141,8 @@ macro_rules! impl_dual_quat_construction {
             /// [`try_from_mat4`](Self::try_from_mat4) to have that checked.
             #[inline]
             #[must_use]
-            pub fn from_mat4(m: &$mat4) -> Self {
+            pub fn from_mat4(m: impl Borrow<$mat4>) -> Self {
+                let m: &$mat4 = m.borrow();
                 let r = $quat::from_mat4(m).normalize();
                 Self::from_rotation_translation(r, m.w_axis.truncate())
             }
@@ -150,7 +152,8 @@ macro_rules! impl_dual_quat_construction {
             /// [`RIGID_EPSILON`](Self::RIGID_EPSILON).
             #[inline]
             #[must_use]
-            pub fn try_from_mat4(m: &$mat4) -> Option<Self> {
+            pub fn try_from_mat4(m: impl Borrow<$mat4>) -> Option<Self> {
+                let m: &$mat4 = m.borrow();
                 let eps = Self::RIGID_EPSILON;
                 let row3 = m.row(3);
                 if !m.is_finite()
@@ -186,7 +189,8 @@ macro_rules! impl_dual_quat_construction {
             /// [`try_from_mat4`](Self::try_from_mat4) for a checked conversion).
             #[inline]
             #[must_use]
-            pub fn from_affine3(a: &$affine) -> Self {
+            pub fn from_affine3(a: impl Borrow<$affine>) -> Self {
+                let a: &$affine = a.borrow();
                 let r = $quat::from_mat3(&$mat3::from(a.matrix3)).normalize();
                 Self::from_rotation_translation(r, $vec::from(a.translation))
             }

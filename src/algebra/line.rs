@@ -12,6 +12,7 @@
 
 use crate::algebra::dual::Dual;
 use crate::algebra::dual_vec::{DDualVec3, DualVec3};
+use core::borrow::Borrow;
 use glam::{DVec3, Vec3};
 
 macro_rules! impl_line {
@@ -234,7 +235,8 @@ macro_rules! impl_line {
             /// ```
             #[inline]
             #[must_use]
-            pub fn dual_angle(&self, other: &Self) -> Dual<$t> {
+            pub fn dual_angle(&self, other: impl Borrow<Self>) -> Dual<$t> {
+                let other: &Self = other.borrow();
                 let c = self.direction.cross(other.direction);
                 let s = c.length();
                 let cos = self.direction.dot(other.direction);
@@ -251,13 +253,15 @@ macro_rules! impl_line {
             /// The distance between the two lines (`|dual_angle(other).dual|`).
             #[inline]
             #[must_use]
-            pub fn distance(&self, other: &Self) -> $t {
+            pub fn distance(&self, other: impl Borrow<Self>) -> $t {
+                let other: &Self = other.borrow();
                 self.dual_angle(other).dual.abs()
             }
 
             /// Perpendicular distance between two (near-)parallel lines.
             #[inline]
-            fn parallel_distance(&self, other: &Self) -> $t {
+            fn parallel_distance(&self, other: impl Borrow<Self>) -> $t {
+                let other: &Self = other.borrow();
                 let w = other.closest_point_to_origin() - self.closest_point_to_origin();
                 w.cross(self.direction).length()
             }
@@ -267,7 +271,8 @@ macro_rules! impl_line {
             /// For intersecting lines both are the intersection.
             #[inline]
             #[must_use]
-            pub fn closest_points(&self, other: &Self) -> Option<($vec, $vec)> {
+            pub fn closest_points(&self, other: impl Borrow<Self>) -> Option<($vec, $vec)> {
+                let other: &Self = other.borrow();
                 let c = self.direction.cross(other.direction);
                 let c2 = c.length_squared();
                 if c2.is_nan() || c2.sqrt() <= Self::PARALLEL_EPSILON {
@@ -288,7 +293,8 @@ macro_rules! impl_line {
             /// `direction₁ × direction₂`; `None` for parallel lines.
             #[inline]
             #[must_use]
-            pub fn common_perpendicular(&self, other: &Self) -> Option<Self> {
+            pub fn common_perpendicular(&self, other: impl Borrow<Self>) -> Option<Self> {
+                let other: &Self = other.borrow();
                 let (p1, _) = self.closest_points(other)?;
                 Self::try_from_point_direction(p1, self.direction.cross(other.direction))
             }
