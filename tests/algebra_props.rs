@@ -219,6 +219,12 @@ macro_rules! impl_tests {
                     near!(err_v(ab.transform_point3(p), m.transform_point3(p)), tol(scale),
                         "(a*b) p vs (ma*mb) p");
                     near!(err_motion(Dq::from_mat4(&m), ab), tol(scale), "from_mat4(ma*mb) vs a*b");
+                    let prod: Dq = [a.q, b.q].into_iter().product();
+                    let mut acc = a.q;
+                    acc *= b.q;
+                    prop_assert_eq!(prod, ab);
+                    prop_assert_eq!(acc, ab);
+                    prop_assert_eq!(&a.q * &b.q, ab);
                 }
 
                 #[test]
