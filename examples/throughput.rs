@@ -628,7 +628,7 @@ fn print_table(w: Workload, n: usize, rows: &[Row], base_secs: f64, bw: (f64, f6
         rayon::current_num_threads()
     );
     println!(
-        "{:<34} {:>3} {:>10} {:>8} {:>8} {:>8} {:>9}",
+        "{:<42} {:>3} {:>10} {:>8} {:>8} {:>8} {:>9}",
         "path",
         "thr",
         format!("M {}/s", w.unit()),
@@ -644,7 +644,7 @@ fn print_table(w: Workload, n: usize, rows: &[Row], base_secs: f64, bw: (f64, f6
         // threads (rayon's fork costs more than the copy), so take the better of the two.
         let stream = if r.threads > 1 { bw.0.max(bw.1) } else { bw.0 };
         println!(
-            "{:<34} {:>3} {:>10.1} {:>8.2} {:>7.0}% {:>8.2} {:>9}",
+            "{:<42} {:>3} {:>10.1} {:>8.2} {:>7.0}% {:>8.2} {:>9}",
             r.name,
             r.threads,
             rate / 1e6,
@@ -1284,7 +1284,7 @@ fn main() {
 
     let mut prog = Progress {
         done: 0,
-        total: args.sizes.len() * args.workloads.len() * (2 + 2 * backends.len()),
+        total: args.sizes.len() * args.workloads.len() * (3 + 2 * backends.len()),
         start: Instant::now(),
     };
     for &w in &args.workloads {
