@@ -20,9 +20,15 @@
 //! assert!(p.abs_diff_eq(DVec3::new(1.0 + 50f64.sqrt(), 1.0 + 50f64.sqrt(), 1.0), 1e-12));
 //! ```
 #![deny(missing_docs)]
-#![forbid(unsafe_code)]
+#![deny(unsafe_code)]
 
 pub mod algebra;
+pub mod batch;
+mod engine;
+mod error;
+pub mod kernel;
+pub mod par;
+pub mod validate;
 
 pub use algebra::dual::Dual;
 pub use algebra::dual_quat::{DDualQuat, DualQuat};
@@ -31,7 +37,11 @@ pub use algebra::dual_vec::{DDualVec3, DualVec3};
 pub use algebra::line::{DLine, Line};
 pub use algebra::quat::QuatExt;
 pub use algebra::screw::{DScrew, Screw};
+pub use batch::{DualQuats, Points};
+pub use engine::Engine;
+pub use error::Error;
 pub use glam;
+pub use kernel::Backend;
 
 /// The README's example, compiled and run as a doc test.
 #[doc = include_str!("../README.md")]

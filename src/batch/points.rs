@@ -1,0 +1,256 @@
+//! [`Points`]: three SoA columns `x`, `y`, `z`.
+
+use super::{column, flat_vec3s, flat_vec3s_mut, flat_xyz, padded, BLOCK};
+use crate::error::{check_len, Error};
+use glam::{Vec3, Vec3A};
+
+/// Points (or direction vectors) in structure-of-arrays form: one column of `x`, one of `y`,
+/// one of `z`.
+///
+/// Each column is padded with zeros to a multiple of [`LANES`](super::LANES) floats; the
+/// padding is internal: [`len`](Self::len), [`xs`](Self::xs) and the other views are exact.
+///
+/// ```
+/// use dualquat::Points;
+/// use glam::Vec3;
+///
+/// let p = Points::from_vec3s(&[Vec3::X, Vec3::new(1.0, 2.0, 3.0)]);
+/// assert_eq!(p.len(), 2);
+/// assert_eq!(p.ys(), &[0.0, 2.0]);
+/// assert_eq!(p.to_vec3s()[1], Vec3::new(1.0, 2.0, 3.0));
+/// ```
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Points {
+    x: Vec<f32>,
+    y: Vec<f32>,
+    z: Vec<f32>,
+    len: usize,
+}
+
+impl Points {
+    /// `n` points at the origin.
+    #[must_use]
+    pub fn zeros(n: usize) -> Self {
+        Self {
+            x: column(n),
+            y: column(n),
+            z: column(n),
+            len: n,
+        }
+    }
+
+    /// The number of points.
+    #[inline]
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// `true` when there are no points.
+    #[inline]
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Transposes flat `x, y, z` triples (`flat.len()` a multiple of 3) into a new store.
+    fn from_flat(flat: &[f32], stride: usize) -> Self {
+        let n = flat.len() / stride;
+        let mut p = Self::zeros(n);
+        let (xs, ys, zs) = p.columns_mut_tuple();
+        for (b, src) in flat.chunks(BLOCK * stride).enumerate() {
+            let o = b * BLOCK;
+            let m = src.len() / stride;
+            let (bx, by, bz) = (&mut xs[o..o + m], &mut ys[o..o + m], &mut zs[o..o + m]);
+            for (i, s) in src.chunks_exact(stride).enumerate() {
+                bx[i] = s[0];
+                by[i] = s[1];
+                bz[i] = s[2];
+            }
+        }
+        p
+    }
+
+    /// Copies `Vec3`s into a new store.
+    #[must_use]
+    pub fn from_vec3s(v: &[Vec3]) -> Self {
+        Self::from_flat(flat_vec3s(v), 3)
+    }
+
+    /// Copies `[x, y, z]` arrays into a new store.
+    #[must_use]
+    pub fn from_xyz(v: &[[f32; 3]]) -> Self {
+        Self::from_flat(flat_xyz(v), 3)
+    }
+
+    /// Copies `Vec3A`s into a new store.
+    #[must_use]
+    pub fn from_vec3as(v: &[Vec3A]) -> Self {
+        let mut p = Self::zeros(v.len());
+        let (xs, ys, zs) = p.columns_mut_tuple();
+        for (i, a) in v.iter().enumerate() {
+            xs[i] = a.x;
+            ys[i] = a.y;
+            zs[i] = a.z;
+        }
+        p
+    }
+
+    /// Reads points from an interleaved buffer: point `i` is `data[i * stride..][..3]` (a
+    /// vertex buffer with other attributes after the position, say). `data.len()` must be a
+    /// multiple of `stride`, and `stride` at least 3; otherwise [`Error::BadStride`].
+    ///
+    /// ```
+    /// # use dualquat::{Points, Error};
+    /// let p = Points::from_interleaved(&[1.0, 2.0, 3.0, 9.0, 4.0, 5.0, 6.0, 9.0], 4).unwrap();
+    /// assert_eq!(p.zs(), &[3.0, 6.0]);
+    /// assert!(matches!(Points::from_interleaved(&[1.0; 7], 4), Err(Error::BadStride { .. })));
+    /// ```
+    pub fn from_interleaved(data: &[f32], stride: usize) -> Result<Self, Error> {
+        if stride < 3 || !data.len().is_multiple_of(stride) {
+            return Err(Error::BadStride {
+                stride,
+                len: data.len(),
+            });
+        }
+        Ok(Self::from_flat(data, stride))
+    }
+
+    /// Takes three columns as they are (equal lengths, else [`Error::LengthMismatch`]); the
+    /// only copy is the one `Vec` may make to grow each to its padded length.
+    pub fn from_columns(mut x: Vec<f32>, mut y: Vec<f32>, mut z: Vec<f32>) -> Result<Self, Error> {
+        let len = x.len();
+        check_len(len, y.len())?;
+        check_len(len, z.len())?;
+        let n = padded(len);
+        for c in [&mut x, &mut y, &mut z] {
+            c.resize(n, 0.0);
+        }
+        Ok(Self { x, y, z, len })
+    }
+
+    /// The columns as `(x, y, z)`, each of exactly `len()` floats.
+    #[must_use]
+    pub fn into_columns(self) -> (Vec<f32>, Vec<f32>, Vec<f32>) {
+        let (mut x, mut y, mut z) = (self.x, self.y, self.z);
+        x.truncate(self.len);
+        y.truncate(self.len);
+        z.truncate(self.len);
+        (x, y, z)
+    }
+
+    /// Point `i`, or `None` past the end.
+    #[inline]
+    #[must_use]
+    pub fn get(&self, i: usize) -> Option<Vec3> {
+        (i < self.len).then(|| Vec3::new(self.x[i], self.y[i], self.z[i]))
+    }
+
+    /// Sets point `i`.
+    ///
+    /// # Panics
+    /// When `i >= len()`.
+    #[inline]
+    pub fn set(&mut self, i: usize, p: Vec3) {
+        assert!(
+            i < self.len,
+            "index {i} out of range for {} points",
+            self.len
+        );
+        self.x[i] = p.x;
+        self.y[i] = p.y;
+        self.z[i] = p.z;
+    }
+
+    /// The points as `Vec3`s.
+    #[must_use]
+    pub fn to_vec3s(&self) -> Vec<Vec3> {
+        let mut v = vec![Vec3::ZERO; self.len];
+        self.write_flat(flat_vec3s_mut(&mut v));
+        v
+    }
+
+    /// Writes the points into `out` (`out.len() == len()`, else [`Error::LengthMismatch`]).
+    pub fn write_vec3s(&self, out: &mut [Vec3]) -> Result<(), Error> {
+        check_len(self.len, out.len())?;
+        self.write_flat(flat_vec3s_mut(out));
+        Ok(())
+    }
+
+    fn write_flat(&self, flat: &mut [f32]) {
+        let (xs, ys, zs) = (self.xs(), self.ys(), self.zs());
+        for (b, dst) in flat.chunks_mut(BLOCK * 3).enumerate() {
+            let o = b * BLOCK;
+            let m = dst.len() / 3;
+            let (bx, by, bz) = (&xs[o..o + m], &ys[o..o + m], &zs[o..o + m]);
+            for (i, d) in dst.chunks_exact_mut(3).enumerate() {
+                d[0] = bx[i];
+                d[1] = by[i];
+                d[2] = bz[i];
+            }
+        }
+    }
+
+    /// The `x` column, exactly `len()` floats.
+    #[inline]
+    #[must_use]
+    pub fn xs(&self) -> &[f32] {
+        &self.x[..self.len]
+    }
+
+    /// The `y` column, exactly `len()` floats.
+    #[inline]
+    #[must_use]
+    pub fn ys(&self) -> &[f32] {
+        &self.y[..self.len]
+    }
+
+    /// The `z` column, exactly `len()` floats.
+    #[inline]
+    #[must_use]
+    pub fn zs(&self) -> &[f32] {
+        &self.z[..self.len]
+    }
+
+    /// The `x` column, mutable.
+    #[inline]
+    pub fn xs_mut(&mut self) -> &mut [f32] {
+        &mut self.x[..self.len]
+    }
+
+    /// The `y` column, mutable.
+    #[inline]
+    pub fn ys_mut(&mut self) -> &mut [f32] {
+        &mut self.y[..self.len]
+    }
+
+    /// The `z` column, mutable.
+    #[inline]
+    pub fn zs_mut(&mut self) -> &mut [f32] {
+        &mut self.z[..self.len]
+    }
+
+    /// The three columns, exact length.
+    #[inline]
+    pub(crate) fn columns(&self) -> [&[f32]; 3] {
+        [self.xs(), self.ys(), self.zs()]
+    }
+
+    /// The three columns, exact length, mutable.
+    #[inline]
+    pub(crate) fn columns_mut(&mut self) -> [&mut [f32]; 3] {
+        let n = self.len;
+        [&mut self.x[..n], &mut self.y[..n], &mut self.z[..n]]
+    }
+
+    fn columns_mut_tuple(&mut self) -> (&mut [f32], &mut [f32], &mut [f32]) {
+        let [x, y, z] = self.columns_mut();
+        (x, y, z)
+    }
+}
+
+impl From<&[Vec3]> for Points {
+    fn from(v: &[Vec3]) -> Self {
+        Self::from_vec3s(v)
+    }
+}

@@ -1,0 +1,77 @@
+//! The crate's error type for the batch engine.
+
+use crate::kernel::Backend;
+
+/// What a batch call or a batch constructor refused, and why.
+///
+/// Every batch entry point checks its inputs up front and returns one of these before it
+/// touches any output, so a failed call leaves the outputs as they were.
+#[derive(Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Error {
+    /// Two batches that must have the same length do not.
+    LengthMismatch {
+        /// The length the call needed (the length of the first input).
+        expected: usize,
+        /// The length it got.
+        found: usize,
+    },
+    /// The backend was asked for by name or value but this CPU cannot run it.
+    BackendUnavailable(Backend),
+    /// `DUALQUAT_BACKEND` or [`Backend::from_str`](core::str::FromStr) got a name that is not
+    /// `reference`, `portable`, `avx2` or `avx512`.
+    UnknownBackend(String),
+    /// An interleaved buffer whose stride is below 3 or whose length is not a multiple of it.
+    BadStride {
+        /// The stride asked for, in `f32`s.
+        stride: usize,
+        /// The length of the buffer, in `f32`s.
+        len: usize,
+    },
+}
+
+impl core::fmt::Display for Error {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Error::LengthMismatch { expected, found } => {
+                write!(
+                    f,
+                    "length mismatch: expected {expected} elements, found {found}"
+                )
+            }
+            Error::BackendUnavailable(b) => {
+                write!(f, "backend `{b}` is not available on this CPU (available: ")?;
+                let mut first = true;
+                for a in Backend::ALL.iter().filter(|a| a.is_available()) {
+                    if !first {
+                        write!(f, ", ")?;
+                    }
+                    first = false;
+                    write!(f, "{a}")?;
+                }
+                write!(f, ")")
+            }
+            Error::UnknownBackend(name) => write!(
+                f,
+                "unknown backend `{name}` (expected reference, portable, avx2 or avx512)"
+            ),
+            Error::BadStride { stride, len } => write!(
+                f,
+                "bad interleaved layout: stride {stride} (must be >= 3) with {len} floats \
+                 (must be a multiple of the stride)"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for Error {}
+
+/// `Ok(())` when `found == expected`.
+#[inline]
+pub(crate) fn check_len(expected: usize, found: usize) -> Result<(), Error> {
+    if expected == found {
+        Ok(())
+    } else {
+        Err(Error::LengthMismatch { expected, found })
+    }
+}

@@ -1,0 +1,621 @@
+//! Each workload written once, generic over the [`Lanes`] trait: no arch code here.
+//!
+//! A workload is a [`Kernel`] (what one vector of lanes computes) plus a driver ([`map`] or
+//! [`map_in_place`]) that walks the columns a whole vector at a time and finishes the last
+//! `len % N` elements through a zero-filled stack buffer, so no kernel reads or writes past
+//! a column's end and the padding of a [`Points`](crate::Points) column is never written.
+//! Everything is `#[inline(always)]`: the `#[target_feature]` entry points of `x86.rs`
+//! instantiate these functions and the whole loop compiles with their features.
+//!
+//! Every element goes through the same sequence of operations whatever vector it lands in
+//! (full, head, tail, any chunk of a parallel split), which is why parallel output is
+//! bit-identical to serial output.
+
+use super::Affine;
+
+/// The widest vector any implementation has (AVX-512: 16 lanes): the size of the stack
+/// buffers of the head and tail paths.
+pub(crate) const MAX_LANES: usize = 16;
+
+/// A vector of `N` `f32` lanes: what a workload needs of a SIMD register.
+pub(crate) trait Lanes: Copy {
+    /// Lanes per vector.
+    const N: usize;
+    /// Alignment in bytes that [`store_stream`](Self::store_stream) needs; 0 when the type
+    /// has no non-temporal store.
+    const STREAM_ALIGN: usize;
+    /// A lane mask, from a comparison.
+    type Mask: Copy;
+
+    /// All lanes `x`.
+    fn splat(x: f32) -> Self;
+    /// Lanes from `s[..N]`. Panics when `s.len() < N`.
+    fn load(s: &[f32]) -> Self;
+    /// Writes the lanes to `s[..N]`. Panics when `s.len() < N`.
+    fn store(self, s: &mut [f32]);
+    /// A non-temporal store to `s[..N]` when `s` is [`STREAM_ALIGN`](Self::STREAM_ALIGN)
+    /// aligned (a plain store otherwise). Panics when `s.len() < N`.
+    #[inline(always)]
+    fn store_stream(self, s: &mut [f32]) {
+        self.store(s);
+    }
+    /// Orders earlier non-temporal stores before later stores.
+    #[inline(always)]
+    fn stream_fence() {}
+    /// `self + o`.
+    fn add(self, o: Self) -> Self;
+    /// `self - o`.
+    #[allow(
+        dead_code,
+        reason = "part of the lane contract; the skinning workloads use it"
+    )]
+    fn sub(self, o: Self) -> Self;
+    /// `self * o`.
+    fn mul(self, o: Self) -> Self;
+    /// `self / o`.
+    fn div(self, o: Self) -> Self;
+    /// `self * a + b`, fused where the hardware has FMA.
+    fn mul_add(self, a: Self, b: Self) -> Self;
+    /// `-self` (flips the sign bit).
+    fn neg(self) -> Self;
+    /// Square root (correctly rounded).
+    fn sqrt(self) -> Self;
+    /// `self < o`, per lane.
+    #[allow(
+        dead_code,
+        reason = "part of the lane contract; the skinning workloads use it"
+    )]
+    fn lt(self, o: Self) -> Self::Mask;
+    /// Per lane: `t` where `m` is set, else `f`.
+    #[allow(
+        dead_code,
+        reason = "part of the lane contract; the skinning workloads use it"
+    )]
+    fn select(m: Self::Mask, t: Self, f: Self) -> Self;
+
+    /// All lanes zero.
+    #[inline(always)]
+    fn zero() -> Self {
+        Self::splat(0.0)
+    }
+    /// `self * a - b`.
+    #[inline(always)]
+    fn mul_sub(self, a: Self, b: Self) -> Self {
+        self.mul_add(a, b.neg())
+    }
+    /// `b - self * a`.
+    #[inline(always)]
+    fn neg_mul_add(self, a: Self, b: Self) -> Self {
+        self.neg().mul_add(a, b)
+    }
+    /// `1 / sqrt(self)` (correctly rounded steps, not an estimate).
+    #[inline(always)]
+    #[allow(
+        dead_code,
+        reason = "part of the lane contract; the skinning workloads use it"
+    )]
+    fn rsqrt(self) -> Self {
+        Self::splat(1.0).div(self.sqrt())
+    }
+}
+
+/// One vector's worth of a workload: `I` input columns to `O` output columns.
+pub(crate) trait Kernel<L: Lanes, const I: usize, const O: usize> {
+    /// Computes the outputs of one vector of elements.
+    fn apply(&self, x: [L; I]) -> [L; O];
+}
+
+/// Runs `k` on elements `start..end` (fewer than `N`) through zero-filled stack buffers.
+#[inline(always)]
+fn partial<L: Lanes, K: Kernel<L, I, O>, const I: usize, const O: usize>(
+    k: &K,
+    src: &[&[f32]; I],
+    dst: &mut [&mut [f32]; O],
+    start: usize,
+    end: usize,
+) {
+    let m = end - start;
+    let mut x = [L::zero(); I];
+    for c in 0..I {
+        let mut buf = [0.0f32; MAX_LANES];
+        buf[..m].copy_from_slice(&src[c][start..end]);
+        x[c] = L::load(&buf);
+    }
+    let y = k.apply(x);
+    for c in 0..O {
+        let mut buf = [0.0f32; MAX_LANES];
+        y[c].store(&mut buf);
+        dst[c][start..end].copy_from_slice(&buf[..m]);
+    }
+}
+
+#[inline(always)]
+fn full<L: Lanes, K: Kernel<L, I, O>, const I: usize, const O: usize, const STREAM: bool>(
+    k: &K,
+    src: &[&[f32]; I],
+    dst: &mut [&mut [f32]; O],
+    i: usize,
+) {
+    let mut x = [L::zero(); I];
+    for c in 0..I {
+        x[c] = L::load(&src[c][i..i + L::N]);
+    }
+    let y = k.apply(x);
+    for c in 0..O {
+        if STREAM {
+            y[c].store_stream(&mut dst[c][i..i + L::N]);
+        } else {
+            y[c].store(&mut dst[c][i..i + L::N]);
+        }
+    }
+}
+
+/// The elements to process before `dst[0]` reaches `L::STREAM_ALIGN`, when every output
+/// column has the same misalignment (then all of them are aligned after it); else `None`.
+#[inline(always)]
+fn stream_head<L: Lanes, const O: usize>(dst: &[&mut [f32]; O]) -> Option<usize> {
+    let a = L::STREAM_ALIGN;
+    if a == 0 {
+        return None;
+    }
+    let mis = dst[0].as_ptr() as usize % a;
+    if !mis.is_multiple_of(4) || dst.iter().any(|d| d.as_ptr() as usize % a != mis) {
+        return None;
+    }
+    Some(((a - mis) % a) / 4)
+}
+
+/// Out of place: `dst[..][i] = k(src[..][i])` for `i < dst[0].len()`, with non-temporal
+/// stores when `stream` (and the output columns can be aligned together).
+///
+/// Panics when a column is shorter than `dst[0]`.
+#[inline(always)]
+pub(crate) fn map<L: Lanes, K: Kernel<L, I, O>, const I: usize, const O: usize>(
+    k: &K,
+    src: [&[f32]; I],
+    mut dst: [&mut [f32]; O],
+    stream: bool,
+) {
+    assert!(L::N <= MAX_LANES);
+    let n = dst[0].len();
+    for s in &src {
+        assert!(s.len() >= n, "input column shorter than the output");
+    }
+    for d in &dst {
+        assert!(d.len() >= n, "output column shorter than the first");
+    }
+    let mut i = 0;
+    let head = if stream {
+        stream_head::<L, O>(&dst)
+    } else {
+        None
+    };
+    if let Some(head) = head {
+        let head = head.min(n);
+        if head > 0 {
+            partial(k, &src, &mut dst, 0, head);
+        }
+        i = head;
+        while i + L::N <= n {
+            full::<L, K, I, O, true>(k, &src, &mut dst, i);
+            i += L::N;
+        }
+        L::stream_fence();
+    }
+    while i + L::N <= n {
+        full::<L, K, I, O, false>(k, &src, &mut dst, i);
+        i += L::N;
+    }
+    if i < n {
+        partial(k, &src, &mut dst, i, n);
+    }
+}
+
+/// In place: `cols[..][i] = k(cols[..][i])` for `i < cols[0].len()`.
+///
+/// Panics when a column is shorter than the first.
+#[inline(always)]
+pub(crate) fn map_in_place<L: Lanes, K: Kernel<L, O, O>, const O: usize>(
+    k: &K,
+    cols: [&mut [f32]; O],
+) {
+    assert!(L::N <= MAX_LANES);
+    let n = cols[0].len();
+    for d in &cols {
+        assert!(d.len() >= n, "column shorter than the first");
+    }
+    let mut i = 0;
+    while i + L::N <= n {
+        let mut x = [L::zero(); O];
+        for c in 0..O {
+            x[c] = L::load(&cols[c][i..i + L::N]);
+        }
+        let y = k.apply(x);
+        for c in 0..O {
+            y[c].store(&mut cols[c][i..i + L::N]);
+        }
+        i += L::N;
+    }
+    if i < n {
+        let m = n - i;
+        let mut x = [L::zero(); O];
+        for c in 0..O {
+            let mut buf = [0.0f32; MAX_LANES];
+            buf[..m].copy_from_slice(&cols[c][i..n]);
+            x[c] = L::load(&buf);
+        }
+        let y = k.apply(x);
+        for c in 0..O {
+            let mut buf = [0.0f32; MAX_LANES];
+            y[c].store(&mut buf);
+            cols[c][i..n].copy_from_slice(&buf[..m]);
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Kernels
+// ---------------------------------------------------------------------------------------
+
+/// `R p + t` with a 3x4 matrix splatted across lanes: 9 FMAs a point.
+struct AffineK<L> {
+    m: [L; 12],
+}
+
+impl<L: Lanes> AffineK<L> {
+    #[inline(always)]
+    fn new(a: &Affine) -> Self {
+        let mut m = [L::zero(); 12];
+        for (d, s) in m.iter_mut().zip(a.m.iter()) {
+            *d = L::splat(*s);
+        }
+        Self { m }
+    }
+}
+
+impl<L: Lanes> Kernel<L, 3, 3> for AffineK<L> {
+    #[inline(always)]
+    fn apply(&self, [x, y, z]: [L; 3]) -> [L; 3] {
+        let m = &self.m;
+        let mut o = [L::zero(); 3];
+        for (r, o) in o.iter_mut().enumerate() {
+            let acc = x.mul_add(m[4 * r], m[4 * r + 3]);
+            *o = z.mul_add(m[4 * r + 2], y.mul_add(m[4 * r + 1], acc));
+        }
+        o
+    }
+}
+
+/// `R v`: directions and normals (the translation column is ignored).
+struct RotateK<L> {
+    m: [L; 12],
+}
+
+impl<L: Lanes> Kernel<L, 3, 3> for RotateK<L> {
+    #[inline(always)]
+    fn apply(&self, [x, y, z]: [L; 3]) -> [L; 3] {
+        let m = &self.m;
+        let mut o = [L::zero(); 3];
+        for (r, o) in o.iter_mut().enumerate() {
+            *o = z.mul_add(m[4 * r + 2], y.mul_add(m[4 * r + 1], x.mul(m[4 * r])));
+        }
+        o
+    }
+}
+
+/// A quaternion in lanes, glam order.
+#[derive(Clone, Copy)]
+struct Q<L> {
+    x: L,
+    y: L,
+    z: L,
+    w: L,
+}
+
+impl<L: Lanes> Q<L> {
+    #[inline(always)]
+    fn from(a: &[L]) -> Self {
+        Self {
+            x: a[0],
+            y: a[1],
+            z: a[2],
+            w: a[3],
+        }
+    }
+
+    /// Hamilton product `self * b`.
+    #[inline(always)]
+    fn mul(self, b: Self) -> Self {
+        let a = self;
+        Self {
+            x: a.w
+                .mul_add(b.x, a.x.mul_add(b.w, a.y.mul_sub(b.z, a.z.mul(b.y)))),
+            y: a.w
+                .mul_add(b.y, a.y.mul_add(b.w, a.z.mul_sub(b.x, a.x.mul(b.z)))),
+            z: a.w
+                .mul_add(b.z, a.z.mul_add(b.w, a.x.mul_sub(b.y, a.y.mul(b.x)))),
+            w: a.w
+                .mul_sub(b.w, a.x.mul_add(b.x, a.y.mul_add(b.y, a.z.mul(b.z)))),
+        }
+    }
+
+    #[inline(always)]
+    fn dot(self, b: Self) -> L {
+        self.w.mul_add(
+            b.w,
+            self.z.mul_add(b.z, self.y.mul_add(b.y, self.x.mul(b.x))),
+        )
+    }
+
+    #[inline(always)]
+    fn scale(self, s: L) -> Self {
+        Self {
+            x: self.x.mul(s),
+            y: self.y.mul(s),
+            z: self.z.mul(s),
+            w: self.w.mul(s),
+        }
+    }
+
+    #[inline(always)]
+    fn neg(self) -> Self {
+        Self {
+            x: self.x.neg(),
+            y: self.y.neg(),
+            z: self.z.neg(),
+            w: self.w.neg(),
+        }
+    }
+
+    #[inline(always)]
+    fn conj(self) -> Self {
+        Self {
+            x: self.x.neg(),
+            y: self.y.neg(),
+            z: self.z.neg(),
+            w: self.w,
+        }
+    }
+
+    #[inline(always)]
+    fn out(self, o: &mut [L]) {
+        o[0] = self.x;
+        o[1] = self.y;
+        o[2] = self.z;
+        o[3] = self.w;
+    }
+}
+
+#[inline(always)]
+fn cross<L: Lanes>(a: [L; 3], b: [L; 3]) -> [L; 3] {
+    [
+        a[1].mul_sub(b[2], a[2].mul(b[1])),
+        a[2].mul_sub(b[0], a[0].mul(b[2])),
+        a[0].mul_sub(b[1], a[1].mul(b[0])),
+    ]
+}
+
+/// One dual quaternion per point: `r p r* + 2 (d r*).xyz`, with glam's `mul_vec3` formula
+/// (valid for any real part, as the reference is).
+struct EachK;
+
+impl<L: Lanes> Kernel<L, 11, 3> for EachK {
+    #[inline(always)]
+    fn apply(&self, x: [L; 11]) -> [L; 3] {
+        let r = Q::from(&x[0..4]);
+        let d = Q::from(&x[4..8]);
+        let p = [x[8], x[9], x[10]];
+        let b = [r.x, r.y, r.z];
+        let two = L::splat(2.0);
+        // rotation: p (w² − b·b) + b (2 p·b) + (b × p)(2 w)
+        let b2 = r.z.mul_add(r.z, r.y.mul_add(r.y, r.x.mul(r.x)));
+        let s = r.w.mul_sub(r.w, b2);
+        let pb = p[2]
+            .mul_add(b[2], p[1].mul_add(b[1], p[0].mul(b[0])))
+            .mul(two);
+        let w2 = r.w.mul(two);
+        let bp = cross(b, p);
+        // translation: 2 (rw dv − dw rv + rv × dv)
+        let dv = [d.x, d.y, d.z];
+        let bd = cross(b, dv);
+        let mut o = [L::zero(); 3];
+        for k in 0..3 {
+            let rot = bp[k].mul_add(w2, b[k].mul_add(pb, p[k].mul(s)));
+            let t = r.w.mul_add(dv[k], d.w.neg_mul_add(b[k], bd[k])).mul(two);
+            o[k] = rot.add(t);
+        }
+        o
+    }
+}
+
+/// `a[i] * b[i]`.
+struct ComposeK;
+
+impl<L: Lanes> Kernel<L, 16, 8> for ComposeK {
+    #[inline(always)]
+    fn apply(&self, x: [L; 16]) -> [L; 8] {
+        let (ar, ad) = (Q::from(&x[0..4]), Q::from(&x[4..8]));
+        let (br, bd) = (Q::from(&x[8..12]), Q::from(&x[12..16]));
+        let real = ar.mul(br);
+        let u = ar.mul(bd);
+        let v = ad.mul(br);
+        let dual = Q {
+            x: u.x.add(v.x),
+            y: u.y.add(v.y),
+            z: u.z.add(v.z),
+            w: u.w.add(v.w),
+        };
+        let mut o = [L::zero(); 8];
+        real.out(&mut o[0..4]);
+        dual.out(&mut o[4..8]);
+        o
+    }
+}
+
+/// Division by the dual-number norm: `r/|r| + ε (d/|r| − r (r·d)/|r|³)`.
+struct NormalizeK;
+
+impl<L: Lanes> Kernel<L, 8, 8> for NormalizeK {
+    #[inline(always)]
+    fn apply(&self, x: [L; 8]) -> [L; 8] {
+        let (r, d) = (Q::from(&x[0..4]), Q::from(&x[4..8]));
+        let inv = L::splat(1.0).div(r.dot(r).sqrt());
+        let rd = r.dot(d);
+        let k = rd.mul(inv).mul(inv).mul(inv);
+        let real = r.scale(inv);
+        let dual = Q {
+            x: r.x.neg_mul_add(k, d.x.mul(inv)),
+            y: r.y.neg_mul_add(k, d.y.mul(inv)),
+            z: r.z.neg_mul_add(k, d.z.mul(inv)),
+            w: r.w.neg_mul_add(k, d.w.mul(inv)),
+        };
+        let mut o = [L::zero(); 8];
+        real.out(&mut o[0..4]);
+        dual.out(&mut o[4..8]);
+        o
+    }
+}
+
+/// The general inverse `r⁻¹ − ε r⁻¹ d r⁻¹`.
+struct InverseK;
+
+impl<L: Lanes> Kernel<L, 8, 8> for InverseK {
+    #[inline(always)]
+    fn apply(&self, x: [L; 8]) -> [L; 8] {
+        let (r, d) = (Q::from(&x[0..4]), Q::from(&x[4..8]));
+        let ri = r.conj().scale(L::splat(1.0).div(r.dot(r)));
+        let dual = ri.mul(d).mul(ri).neg();
+        let mut o = [L::zero(); 8];
+        ri.out(&mut o[0..4]);
+        dual.out(&mut o[4..8]);
+        o
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Workloads: what the entry points of portable.rs and x86.rs instantiate.
+// ---------------------------------------------------------------------------------------
+
+/// One rigid motion (as a 3x4 matrix) applied to points, out of place.
+#[inline(always)]
+pub(crate) fn points<L: Lanes>(a: &Affine, src: [&[f32]; 3], dst: [&mut [f32]; 3], stream: bool) {
+    map(&AffineK::<L>::new(a), src, dst, stream);
+}
+
+/// One rigid motion applied to points, in place.
+#[inline(always)]
+pub(crate) fn points_in_place<L: Lanes>(a: &Affine, cols: [&mut [f32]; 3]) {
+    map_in_place(&AffineK::<L>::new(a), cols);
+}
+
+/// The rotation of one rigid motion applied to direction vectors, in place.
+#[inline(always)]
+pub(crate) fn vectors_in_place<L: Lanes>(a: &Affine, cols: [&mut [f32]; 3]) {
+    let k = RotateK::<L> {
+        m: AffineK::<L>::new(a).m,
+    };
+    map_in_place(&k, cols);
+}
+
+/// One dual quaternion per point, out of place.
+#[inline(always)]
+pub(crate) fn points_each<L: Lanes>(
+    q: [&[f32]; 8],
+    p: [&[f32]; 3],
+    dst: [&mut [f32]; 3],
+    stream: bool,
+) {
+    let src = [
+        q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7], p[0], p[1], p[2],
+    ];
+    map::<L, EachK, 11, 3>(&EachK, src, dst, stream);
+}
+
+/// `out[i] = a[i] * b[i]`.
+#[inline(always)]
+pub(crate) fn compose<L: Lanes>(
+    a: [&[f32]; 8],
+    b: [&[f32]; 8],
+    out: [&mut [f32]; 8],
+    stream: bool,
+) {
+    let mut src = [a[0]; 16];
+    src[..8].copy_from_slice(&a);
+    src[8..].copy_from_slice(&b);
+    map::<L, ComposeK, 16, 8>(&ComposeK, src, out, stream);
+}
+
+/// `out[i] = a[i].normalize()`.
+#[inline(always)]
+pub(crate) fn normalize<L: Lanes>(a: [&[f32]; 8], out: [&mut [f32]; 8], stream: bool) {
+    map::<L, NormalizeK, 8, 8>(&NormalizeK, a, out, stream);
+}
+
+/// `out[i] = a[i].inverse()`.
+#[inline(always)]
+pub(crate) fn inverse<L: Lanes>(a: [&[f32]; 8], out: [&mut [f32]; 8], stream: bool) {
+    map::<L, InverseK, 8, 8>(&InverseK, a, out, stream);
+}
+
+/// Points per block of the AoS paths: 3 KiB of stack SoA, L1-sized with the AoS block.
+pub(crate) const AOS_BLOCK: usize = 256;
+
+/// AoS points (`x, y, z` triples) transformed in place: each L1-sized block is transposed
+/// into stack SoA buffers, run through the SIMD kernel, and transposed back.
+#[inline(always)]
+pub(crate) fn aos_points_in_place<L: Lanes>(a: &Affine, flat: &mut [f32], rotate_only: bool) {
+    let am = AffineK::<L>::new(a);
+    let rk = RotateK::<L> { m: am.m };
+    let mut bx = [0.0f32; AOS_BLOCK];
+    let mut by = [0.0f32; AOS_BLOCK];
+    let mut bz = [0.0f32; AOS_BLOCK];
+    for blk in flat.chunks_mut(3 * AOS_BLOCK) {
+        let m = blk.len() / 3;
+        deinterleave(blk, &mut bx[..m], &mut by[..m], &mut bz[..m]);
+        let cols = [&mut bx[..m], &mut by[..m], &mut bz[..m]];
+        if rotate_only {
+            map_in_place(&rk, cols);
+        } else {
+            map_in_place(&am, cols);
+        }
+        interleave(&bx[..m], &by[..m], &bz[..m], blk);
+    }
+}
+
+/// AoS points transformed out of place (`dst.len() == src.len()`, a multiple of 3).
+#[inline(always)]
+pub(crate) fn aos_points<L: Lanes>(a: &Affine, src: &[f32], dst: &mut [f32]) {
+    let am = AffineK::<L>::new(a);
+    let mut bx = [0.0f32; AOS_BLOCK];
+    let mut by = [0.0f32; AOS_BLOCK];
+    let mut bz = [0.0f32; AOS_BLOCK];
+    assert_eq!(src.len(), dst.len());
+    for (s, d) in src.chunks(3 * AOS_BLOCK).zip(dst.chunks_mut(3 * AOS_BLOCK)) {
+        let m = s.len() / 3;
+        deinterleave(s, &mut bx[..m], &mut by[..m], &mut bz[..m]);
+        map_in_place(&am, [&mut bx[..m], &mut by[..m], &mut bz[..m]]);
+        interleave(&bx[..m], &by[..m], &bz[..m], d);
+    }
+}
+
+#[inline(always)]
+fn deinterleave(s: &[f32], x: &mut [f32], y: &mut [f32], z: &mut [f32]) {
+    let s = &s[..3 * x.len()];
+    let (y, z) = (&mut y[..x.len()], &mut z[..x.len()]);
+    for (i, p) in s.chunks_exact(3).enumerate() {
+        x[i] = p[0];
+        y[i] = p[1];
+        z[i] = p[2];
+    }
+}
+
+#[inline(always)]
+fn interleave(x: &[f32], y: &[f32], z: &[f32], d: &mut [f32]) {
+    let d = &mut d[..3 * x.len()];
+    let (y, z) = (&y[..x.len()], &z[..x.len()]);
+    for (i, p) in d.chunks_exact_mut(3).enumerate() {
+        p[0] = x[i];
+        p[1] = y[i];
+        p[2] = z[i];
+    }
+}

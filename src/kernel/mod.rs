@@ -1,0 +1,266 @@
+//! Kernels and their dispatch: the [`Backend`] enum and one dispatch point per batch call.
+//!
+//! - `reference.rs`: the scalar oracle, per element through the algebra types.
+//! - `lanes.rs`: each workload written once, generic over a small lane trait.
+//! - `portable.rs`: that trait for glam's `Vec4` (4 lanes), everywhere glam runs.
+//! - `x86.rs`: that trait for AVX2 + FMA (8 lanes) and AVX-512F (16 lanes), and the
+//!   `#[target_feature]` entry points chosen at run time; all arch `unsafe` is there.
+//!
+//! The [`Engine`](crate::Engine) picks a backend once per call (and checks it is available
+//! when it is chosen); the functions here match on it once per chunk of work, never per
+//! element.
+
+pub(crate) mod lanes;
+pub(crate) mod portable;
+pub(crate) mod reference;
+#[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+#[allow(unsafe_code)]
+pub(crate) mod x86;
+
+use crate::error::Error;
+use crate::DualQuat;
+use glam::DVec3;
+
+/// Outputs larger than this many bytes per column are written with non-temporal stores
+/// (AVX2 / AVX-512 only): they bypass the caches, which pays once the output no longer fits
+/// in L2 but costs about 3x in cache. Measured on the 2-core AVX-512 development machine
+/// (see `docs/ENGINE.md`).
+pub const STREAM_MIN_BYTES: usize = 1 << 20;
+
+/// Which implementation of the kernels runs a batch call.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Backend {
+    /// Scalar loops through the algebra types: the oracle the others are tested against.
+    Reference,
+    /// glam `Vec4` lanes (4 wide): any CPU glam supports.
+    Portable,
+    /// AVX2 + FMA, 8 lanes (x86 / x86_64, detected at run time).
+    Avx2,
+    /// AVX-512F, 16 lanes (x86 / x86_64, detected at run time).
+    Avx512,
+}
+
+impl Backend {
+    /// Every backend, slowest first.
+    pub const ALL: [Backend; 4] = [
+        Backend::Reference,
+        Backend::Portable,
+        Backend::Avx2,
+        Backend::Avx512,
+    ];
+
+    /// The fastest backend this CPU can run (checked at run time, so a default build reaches
+    /// AVX-512).
+    ///
+    /// ```
+    /// use dualquat::Backend;
+    /// assert!(Backend::detect().is_available());
+    /// ```
+    #[must_use]
+    pub fn detect() -> Backend {
+        if Backend::Avx512.is_available() {
+            Backend::Avx512
+        } else if Backend::Avx2.is_available() {
+            Backend::Avx2
+        } else {
+            Backend::Portable
+        }
+    }
+
+    /// `true` when this CPU can run the backend.
+    #[must_use]
+    pub fn is_available(self) -> bool {
+        match self {
+            Backend::Reference | Backend::Portable => true,
+            #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+            Backend::Avx2 => x86::has_avx2(),
+            #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+            Backend::Avx512 => x86::has_avx512(),
+            #[cfg(not(any(target_arch = "x86", target_arch = "x86_64")))]
+            Backend::Avx2 | Backend::Avx512 => false,
+        }
+    }
+
+    /// The backends this CPU can run, slowest first.
+    #[must_use]
+    pub fn available() -> Vec<Backend> {
+        Backend::ALL
+            .into_iter()
+            .filter(|b| b.is_available())
+            .collect()
+    }
+
+    /// The backend named by the environment variable `DUALQUAT_BACKEND`
+    /// (`reference`, `portable`, `avx2` or `avx512`, any case), or [`detect`](Self::detect)
+    /// when it is unset or empty. An unknown name is [`Error::UnknownBackend`]; a backend
+    /// this CPU lacks is [`Error::BackendUnavailable`].
+    pub fn from_env() -> Result<Backend, Error> {
+        match std::env::var("DUALQUAT_BACKEND") {
+            Ok(s) if !s.trim().is_empty() => {
+                let b: Backend = s.parse()?;
+                if b.is_available() {
+                    Ok(b)
+                } else {
+                    Err(Error::BackendUnavailable(b))
+                }
+            }
+            _ => Ok(Backend::detect()),
+        }
+    }
+
+    /// The lower-case name (`"avx512"`), as `DUALQUAT_BACKEND` spells it.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Reference => "reference",
+            Backend::Portable => "portable",
+            Backend::Avx2 => "avx2",
+            Backend::Avx512 => "avx512",
+        }
+    }
+
+    /// Lanes per vector (1 for the reference).
+    #[must_use]
+    pub fn lanes(self) -> usize {
+        match self {
+            Backend::Reference => 1,
+            Backend::Portable => 4,
+            Backend::Avx2 => 8,
+            Backend::Avx512 => 16,
+        }
+    }
+}
+
+impl core::fmt::Display for Backend {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl core::str::FromStr for Backend {
+    type Err = Error;
+
+    /// Parses `reference`, `portable`, `avx2` or `avx512` (any case, surrounding spaces
+    /// ignored; `avx-512` and `avx512f` accepted too).
+    fn from_str(s: &str) -> Result<Self, Error> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "reference" | "ref" | "scalar" => Ok(Backend::Reference),
+            "portable" | "glam" => Ok(Backend::Portable),
+            "avx2" => Ok(Backend::Avx2),
+            "avx512" | "avx-512" | "avx512f" => Ok(Backend::Avx512),
+            _ => Err(Error::UnknownBackend(s.to_string())),
+        }
+    }
+}
+
+/// One rigid motion prepared for the kernels: the dual quaternion (for the reference) and its
+/// 3x4 matrix `[R | t]`, row-major (for the SIMD paths), computed once per call in f64 from
+/// the f32 dual quaternion and rounded, so the matrix adds no error of its own.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Affine {
+    pub(crate) dq: DualQuat,
+    pub(crate) m: [f32; 12],
+}
+
+impl Affine {
+    /// The matrix of `q`: `R` has columns `r e_k r*` (glam's `mul_vec3` on the basis, exact
+    /// for any real part, as the reference is), `t = 2 (d r*).xyz`.
+    pub(crate) fn new(q: &DualQuat) -> Self {
+        let d = q.as_ddualquat();
+        let cols = [DVec3::X, DVec3::Y, DVec3::Z].map(|e| {
+            let r = d.real;
+            // r e r* without assuming |r| = 1: glam's formula, in f64.
+            let b = DVec3::new(r.x, r.y, r.z);
+            e * (r.w * r.w - b.dot(b)) + b * (2.0 * e.dot(b)) + b.cross(e) * (2.0 * r.w)
+        });
+        let t = d.translation();
+        let mut m = [0.0f32; 12];
+        for row in 0..3 {
+            for (c, col) in cols.iter().enumerate() {
+                m[4 * row + c] = col[row] as f32;
+            }
+            m[4 * row + 3] = t[row] as f32;
+        }
+        Self { dq: *q, m }
+    }
+}
+
+/// Calls the entry point `$name` of the backend `$b`.
+macro_rules! dispatch {
+    ($b:expr, $name:ident($($arg:expr),*), reference => $reference:expr) => {
+        match $b {
+            Backend::Reference => $reference,
+            Backend::Portable => portable::$name($($arg),*),
+            #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+            Backend::Avx2 => x86::avx2::$name($($arg),*),
+            #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+            Backend::Avx512 => x86::avx512::$name($($arg),*),
+            #[cfg(not(any(target_arch = "x86", target_arch = "x86_64")))]
+            Backend::Avx2 | Backend::Avx512 => portable::$name($($arg),*),
+        }
+    };
+}
+
+/// `dst = a(src)` for points.
+pub(crate) fn points(b: Backend, a: &Affine, src: [&[f32]; 3], dst: [&mut [f32]; 3], stream: bool) {
+    dispatch!(b, points(a, src, dst, stream), reference => reference::points(&a.dq, src, dst))
+}
+
+/// `cols = a(cols)` for points.
+pub(crate) fn points_in_place(b: Backend, a: &Affine, cols: [&mut [f32]; 3]) {
+    dispatch!(b, points_in_place(a, cols), reference => reference::in_place(&a.dq, cols, false))
+}
+
+/// `cols = rotation(a)(cols)` for vectors.
+pub(crate) fn vectors_in_place(b: Backend, a: &Affine, cols: [&mut [f32]; 3]) {
+    dispatch!(b, vectors_in_place(a, cols), reference => reference::in_place(&a.dq, cols, true))
+}
+
+/// `dst[i] = q[i](p[i])`.
+pub(crate) fn points_each(
+    b: Backend,
+    q: [&[f32]; 8],
+    p: [&[f32]; 3],
+    dst: [&mut [f32]; 3],
+    stream: bool,
+) {
+    dispatch!(b, points_each(q, p, dst, stream), reference => reference::points_each(q, p, dst))
+}
+
+/// `out[i] = x[i] * y[i]`.
+pub(crate) fn compose(
+    b: Backend,
+    x: [&[f32]; 8],
+    y: [&[f32]; 8],
+    out: [&mut [f32]; 8],
+    stream: bool,
+) {
+    dispatch!(b, compose(x, y, out, stream), reference => reference::binary(x, y, out, |p, q| p * q))
+}
+
+/// `out[i] = x[i].normalize()`.
+pub(crate) fn normalize(b: Backend, x: [&[f32]; 8], out: [&mut [f32]; 8], stream: bool) {
+    dispatch!(b, normalize(x, out, stream), reference => reference::unary(x, out, DualQuat::normalize))
+}
+
+/// `out[i] = x[i].inverse()`.
+pub(crate) fn inverse(b: Backend, x: [&[f32]; 8], out: [&mut [f32]; 8], stream: bool) {
+    dispatch!(b, inverse(x, out, stream), reference => reference::unary(x, out, DualQuat::inverse))
+}
+
+/// `out[i] = x[i].sclerp(y[i], t)`: the per-element algebra on every backend (see
+/// [`Engine::sclerp`](crate::Engine::sclerp)).
+pub(crate) fn sclerp(x: [&[f32]; 8], y: [&[f32]; 8], t: f32, out: [&mut [f32]; 8]) {
+    reference::binary(x, y, out, |p, q| p.sclerp(q, t));
+}
+
+/// AoS `x, y, z` triples in place.
+pub(crate) fn aos_points_in_place(b: Backend, a: &Affine, flat: &mut [f32], rotate_only: bool) {
+    dispatch!(b, aos_points_in_place(a, flat, rotate_only),
+        reference => reference::aos_in_place(&a.dq, flat, rotate_only))
+}
+
+/// AoS `x, y, z` triples out of place.
+pub(crate) fn aos_points(b: Backend, a: &Affine, src: &[f32], dst: &mut [f32]) {
+    dispatch!(b, aos_points(a, src, dst), reference => reference::aos(&a.dq, src, dst))
+}

@@ -1,0 +1,201 @@
+//! Compare a backend with the reference on your own data.
+//!
+//! Each function runs the same call on the [`Backend::Reference`] engine and on the chosen
+//! backend (both serial), and reports the largest differences: absolute, in ULPs, and where.
+//!
+//! ```
+//! use dualquat::{validate, Backend, DualQuat, Points};
+//! use glam::{Quat, Vec3};
+//!
+//! let q = DualQuat::from_rotation_translation(Quat::from_rotation_y(1.0), Vec3::new(1.0, 2.0, 3.0));
+//! let p = Points::from_vec3s(&(0..100).map(|i| Vec3::splat(i as f32)).collect::<Vec<_>>());
+//! let r = validate::points(Backend::detect(), &q, &p)?;
+//! assert!(r.max_abs <= 4.0 * f32::EPSILON * 200.0, "{r}");
+//! # Ok::<(), dualquat::Error>(())
+//! ```
+
+use crate::batch::{DualQuats, Points};
+use crate::error::Error;
+use crate::kernel::Backend;
+use crate::{DualQuat, Engine};
+
+/// How far a backend's output is from the reference's.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Report {
+    /// The backend compared.
+    pub backend: Backend,
+    /// Elements compared.
+    pub len: usize,
+    /// Components compared (3 a point, 8 a dual quaternion).
+    pub components: usize,
+    /// The largest `|fast − reference|` over all components (infinite when one of them is
+    /// NaN and the other not).
+    pub max_abs: f32,
+    /// The largest distance in units in the last place (`u32::MAX` for a NaN mismatch).
+    pub max_ulp: u32,
+    /// The element with the largest absolute difference; `None` when all agree exactly.
+    pub worst_index: Option<usize>,
+}
+
+impl Report {
+    /// `true` when [`max_abs`](Self::max_abs) is at most `tol`.
+    #[must_use]
+    pub fn within(&self, tol: f32) -> bool {
+        self.max_abs <= tol
+    }
+}
+
+impl core::fmt::Display for Report {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(
+            f,
+            "{} vs reference over {} elements: max abs {:e}, max {} ulp",
+            self.backend, self.len, self.max_abs, self.max_ulp
+        )?;
+        if let Some(i) = self.worst_index {
+            write!(f, ", worst at {i}")?;
+        }
+        Ok(())
+    }
+}
+
+/// The distance in ULPs between two floats (0 for two NaNs, `u32::MAX` for one NaN).
+#[must_use]
+pub fn ulp_distance(a: f32, b: f32) -> u32 {
+    match (a.is_nan(), b.is_nan()) {
+        (true, true) => return 0,
+        (true, false) | (false, true) => return u32::MAX,
+        _ => {}
+    }
+    let key = |x: f32| {
+        let i = x.to_bits() as i32;
+        if i < 0 {
+            i64::from(i32::MIN) - i64::from(i)
+        } else {
+            i64::from(i)
+        }
+    };
+    (key(a) - key(b)).unsigned_abs().min(u64::from(u32::MAX)) as u32
+}
+
+/// The absolute difference (0 for two NaNs, infinite for one).
+fn abs_diff(a: f32, b: f32) -> f32 {
+    match (a.is_nan(), b.is_nan()) {
+        (true, true) => 0.0,
+        (true, false) | (false, true) => f32::INFINITY,
+        _ if a == b => 0.0,
+        _ => (a - b).abs(),
+    }
+}
+
+struct Acc {
+    r: Report,
+}
+
+impl Acc {
+    fn new(backend: Backend, len: usize, per: usize) -> Self {
+        Self {
+            r: Report {
+                backend,
+                len,
+                components: len * per,
+                max_abs: 0.0,
+                max_ulp: 0,
+                worst_index: None,
+            },
+        }
+    }
+
+    fn add(&mut self, i: usize, fast: f32, reference: f32) {
+        let d = abs_diff(fast, reference);
+        if d > self.r.max_abs || (d > 0.0 && self.r.worst_index.is_none()) {
+            self.r.max_abs = d;
+            self.r.worst_index = Some(i);
+        }
+        self.r.max_ulp = self.r.max_ulp.max(ulp_distance(fast, reference));
+    }
+
+    fn points(mut self, fast: &Points, reference: &Points) -> Report {
+        for (a, b) in [
+            (fast.xs(), reference.xs()),
+            (fast.ys(), reference.ys()),
+            (fast.zs(), reference.zs()),
+        ] {
+            for (i, (x, y)) in a.iter().zip(b).enumerate() {
+                self.add(i, *x, *y);
+            }
+        }
+        self.r
+    }
+
+    fn dqs(mut self, fast: &DualQuats, reference: &DualQuats) -> Report {
+        for k in 0..8 {
+            for (i, (x, y)) in fast.column(k).iter().zip(reference.column(k)).enumerate() {
+                self.add(i, *x, *y);
+            }
+        }
+        self.r
+    }
+}
+
+fn engines(backend: Backend) -> Result<(Engine, Engine), Error> {
+    let e = Engine::new().serial();
+    Ok((
+        e.with_backend(Backend::Reference)?,
+        e.with_backend(backend)?,
+    ))
+}
+
+/// [`Engine::transform_points`] on `backend` against the reference.
+pub fn points(backend: Backend, q: &DualQuat, p: &Points) -> Result<Report, Error> {
+    let (r, f) = engines(backend)?;
+    let (mut a, mut b) = (Points::zeros(p.len()), Points::zeros(p.len()));
+    f.transform_points(q, p, &mut a)?;
+    r.transform_points(q, p, &mut b)?;
+    Ok(Acc::new(backend, p.len(), 3).points(&a, &b))
+}
+
+/// [`Engine::transform_vectors_in_place`] on `backend` against the reference.
+pub fn vectors(backend: Backend, q: &DualQuat, v: &Points) -> Result<Report, Error> {
+    let (r, f) = engines(backend)?;
+    let (mut a, mut b) = (v.clone(), v.clone());
+    f.transform_vectors_in_place(q, &mut a)?;
+    r.transform_vectors_in_place(q, &mut b)?;
+    Ok(Acc::new(backend, v.len(), 3).points(&a, &b))
+}
+
+/// [`Engine::transform_points_each`] on `backend` against the reference.
+pub fn points_each(backend: Backend, q: &DualQuats, p: &Points) -> Result<Report, Error> {
+    let (r, f) = engines(backend)?;
+    let (mut a, mut b) = (Points::zeros(p.len()), Points::zeros(p.len()));
+    f.transform_points_each(q, p, &mut a)?;
+    r.transform_points_each(q, p, &mut b)?;
+    Ok(Acc::new(backend, p.len(), 3).points(&a, &b))
+}
+
+/// [`Engine::compose`] on `backend` against the reference.
+pub fn compose(backend: Backend, x: &DualQuats, y: &DualQuats) -> Result<Report, Error> {
+    let (r, f) = engines(backend)?;
+    let (mut a, mut b) = (DualQuats::zeros(x.len()), DualQuats::zeros(x.len()));
+    f.compose(x, y, &mut a)?;
+    r.compose(x, y, &mut b)?;
+    Ok(Acc::new(backend, x.len(), 8).dqs(&a, &b))
+}
+
+/// [`Engine::normalize`] on `backend` against the reference.
+pub fn normalize(backend: Backend, x: &DualQuats) -> Result<Report, Error> {
+    let (r, f) = engines(backend)?;
+    let (mut a, mut b) = (DualQuats::zeros(x.len()), DualQuats::zeros(x.len()));
+    f.normalize(x, &mut a)?;
+    r.normalize(x, &mut b)?;
+    Ok(Acc::new(backend, x.len(), 8).dqs(&a, &b))
+}
+
+/// [`Engine::inverse`] on `backend` against the reference.
+pub fn inverse(backend: Backend, x: &DualQuats) -> Result<Report, Error> {
+    let (r, f) = engines(backend)?;
+    let (mut a, mut b) = (DualQuats::zeros(x.len()), DualQuats::zeros(x.len()));
+    f.inverse(x, &mut a)?;
+    r.inverse(x, &mut b)?;
+    Ok(Acc::new(backend, x.len(), 8).dqs(&a, &b))
+}
