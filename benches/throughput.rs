@@ -18,170 +18,7 @@ use std::time::Duration;
 use criterion::{criterion_group, criterion_main, BenchmarkGroup, BenchmarkId, Criterion};
 use criterion::{measurement::WallTime, Throughput};
 use dualquat::glam::{Affine3A, Quat, Vec3};
-use dualquat::DualQuat;
-
-/// Temporary stand-in for the engine API until branch `engine` lands (scalar only).
-#[allow(dead_code)]
-mod shim {
-    use dualquat::glam::Vec3;
-    use dualquat::DualQuat;
-    #[derive(Clone, Copy, PartialEq, Eq, Debug)]
-    pub enum Backend {
-        Reference,
-        Portable,
-        Avx2,
-        Avx512,
-    }
-    impl Backend {
-        pub fn detect() -> Backend {
-            Backend::Reference
-        }
-        pub fn is_available(self) -> bool {
-            self == Backend::Reference
-        }
-    }
-    #[derive(Debug)]
-    pub struct Error;
-    #[derive(Clone)]
-    pub struct Points {
-        x: Vec<f32>,
-        y: Vec<f32>,
-        z: Vec<f32>,
-    }
-    impl Points {
-        pub fn zeros(n: usize) -> Self {
-            Points {
-                x: vec![0.0; n],
-                y: vec![0.0; n],
-                z: vec![0.0; n],
-            }
-        }
-        pub fn from_vec3s(v: &[Vec3]) -> Self {
-            Points {
-                x: v.iter().map(|p| p.x).collect(),
-                y: v.iter().map(|p| p.y).collect(),
-                z: v.iter().map(|p| p.z).collect(),
-            }
-        }
-        pub fn xs(&self) -> &[f32] {
-            &self.x
-        }
-        pub fn ys(&self) -> &[f32] {
-            &self.y
-        }
-        pub fn zs(&self) -> &[f32] {
-            &self.z
-        }
-        fn get(&self, i: usize) -> Vec3 {
-            Vec3::new(self.x[i], self.y[i], self.z[i])
-        }
-        fn set(&mut self, i: usize, p: Vec3) {
-            self.x[i] = p.x;
-            self.y[i] = p.y;
-            self.z[i] = p.z;
-        }
-    }
-    pub struct DualQuats(Vec<DualQuat>);
-    impl DualQuats {
-        pub fn from_slice(v: &[DualQuat]) -> Self {
-            DualQuats(v.to_vec())
-        }
-        pub fn to_vec(&self) -> Vec<DualQuat> {
-            self.0.clone()
-        }
-    }
-    pub struct Engine;
-    impl Engine {
-        pub fn new() -> Self {
-            Engine
-        }
-        pub fn with_backend(self, _b: Backend) -> Result<Self, Error> {
-            Ok(self)
-        }
-        pub fn serial(self) -> Self {
-            self
-        }
-        pub fn parallel(self) -> Self {
-            self
-        }
-        pub fn transform_points(
-            &self,
-            q: &DualQuat,
-            a: &Points,
-            o: &mut Points,
-        ) -> Result<(), Error> {
-            for i in 0..a.x.len() {
-                o.set(i, q.transform_point3(a.get(i)));
-            }
-            Ok(())
-        }
-        pub fn transform_points_in_place(&self, q: &DualQuat, a: &mut Points) -> Result<(), Error> {
-            for i in 0..a.x.len() {
-                let p = q.transform_point3(a.get(i));
-                a.set(i, p);
-            }
-            Ok(())
-        }
-        pub fn transform_vectors_in_place(
-            &self,
-            q: &DualQuat,
-            a: &mut Points,
-        ) -> Result<(), Error> {
-            for i in 0..a.x.len() {
-                let p = q.transform_vector3(a.get(i));
-                a.set(i, p);
-            }
-            Ok(())
-        }
-        pub fn transform_points_each(
-            &self,
-            q: &DualQuats,
-            a: &Points,
-            o: &mut Points,
-        ) -> Result<(), Error> {
-            for i in 0..a.x.len() {
-                o.set(i, q.0[i].transform_point3(a.get(i)));
-            }
-            Ok(())
-        }
-        pub fn compose(
-            &self,
-            a: &DualQuats,
-            b: &DualQuats,
-            o: &mut DualQuats,
-        ) -> Result<(), Error> {
-            for i in 0..a.0.len() {
-                o.0[i] = a.0[i] * b.0[i];
-            }
-            Ok(())
-        }
-        pub fn sclerp(
-            &self,
-            a: &DualQuats,
-            b: &DualQuats,
-            t: f32,
-            o: &mut DualQuats,
-        ) -> Result<(), Error> {
-            for i in 0..a.0.len() {
-                o.0[i] = a.0[i].sclerp(b.0[i], t);
-            }
-            Ok(())
-        }
-        pub fn normalize(&self, a: &DualQuats, o: &mut DualQuats) -> Result<(), Error> {
-            for i in 0..a.0.len() {
-                o.0[i] = a.0[i].normalize();
-            }
-            Ok(())
-        }
-        pub fn transform_vec3s_in_place(&self, q: &DualQuat, v: &mut [Vec3]) -> Result<(), Error> {
-            for p in v.iter_mut() {
-                *p = q.transform_point3(*p);
-            }
-            Ok(())
-        }
-    }
-}
-use shim::{Backend, DualQuats, Engine, Points};
+use dualquat::{Backend, DualQuat, DualQuats, Engine, Points};
 
 const SIZES: [usize; 3] = [1_000, 100_000, 1_000_000];
 const SCLERP_T: f32 = 0.3;
@@ -233,30 +70,16 @@ impl Rng {
     }
 }
 
-fn backend_name(b: Backend) -> &'static str {
-    match b {
-        Backend::Reference => "reference",
-        Backend::Portable => "portable",
-        Backend::Avx2 => "avx2",
-        Backend::Avx512 => "avx512",
-    }
-}
-
 /// Every available backend, serial then parallel, with its bench name.
 fn engines() -> Vec<(String, Engine)> {
     let mut v = Vec::new();
-    for b in [
-        Backend::Reference,
-        Backend::Portable,
-        Backend::Avx2,
-        Backend::Avx512,
-    ] {
+    for b in Backend::ALL {
         if !b.is_available() {
             continue;
         }
         let e = || Engine::new().with_backend(b).expect("available backend");
-        v.push((format!("{}-serial", backend_name(b)), e().serial()));
-        v.push((format!("{}-parallel", backend_name(b)), e().parallel()));
+        v.push((format!("{}-serial", b.name()), e().serial()));
+        v.push((format!("{}-parallel", b.name()), e().parallel()));
     }
     v
 }

@@ -23,170 +23,7 @@ use std::io::Write as _;
 use std::time::{Duration, Instant};
 
 use dualquat::glam::{Affine3A, Quat, Vec3};
-use dualquat::DualQuat;
-
-/// Temporary stand-in for the engine API until branch `engine` lands (scalar only).
-#[allow(dead_code)]
-mod shim {
-    use dualquat::glam::Vec3;
-    use dualquat::DualQuat;
-    #[derive(Clone, Copy, PartialEq, Eq, Debug)]
-    pub enum Backend {
-        Reference,
-        Portable,
-        Avx2,
-        Avx512,
-    }
-    impl Backend {
-        pub fn detect() -> Backend {
-            Backend::Reference
-        }
-        pub fn is_available(self) -> bool {
-            self == Backend::Reference
-        }
-    }
-    #[derive(Debug)]
-    pub struct Error;
-    #[derive(Clone)]
-    pub struct Points {
-        x: Vec<f32>,
-        y: Vec<f32>,
-        z: Vec<f32>,
-    }
-    impl Points {
-        pub fn zeros(n: usize) -> Self {
-            Points {
-                x: vec![0.0; n],
-                y: vec![0.0; n],
-                z: vec![0.0; n],
-            }
-        }
-        pub fn from_vec3s(v: &[Vec3]) -> Self {
-            Points {
-                x: v.iter().map(|p| p.x).collect(),
-                y: v.iter().map(|p| p.y).collect(),
-                z: v.iter().map(|p| p.z).collect(),
-            }
-        }
-        pub fn xs(&self) -> &[f32] {
-            &self.x
-        }
-        pub fn ys(&self) -> &[f32] {
-            &self.y
-        }
-        pub fn zs(&self) -> &[f32] {
-            &self.z
-        }
-        fn get(&self, i: usize) -> Vec3 {
-            Vec3::new(self.x[i], self.y[i], self.z[i])
-        }
-        fn set(&mut self, i: usize, p: Vec3) {
-            self.x[i] = p.x;
-            self.y[i] = p.y;
-            self.z[i] = p.z;
-        }
-    }
-    pub struct DualQuats(Vec<DualQuat>);
-    impl DualQuats {
-        pub fn from_slice(v: &[DualQuat]) -> Self {
-            DualQuats(v.to_vec())
-        }
-        pub fn to_vec(&self) -> Vec<DualQuat> {
-            self.0.clone()
-        }
-    }
-    pub struct Engine;
-    impl Engine {
-        pub fn new() -> Self {
-            Engine
-        }
-        pub fn with_backend(self, _b: Backend) -> Result<Self, Error> {
-            Ok(self)
-        }
-        pub fn serial(self) -> Self {
-            self
-        }
-        pub fn parallel(self) -> Self {
-            self
-        }
-        pub fn transform_points(
-            &self,
-            q: &DualQuat,
-            a: &Points,
-            o: &mut Points,
-        ) -> Result<(), Error> {
-            for i in 0..a.x.len() {
-                o.set(i, q.transform_point3(a.get(i)));
-            }
-            Ok(())
-        }
-        pub fn transform_points_in_place(&self, q: &DualQuat, a: &mut Points) -> Result<(), Error> {
-            for i in 0..a.x.len() {
-                let p = q.transform_point3(a.get(i));
-                a.set(i, p);
-            }
-            Ok(())
-        }
-        pub fn transform_vectors_in_place(
-            &self,
-            q: &DualQuat,
-            a: &mut Points,
-        ) -> Result<(), Error> {
-            for i in 0..a.x.len() {
-                let p = q.transform_vector3(a.get(i));
-                a.set(i, p);
-            }
-            Ok(())
-        }
-        pub fn transform_points_each(
-            &self,
-            q: &DualQuats,
-            a: &Points,
-            o: &mut Points,
-        ) -> Result<(), Error> {
-            for i in 0..a.x.len() {
-                o.set(i, q.0[i].transform_point3(a.get(i)));
-            }
-            Ok(())
-        }
-        pub fn compose(
-            &self,
-            a: &DualQuats,
-            b: &DualQuats,
-            o: &mut DualQuats,
-        ) -> Result<(), Error> {
-            for i in 0..a.0.len() {
-                o.0[i] = a.0[i] * b.0[i];
-            }
-            Ok(())
-        }
-        pub fn sclerp(
-            &self,
-            a: &DualQuats,
-            b: &DualQuats,
-            t: f32,
-            o: &mut DualQuats,
-        ) -> Result<(), Error> {
-            for i in 0..a.0.len() {
-                o.0[i] = a.0[i].sclerp(b.0[i], t);
-            }
-            Ok(())
-        }
-        pub fn normalize(&self, a: &DualQuats, o: &mut DualQuats) -> Result<(), Error> {
-            for i in 0..a.0.len() {
-                o.0[i] = a.0[i].normalize();
-            }
-            Ok(())
-        }
-        pub fn transform_vec3s_in_place(&self, q: &DualQuat, v: &mut [Vec3]) -> Result<(), Error> {
-            for p in v.iter_mut() {
-                *p = q.transform_point3(*p);
-            }
-            Ok(())
-        }
-    }
-}
-use shim::{Backend, DualQuats, Engine, Points};
+use dualquat::{Backend, DualQuat, DualQuats, Engine, Points};
 
 use rayon::prelude::*;
 
@@ -276,17 +113,19 @@ fn parse_args() -> Args {
             }
         }
     }
+    // 1e3: L1; 5e4 and 1e5: L2 (1.2 / 2.4 MB for 24 B/pt, L2 is 2 MiB a core here);
+    // 1e7: past L2 (240 MB; this VM reports a 300 MiB L3, so DRAM only for streamed outputs).
     let default_sizes = if quick {
-        vec![1_000, 100_000, 1_000_000]
+        vec![1_000, 50_000, 1_000_000]
     } else {
-        vec![1_000, 100_000, 10_000_000]
+        vec![1_000, 50_000, 100_000, 10_000_000]
     };
     Args {
         quick,
         sizes: sizes.unwrap_or(default_sizes),
         workloads: workloads.unwrap_or_else(|| Workload::ALL.to_vec()),
         budget: Duration::from_millis(budget_ms.unwrap_or(if quick { 12 } else { 100 })),
-        min_samples: if quick { 2 } else { 3 },
+        min_samples: if quick { 1 } else { 3 },
     }
 }
 
@@ -372,6 +211,14 @@ impl Workload {
         }
     }
 
+    /// Reads and writes the same buffer (its streaming reference is `x = -x` in place).
+    fn in_place(self) -> bool {
+        matches!(
+            self,
+            Workload::PointsInPlace | Workload::VectorsInPlace | Workload::AosInPlace
+        )
+    }
+
     /// The loop the "x base" column divides by.
     fn baseline(self) -> &'static str {
         match self {
@@ -450,7 +297,6 @@ fn gen_unnormalized(rng: &mut Rng, n: usize) -> Vec<DualQuat> {
 /// Best seconds per call of `f`: one warm-up call, then samples of `inner` calls each (enough
 /// to last ~50 µs) until both `min_samples` and the time budget are reached.
 fn time_best(args: &Args, mut f: impl FnMut()) -> f64 {
-    f();
     let t = Instant::now();
     f();
     let one = t.elapsed().as_secs_f64().max(1e-9);
@@ -476,10 +322,48 @@ fn time_best(args: &Args, mut f: impl FnMut()) -> f64 {
 /// Streams larger than this use non-temporal stores (DESIGN: ~1 MiB per stream).
 const NT_THRESHOLD_BYTES: usize = 1 << 20;
 
-/// Copy with AVX non-temporal stores (`_mm256_stream_ps`): the output bypasses the caches, so
-/// the copy moves 2 bytes per byte copied (no read-for-ownership of the destination).
-/// (AVX-512's `_mm512_stream_ps` is stable only from Rust 1.89, above this crate's MSRV; a
-/// 32-byte stream store fills the same write-combining line.)
+/// Copy with AVX-512 non-temporal stores (`_mm512_stream_ps`): the output bypasses the
+/// caches, so the copy moves 2 bytes per byte copied (no read-for-ownership of the
+/// destination).
+///
+/// # Safety
+///
+/// The CPU must support AVX-512F (checked with `is_x86_feature_detected!` by the caller).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn copy_nt_avx512(src: &[f32], dst: &mut [f32]) {
+    use std::arch::x86_64::{_mm512_loadu_ps, _mm512_stream_ps, _mm_sfence};
+    let n = src.len().min(dst.len());
+    let mut i = 0;
+    // Scalar head up to a 64-byte boundary of `dst` (stream stores need an aligned address).
+    while i < n && !(dst[i..].as_ptr() as usize).is_multiple_of(64) {
+        dst[i] = src[i];
+        i += 1;
+    }
+    while i + 64 <= n {
+        // SAFETY: `i + 64 <= n <= src.len(), dst.len()`, so the four 16-lane reads and writes
+        // are in bounds; `dst + i` is 64-byte aligned (head loop above, then steps of 256 B),
+        // as `_mm512_stream_ps` requires; AVX-512F is guaranteed by this function's contract.
+        unsafe {
+            let s = src.as_ptr().add(i);
+            let d = dst.as_mut_ptr().add(i);
+            let a = _mm512_loadu_ps(s);
+            let b = _mm512_loadu_ps(s.add(16));
+            let c = _mm512_loadu_ps(s.add(32));
+            let e = _mm512_loadu_ps(s.add(48));
+            _mm512_stream_ps(d, a);
+            _mm512_stream_ps(d.add(16), b);
+            _mm512_stream_ps(d.add(32), c);
+            _mm512_stream_ps(d.add(48), e);
+        }
+        i += 64;
+    }
+    // Order the weakly-ordered stream stores before anything after the copy.
+    _mm_sfence();
+    dst[i..n].copy_from_slice(&src[i..n]);
+}
+
+/// The same with AVX's 32-byte `_mm256_stream_ps`, for CPUs without AVX-512.
 ///
 /// # Safety
 ///
@@ -490,8 +374,7 @@ unsafe fn copy_nt_avx(src: &[f32], dst: &mut [f32]) {
     use std::arch::x86_64::{_mm256_loadu_ps, _mm256_stream_ps, _mm_sfence};
     let n = src.len().min(dst.len());
     let mut i = 0;
-    // Scalar head up to a 32-byte boundary of `dst` (stream stores need an aligned address).
-    while i < n && (dst[i..].as_ptr() as usize) % 32 != 0 {
+    while i < n && !(dst[i..].as_ptr() as usize).is_multiple_of(32) {
         dst[i] = src[i];
         i += 1;
     }
@@ -513,24 +396,25 @@ unsafe fn copy_nt_avx(src: &[f32], dst: &mut [f32]) {
         }
         i += 32;
     }
-    // Order the weakly-ordered stream stores before anything after the copy.
     _mm_sfence();
     dst[i..n].copy_from_slice(&src[i..n]);
 }
 
-#[cfg(target_arch = "x86_64")]
-fn has_avx() -> bool {
-    std::arch::is_x86_feature_detected!("avx")
-}
-
-/// Copy `src` to `dst`: non-temporal stores past the cache when the CPU has AVX,
+/// Copy `src` to `dst`: non-temporal stores past the cache when the CPU has AVX-512 or AVX,
 /// a plain copy otherwise.
 fn stream_copy(src: &[f32], dst: &mut [f32]) {
     #[cfg(target_arch = "x86_64")]
-    if dst.len() * 4 > NT_THRESHOLD_BYTES && has_avx() {
-        // SAFETY: AVX was detected at run time just above.
-        unsafe { copy_nt_avx(src, dst) };
-        return;
+    if dst.len() * 4 > NT_THRESHOLD_BYTES {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: AVX-512F was detected at run time just above.
+            unsafe { copy_nt_avx512(src, dst) };
+            return;
+        }
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: AVX was detected at run time just above.
+            unsafe { copy_nt_avx(src, dst) };
+            return;
+        }
     }
     dst.copy_from_slice(src);
 }
@@ -544,17 +428,37 @@ fn stream_copy_par(src: &[f32], dst: &mut [f32]) {
         .for_each(|(d, s)| stream_copy(s, d));
 }
 
+/// Read and write one buffer in place (`x = -x`: exact, and no compiler can drop it), the
+/// memory traffic of an in-place transform.
+fn stream_in_place(buf: &mut [f32]) {
+    for v in buf.iter_mut() {
+        *v = -*v;
+    }
+}
+
+fn stream_in_place_par(buf: &mut [f32]) {
+    let threads = rayon::current_num_threads().max(1);
+    let chunk = buf.len().div_ceil(threads).div_ceil(16) * 16;
+    buf.par_chunks_mut(chunk.max(16)).for_each(stream_in_place);
+}
+
 /// Streaming GB/s (1 thread, all threads) for `total_bytes` of traffic: a copy of
-/// `total_bytes / 2` bytes.
-fn stream_bandwidth(args: &Args, total_bytes: usize) -> (f64, f64) {
+/// `total_bytes / 2` bytes (out of place), or `x = -x` over `total_bytes / 2` bytes (in place).
+fn stream_bandwidth(args: &Args, total_bytes: usize, in_place: bool) -> (f64, f64) {
     let floats = (total_bytes / 8).max(16);
     let src: Vec<f32> = (0..floats).map(|i| i as f32).collect();
+    let bytes = (floats * 8) as f64;
+    if in_place {
+        let mut buf = src;
+        let t1 = time_best(args, || stream_in_place(black_box(&mut buf)));
+        let t2 = time_best(args, || stream_in_place_par(black_box(&mut buf)));
+        return (bytes / t1 / 1e9, bytes / t2 / 1e9);
+    }
     let mut dst = vec![0.0f32; floats];
     let t1 = time_best(args, || stream_copy(black_box(&src), black_box(&mut dst)));
     let t2 = time_best(args, || {
         stream_copy_par(black_box(&src), black_box(&mut dst))
     });
-    let bytes = (floats * 8) as f64;
     (bytes / t1 / 1e9, bytes / t2 / 1e9)
 }
 
@@ -617,12 +521,17 @@ fn fmt_err(e: Option<f32>) -> String {
 fn print_table(w: Workload, n: usize, rows: &[Row], base_secs: f64, bw: (f64, f64)) {
     println!();
     println!(
-        "## {} | N = {} | {} B/{} | base: {} | stream copy {:.1} GB/s 1T, {:.1} GB/s {}T",
+        "## {} | N = {} | {} B/{} | base: {} | {} {:.1} GB/s 1T, {:.1} GB/s {}T",
         w.title(),
         fmt_n(n),
         w.bytes(),
         w.unit().trim_end_matches('s'),
         w.baseline(),
+        if w.in_place() {
+            "in-place stream (x = -x)"
+        } else {
+            "stream copy"
+        },
         bw.0,
         bw.1,
         rayon::current_num_threads()
@@ -657,9 +566,19 @@ fn print_table(w: Workload, n: usize, rows: &[Row], base_secs: f64, bw: (f64, f6
 }
 
 fn fmt_n(n: usize) -> String {
-    let e = (n as f64).log10();
-    if n >= 1000 && (e - e.round()).abs() < 1e-9 {
-        format!("1e{}", e.round() as i32)
+    // 1000 -> "1e3", 50000 -> "5e4"; other sizes as they are.
+    let mut m = n;
+    let mut e = 0;
+    while m >= 10 && m.is_multiple_of(10) {
+        m /= 10;
+        e += 1;
+    }
+    if e >= 3 && m < 10 {
+        if m == 1 {
+            format!("1e{e}")
+        } else {
+            format!("{m}e{e}")
+        }
     } else {
         n.to_string()
     }
@@ -783,24 +702,10 @@ impl Data {
 const SCLERP_T: f32 = 0.3;
 
 fn backends() -> Vec<Backend> {
-    [
-        Backend::Reference,
-        Backend::Portable,
-        Backend::Avx2,
-        Backend::Avx512,
-    ]
-    .into_iter()
-    .filter(|b| b.is_available())
-    .collect()
-}
-
-fn backend_name(b: Backend) -> &'static str {
-    match b {
-        Backend::Reference => "reference",
-        Backend::Portable => "portable",
-        Backend::Avx2 => "avx2",
-        Backend::Avx512 => "avx512",
-    }
+    Backend::ALL
+        .into_iter()
+        .filter(|b| b.is_available())
+        .collect()
 }
 
 /// Time the engine on `w`; returns (seconds per call, max abs error of the first call).
@@ -1262,10 +1167,10 @@ fn main() {
         "cpu: {} | threads: {} | detected backend: {} | available: {}",
         cpu_features(),
         rayon::current_num_threads(),
-        backend_name(Backend::detect()),
+        Backend::detect().name(),
         backends
             .iter()
-            .map(|b| backend_name(*b))
+            .map(|b| b.name())
             .collect::<Vec<_>>()
             .join(", ")
     );
@@ -1292,17 +1197,12 @@ fn main() {
             prog.step(&format!("{} N={} data", w.key(), fmt_n(n)));
             let d = Data::new(n, w);
             prog.step(&format!("{} N={} stream copy", w.key(), fmt_n(n)));
-            let bw = stream_bandwidth(&args, n * w.bytes());
+            let bw = stream_bandwidth(&args, n * w.bytes(), w.in_place());
             let mut rows = Vec::new();
             for &b in &backends {
                 for parallel in [false, true] {
                     let mode = if parallel { "parallel" } else { "serial" };
-                    prog.step(&format!(
-                        "{} N={} {} {mode}",
-                        w.key(),
-                        fmt_n(n),
-                        backend_name(b)
-                    ));
+                    prog.step(&format!("{} N={} {} {mode}", w.key(), fmt_n(n), b.name()));
                     let eng = Engine::new().with_backend(b).expect("available backend");
                     let eng = if parallel {
                         eng.parallel()
@@ -1311,7 +1211,7 @@ fn main() {
                     };
                     let (secs, err) = time_engine(&args, w, &eng, &d);
                     rows.push(Row {
-                        name: format!("dualquat {} {mode}", backend_name(b)),
+                        name: format!("dualquat {} {mode}", b.name()),
                         threads: threads_of(parallel, n),
                         secs,
                         err: Some(err),
