@@ -39,6 +39,8 @@ struct Args {
     budget: Duration,
     /// Samples taken at least, whatever the budget.
     min_samples: usize,
+    /// Passes over every cell of a table; each cell keeps its best.
+    rounds: usize,
 }
 
 fn parse_size(s: &str) -> Result<usize, String> {
@@ -55,6 +57,7 @@ fn parse_size(s: &str) -> Result<usize, String> {
 fn usage() -> ! {
     eprintln!(
         "usage: throughput [--quick] [--sizes 1e3,1e5,1e7] [--workload KEY,..] [--budget-ms MS]\n\
+         [--rounds R]\n\
          workload keys: {}",
         Workload::ALL
             .iter()
@@ -70,6 +73,7 @@ fn parse_args() -> Args {
     let mut sizes = None;
     let mut workloads = None;
     let mut budget_ms = None;
+    let mut rounds = None;
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
         let mut value = |name: &str| {
@@ -106,6 +110,10 @@ fn parse_args() -> Args {
                 let v = value("--budget-ms");
                 budget_ms = Some(v.parse::<u64>().unwrap_or_else(|_| usage()));
             }
+            "--rounds" => {
+                let v = value("--rounds");
+                rounds = Some(v.parse::<usize>().unwrap_or_else(|_| usage()).max(1));
+            }
             "-h" | "--help" => usage(),
             other => {
                 eprintln!("unknown argument {other:?}");
@@ -124,8 +132,9 @@ fn parse_args() -> Args {
         quick,
         sizes: sizes.unwrap_or(default_sizes),
         workloads: workloads.unwrap_or_else(|| Workload::ALL.to_vec()),
-        budget: Duration::from_millis(budget_ms.unwrap_or(if quick { 12 } else { 100 })),
-        min_samples: if quick { 1 } else { 3 },
+        budget: Duration::from_millis(budget_ms.unwrap_or(if quick { 12 } else { 50 })),
+        min_samples: if quick { 1 } else { 2 },
+        rounds: rounds.unwrap_or(if quick { 1 } else { 2 }),
     }
 }
 
@@ -296,15 +305,24 @@ fn gen_unnormalized(rng: &mut Rng, n: usize) -> Vec<DualQuat> {
 
 /// Best seconds per call of `f`: one warm-up call, then samples of `inner` calls each (enough
 /// to last ~50 µs) until both `min_samples` and the time budget are reached.
+/// (`main` repeats every table `rounds` times and keeps each cell's best, so a burst of load
+/// from other processes on this shared machine hits one round of a cell, not all.)
 fn time_best(args: &Args, mut f: impl FnMut()) -> f64 {
     let t = Instant::now();
     f();
     let one = t.elapsed().as_secs_f64().max(1e-9);
     let inner = ((50e-6 / one).ceil() as usize).clamp(1, 100_000);
+    // A call that alone takes half the budget is timed once more (the warm-up page-faults
+    // fresh outputs, so it does not count).
+    let min_samples = if one * 2.0 > args.budget.as_secs_f64() {
+        1
+    } else {
+        args.min_samples
+    };
     let start = Instant::now();
     let mut best = f64::INFINITY;
     let mut samples = 0;
-    while samples < args.min_samples || (start.elapsed() < args.budget && samples < 1000) {
+    while samples < min_samples || (start.elapsed() < args.budget && samples < 1000) {
         let t = Instant::now();
         for _ in 0..inner {
             f();
@@ -624,6 +642,9 @@ struct Data {
     a: Vec<DualQuat>,
     b: Vec<DualQuat>,
     raw: Vec<DualQuat>,
+    /// The scalar reference output of the workload (points or dual quaternions).
+    refp: Vec<Vec3>,
+    refq: Vec<DualQuat>,
 }
 
 impl Data {
@@ -650,7 +671,7 @@ impl Data {
         } else {
             Vec::new()
         };
-        Data {
+        let mut d = Data {
             q,
             aff: q.to_affine3(),
             soa: Points::from_vec3s(&pts),
@@ -658,7 +679,12 @@ impl Data {
             a,
             b,
             raw,
-        }
+            refp: Vec::new(),
+            refq: Vec::new(),
+        };
+        d.refp = d.reference_points(w);
+        d.refq = d.reference_dqs(w);
+        d
     }
 
     /// The scalar reference output, element by element through the algebra types.
@@ -716,7 +742,7 @@ fn time_engine(args: &Args, w: Workload, eng: &Engine, d: &Data) -> (f64, f32) {
             let mut out = Points::zeros(n);
             eng.transform_points(&d.q, &d.soa, &mut out)
                 .expect("transform_points");
-            let err = max_abs_points(&out, &d.reference_points(w));
+            let err = max_abs_points(&out, &d.refp);
             let t = time_best(args, || {
                 eng.transform_points(black_box(&d.q), black_box(&d.soa), black_box(&mut out))
                     .unwrap()
@@ -734,7 +760,7 @@ fn time_engine(args: &Args, w: Workload, eng: &Engine, d: &Data) -> (f64, f32) {
                 .unwrap()
             };
             run(&mut p);
-            let err = max_abs_points(&p, &d.reference_points(w));
+            let err = max_abs_points(&p, &d.refp);
             // Repeated application drifts the data along the screw axis (|t| <= 17 per call);
             // it stays finite and far from denormals for any sample count used here.
             let t = time_best(args, || run(&mut p));
@@ -745,7 +771,7 @@ fn time_engine(args: &Args, w: Workload, eng: &Engine, d: &Data) -> (f64, f32) {
             let mut out = Points::zeros(n);
             eng.transform_points_each(&qs, &d.soa, &mut out)
                 .expect("transform_points_each");
-            let err = max_abs_points(&out, &d.reference_points(w));
+            let err = max_abs_points(&out, &d.refp);
             let t = time_best(args, || {
                 eng.transform_points_each(black_box(&qs), black_box(&d.soa), black_box(&mut out))
                     .unwrap()
@@ -765,7 +791,7 @@ fn time_engine(args: &Args, w: Workload, eng: &Engine, d: &Data) -> (f64, f32) {
                 .unwrap()
             };
             run(&mut out);
-            let err = max_abs_dq_store(&out, &d.reference_dqs(w));
+            let err = max_abs_dq_store(&out, &d.refq);
             let t = time_best(args, || run(&mut out));
             (t, err)
         }
@@ -773,7 +799,7 @@ fn time_engine(args: &Args, w: Workload, eng: &Engine, d: &Data) -> (f64, f32) {
             let src = DualQuats::from_slice(&d.raw);
             let mut out = DualQuats::from_slice(&d.raw);
             eng.normalize(&src, &mut out).expect("normalize");
-            let err = max_abs_dq_store(&out, &d.reference_dqs(w));
+            let err = max_abs_dq_store(&out, &d.refq);
             let t = time_best(args, || {
                 eng.normalize(black_box(&src), black_box(&mut out)).unwrap()
             });
@@ -783,7 +809,7 @@ fn time_engine(args: &Args, w: Workload, eng: &Engine, d: &Data) -> (f64, f32) {
             let mut v = d.pts.clone();
             eng.transform_vec3s_in_place(&d.q, &mut v)
                 .expect("transform_vec3s_in_place");
-            let err = max_abs_vec3(&v, &d.reference_points(w));
+            let err = max_abs_vec3(&v, &d.refp);
             let t = time_best(args, || {
                 eng.transform_vec3s_in_place(black_box(&d.q), black_box(&mut v))
                     .unwrap()
@@ -805,11 +831,11 @@ fn threads_of(parallel: bool, n: usize) -> usize {
 }
 
 /// The peers and the baseline loop; returns (rows, baseline seconds).
-fn time_peers(args: &Args, w: Workload, d: &Data, prog: &mut Progress) -> (Vec<Row>, f64) {
+fn time_peers(args: &Args, w: Workload, d: &Data) -> (Vec<Row>, f64) {
     let n = d.pts.len();
     let mut rows = Vec::new();
-    let refp = d.reference_points(w);
-    let refq = d.reference_dqs(w);
+    let refp = d.refp.as_slice();
+    let refq = d.refq.as_slice();
     let aff = d.aff;
     let push = |rows: &mut Vec<Row>, name: &str, threads: usize, secs: f64, err: f32| {
         rows.push(Row {
@@ -822,7 +848,6 @@ fn time_peers(args: &Args, w: Workload, d: &Data, prog: &mut Progress) -> (Vec<R
     let base;
     match w {
         Workload::PointsOut => {
-            prog.step(&format!("{} N={} peers", w.key(), fmt_n(n)));
             let mut out = vec![Vec3::ZERO; n];
             let glam = |out: &mut [Vec3]| {
                 let a = black_box(&aff);
@@ -831,7 +856,7 @@ fn time_peers(args: &Args, w: Workload, d: &Data, prog: &mut Progress) -> (Vec<R
                 }
             };
             glam(&mut out);
-            let err = max_abs_vec3(&out, &refp);
+            let err = max_abs_vec3(&out, refp);
             base = time_best(args, || glam(black_box(&mut out)));
             push(&mut rows, "glam Affine3A AoS loop", 1, base, err);
 
@@ -854,14 +879,13 @@ fn time_peers(args: &Args, w: Workload, d: &Data, prog: &mut Progress) -> (Vec<R
                 err,
             );
 
-            let (e, t) = nalgebra_points(args, d, &refp);
+            let (e, t) = nalgebra_points(args, d, refp);
             push(&mut rows, "nalgebra Isometry3 * Point3", 1, t, e);
-            let (e, t1, t2) = ultraviolet_points(args, d, &refp);
+            let (e, t1, t2) = ultraviolet_points(args, d, refp);
             push(&mut rows, "ultraviolet Isometry3x8 (SoA x8)", 1, t1, e);
             push(&mut rows, "ultraviolet Mat3x8 + t (SoA x8)", 1, t2, e);
         }
         Workload::PointsInPlace | Workload::AosInPlace | Workload::VectorsInPlace => {
-            prog.step(&format!("{} N={} peers", w.key(), fmt_n(n)));
             let mut v = d.pts.clone();
             let vectors = w == Workload::VectorsInPlace;
             let glam = |v: &mut [Vec3]| {
@@ -877,7 +901,7 @@ fn time_peers(args: &Args, w: Workload, d: &Data, prog: &mut Progress) -> (Vec<R
                 }
             };
             glam(&mut v);
-            let err = max_abs_vec3(&v, &refp);
+            let err = max_abs_vec3(&v, refp);
             base = time_best(args, || glam(black_box(&mut v)));
             let name = if vectors {
                 "glam transform_vector3 AoS loop"
@@ -896,7 +920,6 @@ fn time_peers(args: &Args, w: Workload, d: &Data, prog: &mut Progress) -> (Vec<R
             );
         }
         Workload::PointsEach => {
-            prog.step(&format!("{} N={} peers", w.key(), fmt_n(n)));
             let mut out = vec![Vec3::ZERO; n];
             let scalar = |out: &mut [Vec3]| {
                 for ((o, q), p) in out.iter_mut().zip(black_box(&d.a)).zip(black_box(&d.pts)) {
@@ -904,7 +927,7 @@ fn time_peers(args: &Args, w: Workload, d: &Data, prog: &mut Progress) -> (Vec<R
                 }
             };
             scalar(&mut out);
-            let err = max_abs_vec3(&out, &refp);
+            let err = max_abs_vec3(&out, refp);
             base = time_best(args, || scalar(black_box(&mut out)));
             push(&mut rows, "scalar DualQuat AoS loop", 1, base, err);
 
@@ -915,15 +938,14 @@ fn time_peers(args: &Args, w: Workload, d: &Data, prog: &mut Progress) -> (Vec<R
                 }
             };
             glam(&mut out);
-            let err = max_abs_vec3(&out, &refp);
+            let err = max_abs_vec3(&out, refp);
             let t = time_best(args, || glam(black_box(&mut out)));
             push(&mut rows, "glam Affine3A per point (64 B)", 1, t, err);
 
-            let (e, t) = nalgebra_each(args, d, &refp);
+            let (e, t) = nalgebra_each(args, d, refp);
             push(&mut rows, "nalgebra UnitDualQuaternion", 1, t, e);
         }
         Workload::Compose | Workload::Normalize | Workload::Sclerp => {
-            prog.step(&format!("{} N={} peers", w.key(), fmt_n(n)));
             let src = if w == Workload::Normalize {
                 &d.raw
             } else {
@@ -948,10 +970,10 @@ fn time_peers(args: &Args, w: Workload, d: &Data, prog: &mut Progress) -> (Vec<R
                 }
             };
             scalar(&mut out);
-            let err = max_abs_dqs(&out, &refq);
+            let err = max_abs_dqs(&out, refq);
             base = time_best(args, || scalar(black_box(&mut out)));
             push(&mut rows, "scalar DualQuat AoS loop", 1, base, err);
-            let (e, t) = nalgebra_dqs(args, w, d, &refq);
+            let (e, t) = nalgebra_dqs(args, w, d, refq);
             let name = match w {
                 Workload::Normalize => "nalgebra DualQuaternion (|r| only)",
                 _ => "nalgebra UnitDualQuaternion",
@@ -1175,7 +1197,7 @@ fn main() {
             .join(", ")
     );
     println!(
-        "build: {} | mode: {} | sizes: {} | each cell: best of >= {} samples in {} ms after a warm-up",
+        "build: {} | mode: {} | sizes: {} | each cell: best over {} rounds of >= {} samples in {} ms after a warm-up",
         if cfg!(target_feature = "avx2") {
             "target features include avx2 (native?)"
         } else {
@@ -1183,44 +1205,69 @@ fn main() {
         },
         if args.quick { "quick" } else { "full" },
         args.sizes.iter().map(|n| fmt_n(*n)).collect::<Vec<_>>().join(", "),
+        args.rounds,
         args.min_samples,
         args.budget.as_millis()
     );
 
     let mut prog = Progress {
         done: 0,
-        total: args.sizes.len() * args.workloads.len() * (3 + 2 * backends.len()),
+        total: args.sizes.len()
+            * args.workloads.len()
+            * (1 + args.rounds * (2 + 2 * backends.len())),
         start: Instant::now(),
     };
     for &w in &args.workloads {
         for &n in &args.sizes {
             prog.step(&format!("{} N={} data", w.key(), fmt_n(n)));
             let d = Data::new(n, w);
-            prog.step(&format!("{} N={} stream copy", w.key(), fmt_n(n)));
-            let bw = stream_bandwidth(&args, n * w.bytes(), w.in_place());
-            let mut rows = Vec::new();
-            for &b in &backends {
-                for parallel in [false, true] {
-                    let mode = if parallel { "parallel" } else { "serial" };
-                    prog.step(&format!("{} N={} {} {mode}", w.key(), fmt_n(n), b.name()));
-                    let eng = Engine::new().with_backend(b).expect("available backend");
-                    let eng = if parallel {
-                        eng.parallel()
-                    } else {
-                        eng.serial()
-                    };
-                    let (secs, err) = time_engine(&args, w, &eng, &d);
-                    rows.push(Row {
-                        name: format!("dualquat {} {mode}", b.name()),
-                        threads: threads_of(parallel, n),
-                        secs,
-                        err: Some(err),
-                    });
+            let mut best: Vec<Row> = Vec::new();
+            let mut bw = (0.0f64, 0.0f64);
+            let mut base = f64::INFINITY;
+            for round in 0..args.rounds {
+                let r = format!(
+                    "{} N={} round {}/{}",
+                    w.key(),
+                    fmt_n(n),
+                    round + 1,
+                    args.rounds
+                );
+                prog.step(&format!("{r} streaming"));
+                let b = stream_bandwidth(&args, n * w.bytes(), w.in_place());
+                bw = (bw.0.max(b.0), bw.1.max(b.1));
+                let mut rows = Vec::new();
+                for &b in &backends {
+                    for parallel in [false, true] {
+                        let mode = if parallel { "parallel" } else { "serial" };
+                        prog.step(&format!("{r} {} {mode}", b.name()));
+                        let eng = Engine::new().with_backend(b).expect("available backend");
+                        let eng = if parallel {
+                            eng.parallel()
+                        } else {
+                            eng.serial()
+                        };
+                        let (secs, err) = time_engine(&args, w, &eng, &d);
+                        rows.push(Row {
+                            name: format!("dualquat {} {mode}", b.name()),
+                            threads: threads_of(parallel, n),
+                            secs,
+                            err: Some(err),
+                        });
+                    }
+                }
+                prog.step(&format!("{r} peers"));
+                let (peers, b) = time_peers(&args, w, &d);
+                base = base.min(b);
+                rows.extend(peers);
+                if best.is_empty() {
+                    best = rows;
+                } else {
+                    for (b, r) in best.iter_mut().zip(rows) {
+                        b.secs = b.secs.min(r.secs);
+                    }
                 }
             }
-            let (peers, base) = time_peers(&args, w, &d, &mut prog);
-            rows.extend(peers);
-            print_table(w, n, &rows, base, bw);
+            print_table(w, n, &best, base, bw);
             let _ = std::io::stdout().flush();
         }
     }
