@@ -41,6 +41,8 @@ struct Args {
     min_samples: usize,
     /// Passes over every cell of a table; each cell keeps its best.
     rounds: usize,
+    /// `--sizes` was on the command line.
+    sizes_given: bool,
 }
 
 fn parse_size(s: &str) -> Result<usize, String> {
@@ -130,6 +132,7 @@ fn parse_args() -> Args {
     };
     Args {
         quick,
+        sizes_given: sizes.is_some(),
         sizes: sizes.unwrap_or(default_sizes),
         workloads: workloads.unwrap_or_else(|| Workload::ALL.to_vec()),
         budget: Duration::from_millis(budget_ms.unwrap_or(if quick { 12 } else { 50 })),
@@ -727,6 +730,12 @@ impl Data {
 
 const SCLERP_T: f32 = 0.3;
 
+/// The largest ScLERP size of a run without `--sizes`.
+const SCLERP_MAX_DEFAULT: usize = 1_000_000;
+
+/// Seconds per call above which a cell is timed in the first round only.
+const SLOW_CALL: f64 = 0.05;
+
 fn backends() -> Vec<Backend> {
     Backend::ALL
         .into_iter()
@@ -1219,6 +1228,17 @@ fn main() {
     };
     for &w in &args.workloads {
         for &n in &args.sizes {
+            // ScLERP runs the scalar algebra per element on every backend (3-10 M DQs/s): at
+            // 1e7 one table would take a minute and show the same compute-bound rate as 1e6.
+            if w == Workload::Sclerp && n > SCLERP_MAX_DEFAULT && !args.sizes_given {
+                println!(
+                    "\n## {} | N = {}: skipped in the default run (compute-bound, see 1e5; \
+                     ask for it with --sizes)",
+                    w.title(),
+                    fmt_n(n)
+                );
+                continue;
+            }
             prog.step(&format!("{} N={} data", w.key(), fmt_n(n)));
             let d = Data::new(n, w);
             let mut best: Vec<Row> = Vec::new();
@@ -1246,6 +1266,16 @@ fn main() {
                         } else {
                             eng.serial()
                         };
+                        // A cell slower than SLOW_CALL a call is compute-bound and long
+                        // enough to average out bursts: one round is enough.
+                        if let Some(prev) = best.get(rows.len()).filter(|r| r.secs > SLOW_CALL) {
+                            rows.push(Row {
+                                name: prev.name.clone(),
+                                err: prev.err,
+                                ..*prev
+                            });
+                            continue;
+                        }
                         let (secs, err) = time_engine(&args, w, &eng, &d);
                         rows.push(Row {
                             name: format!("dualquat {} {mode}", b.name()),
