@@ -1,6 +1,6 @@
 //! [`DualQuats`]: eight SoA columns.
 
-use super::{column, BLOCK};
+use super::{Column, BLOCK};
 use crate::DualQuat;
 
 /// Dual quaternions in structure-of-arrays form: eight columns, in glam order
@@ -21,7 +21,7 @@ use crate::DualQuat;
 /// ```
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct DualQuats {
-    c: [Vec<f32>; 8],
+    c: [Column; 8],
     len: usize,
 }
 
@@ -30,7 +30,7 @@ impl DualQuats {
     #[must_use]
     pub fn zeros(n: usize) -> Self {
         Self {
-            c: core::array::from_fn(|_| column(n)),
+            c: core::array::from_fn(|_| Column::zeros(n)),
             len: n,
         }
     }
@@ -39,7 +39,7 @@ impl DualQuats {
     #[must_use]
     pub fn identity(n: usize) -> Self {
         let mut q = Self::zeros(n);
-        q.c[3][..n].fill(1.0);
+        q.c[3].get_mut(n).fill(1.0);
         q
     }
 
@@ -65,7 +65,7 @@ impl DualQuats {
             let o = b * BLOCK;
             let flat: &[f32] = bytemuck::cast_slice(src);
             for (k, col) in q.c.iter_mut().enumerate() {
-                let col = &mut col[o..o + src.len()];
+                let col = &mut col.get_mut(o + src.len())[o..];
                 for (i, d) in col.iter_mut().enumerate() {
                     *d = flat[i * 8 + k];
                 }
@@ -79,7 +79,7 @@ impl DualQuats {
     #[must_use]
     pub fn get(&self, i: usize) -> Option<DualQuat> {
         (i < self.len).then(|| {
-            let a: [f32; 8] = core::array::from_fn(|k| self.c[k][i]);
+            let a: [f32; 8] = core::array::from_fn(|k| self.c[k].get(self.len)[i]);
             bytemuck::cast(a)
         })
     }
@@ -97,7 +97,7 @@ impl DualQuats {
         );
         let a: [f32; 8] = bytemuck::cast(q);
         for (k, v) in a.into_iter().enumerate() {
-            self.c[k][i] = v;
+            self.c[k].get_mut(self.len)[i] = v;
         }
     }
 
@@ -110,7 +110,7 @@ impl DualQuats {
             let m = dst.len();
             let flat: &mut [f32] = bytemuck::cast_slice_mut(dst);
             for (k, col) in self.c.iter().enumerate() {
-                for (i, s) in col[o..o + m].iter().enumerate() {
+                for (i, s) in col.get(o + m)[o..].iter().enumerate() {
                     flat[i * 8 + k] = *s;
                 }
             }
@@ -125,14 +125,14 @@ impl DualQuats {
     #[inline]
     #[must_use]
     pub fn column(&self, k: usize) -> &[f32] {
-        &self.c[k][..self.len]
+        self.c[k].get(self.len)
     }
 
     /// The eight columns, exact length.
     #[inline]
     pub(crate) fn columns(&self) -> [&[f32]; 8] {
         let n = self.len;
-        core::array::from_fn(|k| &self.c[k][..n])
+        core::array::from_fn(|k| self.c[k].get(n))
     }
 
     /// The eight columns, exact length, mutable.
@@ -141,14 +141,14 @@ impl DualQuats {
         let n = self.len;
         let [a, b, c, d, e, f, g, h] = &mut self.c;
         [
-            &mut a[..n],
-            &mut b[..n],
-            &mut c[..n],
-            &mut d[..n],
-            &mut e[..n],
-            &mut f[..n],
-            &mut g[..n],
-            &mut h[..n],
+            a.get_mut(n),
+            b.get_mut(n),
+            c.get_mut(n),
+            d.get_mut(n),
+            e.get_mut(n),
+            f.get_mut(n),
+            g.get_mut(n),
+            h.get_mut(n),
         ]
     }
 }

@@ -1,6 +1,7 @@
 //! Structure-of-arrays (SoA) stores for the batch engine: [`Points`] and [`DualQuats`].
 //!
-//! Each column is a `Vec<f32>` padded with zeros to a multiple of [`LANES`] floats, so a
+//! Each column is a `Vec<f32>` padded with zeros to a multiple of [`LANES`] floats and, when the
+//! store allocates it, starting on a 64-byte boundary ([`ALIGN`]), so a
 //! kernel of any width can read whole vectors; the padding is never part of the data
 //! (`len()` and the column views are exact) and the kernels never write it. The AoS <-> SoA
 //! transposes run in cache-sized blocks, and this module holds the crate's only `bytemuck`
@@ -24,10 +25,80 @@ pub(crate) const fn padded(n: usize) -> usize {
     n.div_ceil(LANES) * LANES
 }
 
-/// A zeroed column of `padded(n)` floats.
-#[inline]
-pub(crate) fn column(n: usize) -> Vec<f32> {
-    vec![0.0; padded(n)]
+/// Byte alignment of the columns a store allocates itself: one cache line, so a 16-lane
+/// store never splits across two lines.
+pub const ALIGN: usize = 64;
+
+/// One column: `cap` (a multiple of [`LANES`]) floats starting at `buf[off]`, where `off`
+/// puts the start on an [`ALIGN`] boundary when the store allocated the column itself.
+/// Everything past the data is zero.
+#[derive(Debug, Default)]
+pub(crate) struct Column {
+    buf: Vec<f32>,
+    off: usize,
+    cap: usize,
+}
+
+impl Column {
+    /// A zeroed, aligned column for `n` elements.
+    pub(crate) fn zeros(n: usize) -> Self {
+        let cap = padded(n);
+        let slack = ALIGN / 4 - 1;
+        let buf = vec![0.0f32; cap + slack];
+        let mis = buf.as_ptr() as usize % ALIGN;
+        let off = if cap == 0 {
+            0
+        } else {
+            ((ALIGN - mis) % ALIGN) / 4
+        };
+        Self { buf, off, cap }
+    }
+
+    /// Takes `v` as it is, grown with zeros to its padded length (the allocation, and so
+    /// its alignment, stays the caller's unless `Vec` must grow it).
+    pub(crate) fn from_vec(mut v: Vec<f32>) -> Self {
+        let cap = padded(v.len());
+        v.resize(cap, 0.0);
+        Self {
+            buf: v,
+            off: 0,
+            cap,
+        }
+    }
+
+    /// The first `len` floats.
+    #[inline]
+    pub(crate) fn get(&self, len: usize) -> &[f32] {
+        &self.buf[self.off..self.off + len]
+    }
+
+    /// The first `len` floats, mutable.
+    #[inline]
+    pub(crate) fn get_mut(&mut self, len: usize) -> &mut [f32] {
+        &mut self.buf[self.off..self.off + len]
+    }
+
+    /// The first `len` floats as a `Vec` (moves the data down when the column had an
+    /// aligning offset).
+    pub(crate) fn into_vec(mut self, len: usize) -> Vec<f32> {
+        self.buf.drain(..self.off);
+        self.buf.truncate(len);
+        self.buf
+    }
+}
+
+impl Clone for Column {
+    fn clone(&self) -> Self {
+        let mut c = Self::zeros(self.cap);
+        c.get_mut(self.cap).copy_from_slice(self.get(self.cap));
+        c
+    }
+}
+
+impl PartialEq for Column {
+    fn eq(&self, o: &Self) -> bool {
+        self.get(self.cap) == o.get(o.cap)
+    }
 }
 
 /// `&[Vec3]` as its flat `x, y, z, x, y, z, ...` floats.

@@ -1,6 +1,6 @@
 //! [`Points`]: three SoA columns `x`, `y`, `z`.
 
-use super::{column, flat_vec3s, flat_vec3s_mut, flat_xyz, padded, BLOCK};
+use super::{flat_vec3s, flat_vec3s_mut, flat_xyz, Column, BLOCK};
 use crate::error::{check_len, Error};
 use glam::{Vec3, Vec3A};
 
@@ -21,9 +21,9 @@ use glam::{Vec3, Vec3A};
 /// ```
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Points {
-    x: Vec<f32>,
-    y: Vec<f32>,
-    z: Vec<f32>,
+    x: Column,
+    y: Column,
+    z: Column,
     len: usize,
 }
 
@@ -32,9 +32,9 @@ impl Points {
     #[must_use]
     pub fn zeros(n: usize) -> Self {
         Self {
-            x: column(n),
-            y: column(n),
-            z: column(n),
+            x: Column::zeros(n),
+            y: Column::zeros(n),
+            z: Column::zeros(n),
             len: n,
         }
     }
@@ -117,33 +117,33 @@ impl Points {
     }
 
     /// Takes three columns as they are (equal lengths, else [`Error::LengthMismatch`]); the
-    /// only copy is the one `Vec` may make to grow each to its padded length.
-    pub fn from_columns(mut x: Vec<f32>, mut y: Vec<f32>, mut z: Vec<f32>) -> Result<Self, Error> {
+    /// only copy is the one `Vec` may make to grow each to its padded length. (Columns the
+    /// store allocates itself start on a 64-byte boundary; these keep the caller's
+    /// allocation, which out-of-place kernels write a little slower when it is not aligned.)
+    pub fn from_columns(x: Vec<f32>, y: Vec<f32>, z: Vec<f32>) -> Result<Self, Error> {
         let len = x.len();
         check_len(len, y.len())?;
         check_len(len, z.len())?;
-        let n = padded(len);
-        for c in [&mut x, &mut y, &mut z] {
-            c.resize(n, 0.0);
-        }
-        Ok(Self { x, y, z, len })
+        Ok(Self {
+            x: Column::from_vec(x),
+            y: Column::from_vec(y),
+            z: Column::from_vec(z),
+            len,
+        })
     }
 
     /// The columns as `(x, y, z)`, each of exactly `len()` floats.
     #[must_use]
     pub fn into_columns(self) -> (Vec<f32>, Vec<f32>, Vec<f32>) {
-        let (mut x, mut y, mut z) = (self.x, self.y, self.z);
-        x.truncate(self.len);
-        y.truncate(self.len);
-        z.truncate(self.len);
-        (x, y, z)
+        let n = self.len;
+        (self.x.into_vec(n), self.y.into_vec(n), self.z.into_vec(n))
     }
 
     /// Point `i`, or `None` past the end.
     #[inline]
     #[must_use]
     pub fn get(&self, i: usize) -> Option<Vec3> {
-        (i < self.len).then(|| Vec3::new(self.x[i], self.y[i], self.z[i]))
+        (i < self.len).then(|| Vec3::new(self.xs()[i], self.ys()[i], self.zs()[i]))
     }
 
     /// Sets point `i`.
@@ -157,9 +157,9 @@ impl Points {
             "index {i} out of range for {} points",
             self.len
         );
-        self.x[i] = p.x;
-        self.y[i] = p.y;
-        self.z[i] = p.z;
+        self.xs_mut()[i] = p.x;
+        self.ys_mut()[i] = p.y;
+        self.zs_mut()[i] = p.z;
     }
 
     /// The points as `Vec3`s.
@@ -195,39 +195,39 @@ impl Points {
     #[inline]
     #[must_use]
     pub fn xs(&self) -> &[f32] {
-        &self.x[..self.len]
+        self.x.get(self.len)
     }
 
     /// The `y` column, exactly `len()` floats.
     #[inline]
     #[must_use]
     pub fn ys(&self) -> &[f32] {
-        &self.y[..self.len]
+        self.y.get(self.len)
     }
 
     /// The `z` column, exactly `len()` floats.
     #[inline]
     #[must_use]
     pub fn zs(&self) -> &[f32] {
-        &self.z[..self.len]
+        self.z.get(self.len)
     }
 
     /// The `x` column, mutable.
     #[inline]
     pub fn xs_mut(&mut self) -> &mut [f32] {
-        &mut self.x[..self.len]
+        self.x.get_mut(self.len)
     }
 
     /// The `y` column, mutable.
     #[inline]
     pub fn ys_mut(&mut self) -> &mut [f32] {
-        &mut self.y[..self.len]
+        self.y.get_mut(self.len)
     }
 
     /// The `z` column, mutable.
     #[inline]
     pub fn zs_mut(&mut self) -> &mut [f32] {
-        &mut self.z[..self.len]
+        self.z.get_mut(self.len)
     }
 
     /// The three columns, exact length.
@@ -240,7 +240,7 @@ impl Points {
     #[inline]
     pub(crate) fn columns_mut(&mut self) -> [&mut [f32]; 3] {
         let n = self.len;
-        [&mut self.x[..n], &mut self.y[..n], &mut self.z[..n]]
+        [self.x.get_mut(n), self.y.get_mut(n), self.z.get_mut(n)]
     }
 
     fn columns_mut_tuple(&mut self) -> (&mut [f32], &mut [f32], &mut [f32]) {

@@ -2,7 +2,7 @@
 //!
 //! A workload is a [`Kernel`] (what one vector of lanes computes) plus a driver ([`map`] or
 //! [`map_in_place`]) that walks the columns a whole vector at a time and finishes the last
-//! `len % N` elements through a zero-filled stack buffer, so no kernel reads or writes past
+//! `len % N` elements with a partial (masked) load and store, so no kernel reads or writes past
 //! a column's end and the padding of a [`Points`](crate::Points) column is never written.
 //! Everything is `#[inline(always)]`: the `#[target_feature]` entry points of `x86.rs`
 //! instantiate these functions and the whole loop compiles with their features.
@@ -21,9 +21,9 @@ pub(crate) const MAX_LANES: usize = 16;
 pub(crate) trait Lanes: Copy {
     /// Lanes per vector.
     const N: usize;
-    /// Alignment in bytes that [`store_stream`](Self::store_stream) needs; 0 when the type
-    /// has no non-temporal store.
-    const STREAM_ALIGN: usize;
+    /// Alignment in bytes at which a vector store covers whole cache lines (and at which
+    /// [`store_stream`](Self::store_stream) streams); 0 when it does not matter.
+    const ALIGN: usize;
     /// A lane mask, from a comparison.
     type Mask: Copy;
 
@@ -33,7 +33,22 @@ pub(crate) trait Lanes: Copy {
     fn load(s: &[f32]) -> Self;
     /// Writes the lanes to `s[..N]`. Panics when `s.len() < N`.
     fn store(self, s: &mut [f32]);
-    /// A non-temporal store to `s[..N]` when `s` is [`STREAM_ALIGN`](Self::STREAM_ALIGN)
+    /// Lanes from `s` (`s.len() < N`), the rest zero; never reads past `s`.
+    #[inline(always)]
+    fn load_partial(s: &[f32]) -> Self {
+        let mut buf = [0.0f32; MAX_LANES];
+        buf[..s.len()].copy_from_slice(s);
+        Self::load(&buf)
+    }
+    /// Writes the first `s.len()` lanes (`s.len() < N`) to `s`; never writes past it.
+    #[inline(always)]
+    fn store_partial(self, s: &mut [f32]) {
+        let mut buf = [0.0f32; MAX_LANES];
+        self.store(&mut buf);
+        let m = s.len();
+        s.copy_from_slice(&buf[..m]);
+    }
+    /// A non-temporal store to `s[..N]` when `s` is [`ALIGN`](Self::ALIGN)
     /// aligned (a plain store otherwise). Panics when `s.len() < N`.
     #[inline(always)]
     fn store_stream(self, s: &mut [f32]) {
@@ -114,18 +129,13 @@ fn partial<L: Lanes, K: Kernel<L, I, O>, const I: usize, const O: usize>(
     start: usize,
     end: usize,
 ) {
-    let m = end - start;
     let mut x = [L::zero(); I];
     for c in 0..I {
-        let mut buf = [0.0f32; MAX_LANES];
-        buf[..m].copy_from_slice(&src[c][start..end]);
-        x[c] = L::load(&buf);
+        x[c] = L::load_partial(&src[c][start..end]);
     }
     let y = k.apply(x);
     for c in 0..O {
-        let mut buf = [0.0f32; MAX_LANES];
-        y[c].store(&mut buf);
-        dst[c][start..end].copy_from_slice(&buf[..m]);
+        y[c].store_partial(&mut dst[c][start..end]);
     }
 }
 
@@ -150,19 +160,19 @@ fn full<L: Lanes, K: Kernel<L, I, O>, const I: usize, const O: usize, const STRE
     }
 }
 
-/// The elements to process before `dst[0]` reaches `L::STREAM_ALIGN`, when every output
-/// column has the same misalignment (then all of them are aligned after it); else `None`.
+/// The elements to process before `cols[0]` reaches `L::ALIGN`, when every column has the
+/// same misalignment (then all of them are aligned after it); else `None`.
 #[inline(always)]
-fn stream_head<L: Lanes, const O: usize>(dst: &[&mut [f32]; O]) -> Option<usize> {
-    let a = L::STREAM_ALIGN;
+fn align_head<L: Lanes, const O: usize>(cols: &[&mut [f32]; O]) -> Option<usize> {
+    let a = L::ALIGN;
     if a == 0 {
         return None;
     }
-    let mis = dst[0].as_ptr() as usize % a;
-    if !mis.is_multiple_of(4) || dst.iter().any(|d| d.as_ptr() as usize % a != mis) {
+    let mis = cols[0].as_ptr() as usize % a;
+    if !mis.is_multiple_of(4) || cols.iter().any(|d| d.as_ptr() as usize % a != mis) {
         return None;
     }
-    Some(((a - mis) % a) / 4)
+    Some((((a - mis) % a) / 4).min(cols[0].len()))
 }
 
 /// Out of place: `dst[..][i] = k(src[..][i])` for `i < dst[0].len()`, with non-temporal
@@ -184,18 +194,14 @@ pub(crate) fn map<L: Lanes, K: Kernel<L, I, O>, const I: usize, const O: usize>(
     for d in &dst {
         assert!(d.len() >= n, "output column shorter than the first");
     }
-    let mut i = 0;
-    let head = if stream {
-        stream_head::<L, O>(&dst)
-    } else {
-        None
-    };
-    if let Some(head) = head {
-        let head = head.min(n);
-        if head > 0 {
-            partial(k, &src, &mut dst, 0, head);
-        }
-        i = head;
+    // Align the stores when the output columns allow it (a 64-byte store that splits two
+    // cache lines costs about twice as much), then stream or store.
+    let head = align_head::<L, O>(&dst);
+    let mut i = head.unwrap_or(0);
+    if i > 0 {
+        partial(k, &src, &mut dst, 0, i);
+    }
+    if stream && head.is_some() {
         while i + L::N <= n {
             full::<L, K, I, O, true>(k, &src, &mut dst, i);
             i += L::N;
@@ -224,7 +230,17 @@ pub(crate) fn map_in_place<L: Lanes, K: Kernel<L, O, O>, const O: usize>(
     for d in &cols {
         assert!(d.len() >= n, "column shorter than the first");
     }
-    let mut i = 0;
+    let mut i = align_head::<L, O>(&cols).unwrap_or(0);
+    if i > 0 {
+        let mut x = [L::zero(); O];
+        for c in 0..O {
+            x[c] = L::load_partial(&cols[c][..i]);
+        }
+        let y = k.apply(x);
+        for c in 0..O {
+            y[c].store_partial(&mut cols[c][..i]);
+        }
+    }
     while i + L::N <= n {
         let mut x = [L::zero(); O];
         for c in 0..O {
@@ -237,18 +253,13 @@ pub(crate) fn map_in_place<L: Lanes, K: Kernel<L, O, O>, const O: usize>(
         i += L::N;
     }
     if i < n {
-        let m = n - i;
         let mut x = [L::zero(); O];
         for c in 0..O {
-            let mut buf = [0.0f32; MAX_LANES];
-            buf[..m].copy_from_slice(&cols[c][i..n]);
-            x[c] = L::load(&buf);
+            x[c] = L::load_partial(&cols[c][i..n]);
         }
         let y = k.apply(x);
         for c in 0..O {
-            let mut buf = [0.0f32; MAX_LANES];
-            y[c].store(&mut buf);
-            cols[c][i..n].copy_from_slice(&buf[..m]);
+            y[c].store_partial(&mut cols[c][i..n]);
         }
     }
 }
@@ -560,15 +571,22 @@ pub(crate) fn inverse<L: Lanes>(a: [&[f32]; 8], out: [&mut [f32]; 8], stream: bo
 /// Points per block of the AoS paths: 3 KiB of stack SoA, L1-sized with the AoS block.
 pub(crate) const AOS_BLOCK: usize = 256;
 
+/// A cache-line aligned stack block of one SoA column.
+#[repr(C, align(64))]
+struct Block([f32; AOS_BLOCK]);
+
 /// AoS points (`x, y, z` triples) transformed in place: each L1-sized block is transposed
 /// into stack SoA buffers, run through the SIMD kernel, and transposed back.
 #[inline(always)]
 pub(crate) fn aos_points_in_place<L: Lanes>(a: &Affine, flat: &mut [f32], rotate_only: bool) {
     let am = AffineK::<L>::new(a);
     let rk = RotateK::<L> { m: am.m };
-    let mut bx = [0.0f32; AOS_BLOCK];
-    let mut by = [0.0f32; AOS_BLOCK];
-    let mut bz = [0.0f32; AOS_BLOCK];
+    let (mut bx, mut by, mut bz) = (
+        Block([0.0; AOS_BLOCK]),
+        Block([0.0; AOS_BLOCK]),
+        Block([0.0; AOS_BLOCK]),
+    );
+    let (bx, by, bz) = (&mut bx.0, &mut by.0, &mut bz.0);
     for blk in flat.chunks_mut(3 * AOS_BLOCK) {
         let m = blk.len() / 3;
         deinterleave(blk, &mut bx[..m], &mut by[..m], &mut bz[..m]);
@@ -586,9 +604,12 @@ pub(crate) fn aos_points_in_place<L: Lanes>(a: &Affine, flat: &mut [f32], rotate
 #[inline(always)]
 pub(crate) fn aos_points<L: Lanes>(a: &Affine, src: &[f32], dst: &mut [f32]) {
     let am = AffineK::<L>::new(a);
-    let mut bx = [0.0f32; AOS_BLOCK];
-    let mut by = [0.0f32; AOS_BLOCK];
-    let mut bz = [0.0f32; AOS_BLOCK];
+    let (mut bx, mut by, mut bz) = (
+        Block([0.0; AOS_BLOCK]),
+        Block([0.0; AOS_BLOCK]),
+        Block([0.0; AOS_BLOCK]),
+    );
+    let (bx, by, bz) = (&mut bx.0, &mut by.0, &mut bz.0);
     assert_eq!(src.len(), dst.len());
     for (s, d) in src.chunks(3 * AOS_BLOCK).zip(dst.chunks_mut(3 * AOS_BLOCK)) {
         let m = s.len() / 3;

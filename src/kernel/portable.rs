@@ -7,7 +7,7 @@ use glam::{BVec4A, Vec4};
 
 impl Lanes for Vec4 {
     const N: usize = 4;
-    const STREAM_ALIGN: usize = 0;
+    const ALIGN: usize = 0;
     type Mask = BVec4A;
 
     #[inline(always)]
@@ -40,7 +40,9 @@ impl Lanes for Vec4 {
     }
     #[inline(always)]
     fn mul_add(self, a: Self, b: Self) -> Self {
-        Vec4::mul_add(self, a, b)
+        // Not `Vec4::mul_add`: without the `fma` target feature it calls the software `fmaf`
+        // per lane (about 50x slower). Unfused here.
+        self * a + b
     }
     #[inline(always)]
     fn neg(self) -> Self {

@@ -38,9 +38,21 @@ pub(crate) fn has_avx512() -> bool {
     is_x86_feature_detected!("avx512f") && has_avx2()
 }
 
+/// The AVX2 mask of the first `m` (< 8) lanes.
+#[inline(always)]
+fn mask8(m: usize) -> __m256i {
+    // SAFETY: AVX2 present (module docs).
+    unsafe {
+        _mm256_cmpgt_epi32(
+            _mm256_set1_epi32(m as i32),
+            _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
+        )
+    }
+}
+
 impl Lanes for F32x8 {
     const N: usize = 8;
-    const STREAM_ALIGN: usize = 32;
+    const ALIGN: usize = 32;
     type Mask = F32x8;
 
     #[inline(always)]
@@ -59,6 +71,19 @@ impl Lanes for F32x8 {
         assert!(s.len() >= 8);
         // SAFETY: 8 floats are writable (checked); unaligned store; AVX present.
         unsafe { _mm256_storeu_ps(s.as_mut_ptr(), self.0) }
+    }
+    #[inline(always)]
+    fn load_partial(s: &[f32]) -> Self {
+        assert!(s.len() < 8);
+        // SAFETY: AVX2 present; the mask enables exactly the first `s.len()` lanes, and
+        // masked-off lanes are neither read nor faulted on.
+        unsafe { Self(_mm256_maskload_ps(s.as_ptr(), mask8(s.len()))) }
+    }
+    #[inline(always)]
+    fn store_partial(self, s: &mut [f32]) {
+        assert!(s.len() < 8);
+        // SAFETY: as in `load_partial`: only the first `s.len()` floats are written.
+        unsafe { _mm256_maskstore_ps(s.as_mut_ptr(), mask8(s.len()), self.0) }
     }
     #[inline(always)]
     fn store_stream(self, s: &mut [f32]) {
@@ -134,7 +159,7 @@ impl Lanes for F32x8 {
 
 impl Lanes for F32x16 {
     const N: usize = 16;
-    const STREAM_ALIGN: usize = 64;
+    const ALIGN: usize = 64;
     type Mask = __mmask16;
 
     #[inline(always)]
@@ -153,6 +178,21 @@ impl Lanes for F32x16 {
         assert!(s.len() >= 16);
         // SAFETY: 16 floats are writable (checked); unaligned store; AVX-512F present.
         unsafe { _mm512_storeu_ps(s.as_mut_ptr(), self.0) }
+    }
+    #[inline(always)]
+    fn load_partial(s: &[f32]) -> Self {
+        assert!(s.len() < 16);
+        let k: __mmask16 = (1u16 << s.len()) - 1;
+        // SAFETY: AVX-512F present; the mask enables exactly the first `s.len()` lanes, and
+        // masked-off lanes are neither read nor faulted on.
+        unsafe { Self(_mm512_maskz_loadu_ps(k, s.as_ptr())) }
+    }
+    #[inline(always)]
+    fn store_partial(self, s: &mut [f32]) {
+        assert!(s.len() < 16);
+        let k: __mmask16 = (1u16 << s.len()) - 1;
+        // SAFETY: as in `load_partial`: only the first `s.len()` floats are written.
+        unsafe { _mm512_mask_storeu_ps(s.as_mut_ptr(), k, self.0) }
     }
     #[inline(always)]
     fn store_stream(self, s: &mut [f32]) {
