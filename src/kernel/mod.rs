@@ -25,7 +25,7 @@ use glam::DVec3;
 /// (AVX2 / AVX-512 only): they bypass the caches, which pays once the output no longer fits
 /// in L2 but costs about 3x in cache. Measured on the 2-core AVX-512 development machine
 /// (see `docs/ENGINE.md`).
-pub const STREAM_MIN_BYTES: usize = 1 << 20;
+pub const STREAM_MIN_BYTES: usize = 512 << 10;
 
 /// Which implementation of the kernels runs a batch call.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -263,4 +263,173 @@ pub(crate) fn aos_points_in_place(b: Backend, a: &Affine, flat: &mut [f32], rota
 /// AoS `x, y, z` triples out of place.
 pub(crate) fn aos_points(b: Backend, a: &Affine, src: &[f32], dst: &mut [f32]) {
     dispatch!(b, aos_points(a, src, dst), reference => reference::aos(&a.dq, src, dst))
+}
+
+#[cfg(test)]
+mod tests {
+    //! The kernels on raw columns at every alignment: results must not depend on where a
+    //! column starts (head, body, streaming, tail all agree bit for bit), must match the
+    //! reference, and must not touch a float outside the output range.
+    use super::*;
+    use glam::{Quat, Vec3};
+
+    const SENTINEL: f32 = -12345.0;
+
+    fn motion() -> DualQuat {
+        DualQuat::from_rotation_translation(
+            Quat::from_axis_angle(Vec3::new(0.3, -0.5, 0.8).normalize(), 2.1),
+            Vec3::new(1.5, -2.0, 0.25),
+        )
+    }
+
+    fn column(n: usize, seed: usize, off: usize) -> Vec<f32> {
+        let mut v = vec![SENTINEL; n + off + 20];
+        for i in 0..n {
+            v[off + i] = ((i * 37 + seed * 11) % 101) as f32 * 0.37 - 18.0;
+        }
+        v
+    }
+
+    #[test]
+    fn points_at_every_alignment() {
+        let a = Affine::new(&motion());
+        for b in Backend::available() {
+            for n in [0, 1, 3, 7, 8, 15, 16, 17, 31, 33, 100] {
+                let src: Vec<Vec<f32>> = (0..3).map(|c| column(n, c, 0)).collect();
+                let mut base: Vec<Vec<f32>> = (0..3).map(|_| vec![0.0; n]).collect();
+                {
+                    let [x, y, z] = &mut base[..] else {
+                        unreachable!()
+                    };
+                    reference::points(&a.dq, [&src[0][..n], &src[1][..n], &src[2][..n]], [x, y, z]);
+                }
+                let mut first: Option<Vec<Vec<f32>>> = None;
+                for offs in [
+                    [0, 0, 0],
+                    [1, 1, 1],
+                    [3, 3, 3],
+                    [1, 2, 3],
+                    [5, 0, 9],
+                    [15, 15, 15],
+                ] {
+                    for stream in [false, true] {
+                        let s: Vec<Vec<f32>> = (0..3).map(|c| column(n, c, offs[c] + 2)).collect();
+                        let mut d: Vec<Vec<f32>> = (0..3).map(|_| vec![SENTINEL; n + 40]).collect();
+                        {
+                            let sv = [0, 1, 2].map(|c| &s[c][offs[c] + 2..offs[c] + 2 + n]);
+                            let [x, y, z] = &mut d[..] else {
+                                unreachable!()
+                            };
+                            points(
+                                b,
+                                &a,
+                                sv,
+                                [
+                                    &mut x[offs[0]..offs[0] + n],
+                                    &mut y[offs[1]..offs[1] + n],
+                                    &mut z[offs[2]..offs[2] + n],
+                                ],
+                                stream,
+                            );
+                        }
+                        let mut got = Vec::new();
+                        for c in 0..3 {
+                            let o = offs[c];
+                            assert!(
+                                d[c][..o].iter().all(|v| *v == SENTINEL),
+                                "{b}: wrote before"
+                            );
+                            assert!(
+                                d[c][o + n..].iter().all(|v| *v == SENTINEL),
+                                "{b}: wrote after"
+                            );
+                            let g = d[c][o..o + n].to_vec();
+                            for (i, (x, y)) in g.iter().zip(&base[c]).enumerate() {
+                                assert!(
+                                    (x - y).abs() <= 4.0 * f32::EPSILON * 40.0,
+                                    "{b} n={n} i={i}: {x} vs {y}"
+                                );
+                            }
+                            got.push(g);
+                        }
+                        match &first {
+                            None => first = Some(got),
+                            Some(f) => assert!(
+                                f.iter().zip(&got).all(|(a, b)| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())),
+                                "{b} n={n} offs={offs:?} stream={stream}: result depends on alignment"
+                            ),
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn in_place_and_compose_at_every_alignment() {
+        let a = Affine::new(&motion());
+        for b in Backend::available() {
+            for n in [1, 15, 17, 40] {
+                let mut first: Option<Vec<u32>> = None;
+                for off in [0, 1, 2, 7] {
+                    let mut c: Vec<Vec<f32>> = (0..3).map(|k| column(n, k, off)).collect();
+                    {
+                        let [x, y, z] = &mut c[..] else {
+                            unreachable!()
+                        };
+                        points_in_place(
+                            b,
+                            &a,
+                            [
+                                &mut x[off..off + n],
+                                &mut y[off..off + n],
+                                &mut z[off..off + n],
+                            ],
+                        );
+                    }
+                    for col in &c {
+                        assert!(col[..off]
+                            .iter()
+                            .chain(&col[off + n..])
+                            .all(|v| *v == SENTINEL));
+                    }
+                    let bits: Vec<u32> = c
+                        .iter()
+                        .flat_map(|col| col[off..off + n].iter().map(|v| v.to_bits()))
+                        .collect();
+                    match &first {
+                        None => first = Some(bits),
+                        Some(f) => assert_eq!(f, &bits, "{b}: in place depends on alignment"),
+                    }
+                }
+                let mut firstc: Option<Vec<u32>> = None;
+                for off in [0, 3, 8] {
+                    let q: Vec<Vec<f32>> = (0..8).map(|k| column(n, k, off)).collect();
+                    let qs: [&[f32]; 8] = core::array::from_fn(|k| &q[k][off..off + n]);
+                    let mut o: Vec<Vec<f32>> =
+                        (0..8).map(|_| vec![SENTINEL; n + off + 20]).collect();
+                    {
+                        let mut it = o.iter_mut();
+                        let os: [&mut [f32]; 8] =
+                            core::array::from_fn(|_| &mut it.next().unwrap()[off..off + n]);
+                        compose(b, qs, qs, os, true);
+                    }
+                    for col in &o {
+                        assert!(col[..off]
+                            .iter()
+                            .chain(&col[off + n..])
+                            .all(|v| *v == SENTINEL));
+                    }
+                    let bits: Vec<u32> = o
+                        .iter()
+                        .flat_map(|col| col[off..off + n].iter().map(|v| v.to_bits()))
+                        .collect();
+                    match &firstc {
+                        None => firstc = Some(bits),
+                        Some(f) => assert_eq!(f, &bits, "{b}: compose depends on alignment"),
+                    }
+                }
+            }
+        }
+    }
 }
