@@ -449,10 +449,46 @@ fn stream_copy_par(src: &[f32], dst: &mut [f32]) {
         .for_each(|(d, s)| stream_copy(s, d));
 }
 
-/// Read and write one buffer in place (`x = -x`: exact, and no compiler can drop it), the
+/// Read and write one buffer in place (`x = -x`: no compiler can drop it), the
 /// memory traffic of an in-place transform.
 fn stream_in_place(buf: &mut [f32]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        // SAFETY: AVX-512F was detected at run time just above.
+        unsafe { negate_avx512(buf) };
+        return;
+    }
     for v in buf.iter_mut() {
+        *v = -*v;
+    }
+}
+
+/// `x = -x` with 64-byte loads and stores (a default build would use 16-byte SSE ones, which
+/// cannot keep up with L1/L2 and understate the in-place bandwidth).
+///
+/// # Safety
+///
+/// The CPU must support AVX-512F (checked with `is_x86_feature_detected!` by the caller).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn negate_avx512(buf: &mut [f32]) {
+    use std::arch::x86_64::{_mm512_loadu_ps, _mm512_setzero_ps, _mm512_storeu_ps, _mm512_sub_ps};
+    let n = buf.len();
+    let zero = _mm512_setzero_ps();
+    let mut i = 0;
+    while i + 32 <= n {
+        // SAFETY: `i + 32 <= n = buf.len()`: both 16-lane loads and stores are in bounds;
+        // AVX-512F is guaranteed by this function's contract.
+        unsafe {
+            let p = buf.as_mut_ptr().add(i);
+            let a = _mm512_loadu_ps(p);
+            let b = _mm512_loadu_ps(p.add(16));
+            _mm512_storeu_ps(p, _mm512_sub_ps(zero, a));
+            _mm512_storeu_ps(p.add(16), _mm512_sub_ps(zero, b));
+        }
+        i += 32;
+    }
+    for v in &mut buf[i..] {
         *v = -*v;
     }
 }
