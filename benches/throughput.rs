@@ -16,7 +16,7 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, BenchmarkGroup, BenchmarkId, Criterion};
-use criterion::{measurement::WallTime, Throughput};
+use criterion::{measurement::WallTime, SamplingMode, Throughput};
 use dualquat::glam::{Affine3A, Quat, Vec3};
 use dualquat::{Backend, DualQuat, DualQuats, Engine, Points};
 
@@ -86,7 +86,10 @@ fn engines() -> Vec<(String, Engine)> {
 
 fn group<'a>(c: &'a mut Criterion, name: &str) -> BenchmarkGroup<'a, WallTime> {
     let mut g = c.benchmark_group(name);
+    // Flat sampling: the same iteration count in every sample, so a slow cell (the
+    // reference at 1e6) takes 10 iterations, not criterion's linear 1 + 2 + ... + 10.
     g.sample_size(10)
+        .sampling_mode(SamplingMode::Flat)
         .warm_up_time(Duration::from_millis(100))
         .measurement_time(Duration::from_millis(300));
     g
@@ -322,7 +325,13 @@ fn bench_dq_batches(c: &mut Criterion) {
     let engines = engines();
     for wname in ["compose", "normalize", "sclerp"] {
         let mut g = group(c, wname);
-        for n in SIZES {
+        // ScLERP is compute-bound (the scalar algebra on every backend): two sizes suffice.
+        let sizes: &[usize] = if wname == "sclerp" {
+            &SIZES[..2]
+        } else {
+            &SIZES
+        };
+        for &n in sizes {
             let mut rng = Rng(0x5EED_2000 + n as u64);
             let a = if wname == "normalize" {
                 rng.unnormalized(n)
