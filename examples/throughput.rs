@@ -523,21 +523,41 @@ fn stream_bandwidth(args: &Args, total_bytes: usize, in_place: bool) -> (f64, f6
 // Error against the reference
 // ---------------------------------------------------------------------------------------------
 
-fn max_abs_vec3(a: &[Vec3], b: &[Vec3]) -> f32 {
-    a.iter()
-        .zip(b)
-        .fold(0.0f32, |m, (x, y)| m.max((*x - *y).abs().max_element()))
+/// The error of one path against the reference: the max abs difference and, for point
+/// workloads, the max of `|err_i| / tol_i` with DESIGN's budget
+/// `tol_i = 4 f32::EPSILON max(1, |p_i|, |t_i|)` (NaN where no budget applies).
+#[derive(Clone, Copy, Debug)]
+struct Err2 {
+    abs: f32,
+    tol: f32,
 }
 
-fn max_abs_points(p: &Points, b: &[Vec3]) -> f32 {
-    let mut m = 0.0f32;
-    for (i, r) in b.iter().enumerate() {
-        m = m
-            .max((p.xs()[i] - r.x).abs())
-            .max((p.ys()[i] - r.y).abs())
-            .max((p.zs()[i] - r.z).abs());
+impl Err2 {
+    fn max(self, o: Err2) -> Err2 {
+        Err2 {
+            abs: self.abs.max(o.abs),
+            tol: self.tol.max(o.tol),
+        }
     }
-    m
+}
+
+fn point_err(got: impl Fn(usize) -> Vec3, b: &[Vec3], scale: &[f32]) -> Err2 {
+    let mut e = Err2 { abs: 0.0, tol: 0.0 };
+    for (i, r) in b.iter().enumerate() {
+        let d = (got(i) - *r).abs().max_element();
+        e.abs = e.abs.max(d);
+        e.tol = e.tol.max(d / (4.0 * f32::EPSILON * scale[i]));
+    }
+    e
+}
+
+fn max_abs_vec3(a: &[Vec3], b: &[Vec3], scale: &[f32]) -> Err2 {
+    point_err(|i| a[i], b, scale)
+}
+
+fn max_abs_points(p: &Points, b: &[Vec3], scale: &[f32]) -> Err2 {
+    let (x, y, z) = (p.xs(), p.ys(), p.zs());
+    point_err(|i| Vec3::new(x[i], y[i], z[i]), b, scale)
 }
 
 fn dq_abs(a: &DualQuat, b: &DualQuat) -> f32 {
@@ -546,13 +566,17 @@ fn dq_abs(a: &DualQuat, b: &DualQuat) -> f32 {
     r.max(d).max_element()
 }
 
-fn max_abs_dqs(a: &[DualQuat], b: &[DualQuat]) -> f32 {
-    a.iter()
-        .zip(b)
-        .fold(0.0f32, |m, (x, y)| m.max(dq_abs(x, y)))
+fn max_abs_dqs(a: &[DualQuat], b: &[DualQuat]) -> Err2 {
+    Err2 {
+        abs: a
+            .iter()
+            .zip(b)
+            .fold(0.0f32, |m, (x, y)| m.max(dq_abs(x, y))),
+        tol: f32::NAN,
+    }
 }
 
-fn max_abs_dq_store(a: &DualQuats, b: &[DualQuat]) -> f32 {
+fn max_abs_dq_store(a: &DualQuats, b: &[DualQuat]) -> Err2 {
     max_abs_dqs(&a.to_vec(), b)
 }
 
@@ -564,14 +588,24 @@ struct Row {
     name: String,
     threads: usize,
     secs: f64,
-    err: Option<f32>,
+    err: Option<Err2>,
 }
 
-fn fmt_err(e: Option<f32>) -> String {
+fn fmt_err(e: Option<Err2>) -> (String, String) {
     match e {
-        None => "-".to_string(),
-        Some(0.0) => "0".to_string(),
-        Some(e) => format!("{e:.1e}"),
+        None => ("-".to_string(), "-".to_string()),
+        Some(e) => (
+            if e.abs == 0.0 {
+                "0".to_string()
+            } else {
+                format!("{:.1e}", e.abs)
+            },
+            if e.tol.is_nan() {
+                "-".to_string()
+            } else {
+                format!("{:.2}", e.tol)
+            },
+        ),
     }
 }
 
@@ -594,30 +628,33 @@ fn print_table(w: Workload, n: usize, rows: &[Row], base_secs: f64, bw: (f64, f6
         rayon::current_num_threads()
     );
     println!(
-        "{:<42} {:>3} {:>10} {:>8} {:>8} {:>8} {:>9}",
+        "{:<42} {:>3} {:>10} {:>8} {:>8} {:>8} {:>9} {:>7}",
         "path",
         "thr",
         format!("M {}/s", w.unit()),
         "GB/s",
         "%stream",
         "x base",
-        "max err"
+        "max err",
+        "err/tol"
     );
     for r in rows {
         let rate = n as f64 / r.secs;
+        let err = fmt_err(r.err);
         let gbs = rate * w.bytes() as f64 / 1e9;
         // A parallel row may use every stream the machine has; small copies do not gain from
         // threads (rayon's fork costs more than the copy), so take the better of the two.
         let stream = if r.threads > 1 { bw.0.max(bw.1) } else { bw.0 };
         println!(
-            "{:<42} {:>3} {:>10.1} {:>8.2} {:>7.0}% {:>8.2} {:>9}",
+            "{:<42} {:>3} {:>10.1} {:>8.2} {:>7.0}% {:>8.2} {:>9} {:>7}",
             r.name,
             r.threads,
             rate / 1e6,
             gbs,
             100.0 * gbs / stream,
             base_secs / r.secs,
-            fmt_err(r.err)
+            err.0,
+            err.1
         );
     }
 }
@@ -684,6 +721,8 @@ struct Data {
     /// The scalar reference output of the workload (points or dual quaternions).
     refp: Vec<Vec3>,
     refq: Vec<DualQuat>,
+    /// `max(1, |p_i|, |t_i|)`: the scale of the error budget of point `i`.
+    scale: Vec<f32>,
 }
 
 impl Data {
@@ -720,6 +759,22 @@ impl Data {
             raw,
             refp: Vec::new(),
             refq: Vec::new(),
+            scale: Vec::new(),
+        };
+        let t = q.translation().length();
+        d.scale = if w == Workload::PointsEach {
+            d.pts
+                .iter()
+                .zip(&d.a)
+                .map(|(p, q)| p.length().max(q.translation().length()).max(1.0))
+                .collect()
+        } else if matches!(
+            w,
+            Workload::Compose | Workload::Normalize | Workload::Sclerp
+        ) {
+            Vec::new()
+        } else {
+            d.pts.iter().map(|p| p.length().max(t).max(1.0)).collect()
         };
         d.refp = d.reference_points(w);
         d.refq = d.reference_dqs(w);
@@ -780,14 +835,14 @@ fn backends() -> Vec<Backend> {
 }
 
 /// Time the engine on `w`; returns (seconds per call, max abs error of the first call).
-fn time_engine(args: &Args, w: Workload, eng: &Engine, d: &Data) -> (f64, f32) {
+fn time_engine(args: &Args, w: Workload, eng: &Engine, d: &Data) -> (f64, Err2) {
     let n = d.pts.len();
     match w {
         Workload::PointsOut => {
             let mut out = Points::zeros(n);
             eng.transform_points(&d.q, &d.soa, &mut out)
                 .expect("transform_points");
-            let err = max_abs_points(&out, &d.refp);
+            let err = max_abs_points(&out, &d.refp, &d.scale);
             let t = time_best(args, || {
                 eng.transform_points(black_box(&d.q), black_box(&d.soa), black_box(&mut out))
                     .unwrap()
@@ -805,7 +860,7 @@ fn time_engine(args: &Args, w: Workload, eng: &Engine, d: &Data) -> (f64, f32) {
                 .unwrap()
             };
             run(&mut p);
-            let err = max_abs_points(&p, &d.refp);
+            let err = max_abs_points(&p, &d.refp, &d.scale);
             // Repeated application drifts the data along the screw axis (|t| <= 17 per call);
             // it stays finite and far from denormals for any sample count used here.
             let t = time_best(args, || run(&mut p));
@@ -816,7 +871,7 @@ fn time_engine(args: &Args, w: Workload, eng: &Engine, d: &Data) -> (f64, f32) {
             let mut out = Points::zeros(n);
             eng.transform_points_each(&qs, &d.soa, &mut out)
                 .expect("transform_points_each");
-            let err = max_abs_points(&out, &d.refp);
+            let err = max_abs_points(&out, &d.refp, &d.scale);
             let t = time_best(args, || {
                 eng.transform_points_each(black_box(&qs), black_box(&d.soa), black_box(&mut out))
                     .unwrap()
@@ -854,7 +909,7 @@ fn time_engine(args: &Args, w: Workload, eng: &Engine, d: &Data) -> (f64, f32) {
             let mut v = d.pts.clone();
             eng.transform_vec3s_in_place(&d.q, &mut v)
                 .expect("transform_vec3s_in_place");
-            let err = max_abs_vec3(&v, &d.refp);
+            let err = max_abs_vec3(&v, &d.refp, &d.scale);
             let t = time_best(args, || {
                 eng.transform_vec3s_in_place(black_box(&d.q), black_box(&mut v))
                     .unwrap()
@@ -882,7 +937,7 @@ fn time_peers(args: &Args, w: Workload, d: &Data) -> (Vec<Row>, f64) {
     let refp = d.refp.as_slice();
     let refq = d.refq.as_slice();
     let aff = d.aff;
-    let push = |rows: &mut Vec<Row>, name: &str, threads: usize, secs: f64, err: f32| {
+    let push = |rows: &mut Vec<Row>, name: &str, threads: usize, secs: f64, err: Err2| {
         rows.push(Row {
             name: name.to_string(),
             threads,
@@ -901,7 +956,7 @@ fn time_peers(args: &Args, w: Workload, d: &Data) -> (Vec<Row>, f64) {
                 }
             };
             glam(&mut out);
-            let err = max_abs_vec3(&out, refp);
+            let err = max_abs_vec3(&out, refp, &d.scale);
             base = time_best(args, || glam(black_box(&mut out)));
             push(&mut rows, "glam Affine3A AoS loop", 1, base, err);
 
@@ -946,7 +1001,7 @@ fn time_peers(args: &Args, w: Workload, d: &Data) -> (Vec<Row>, f64) {
                 }
             };
             glam(&mut v);
-            let err = max_abs_vec3(&v, refp);
+            let err = max_abs_vec3(&v, refp, &d.scale);
             base = time_best(args, || glam(black_box(&mut v)));
             let name = if vectors {
                 "glam transform_vector3 AoS loop"
@@ -972,7 +1027,7 @@ fn time_peers(args: &Args, w: Workload, d: &Data) -> (Vec<Row>, f64) {
                 }
             };
             scalar(&mut out);
-            let err = max_abs_vec3(&out, refp);
+            let err = max_abs_vec3(&out, refp, &d.scale);
             base = time_best(args, || scalar(black_box(&mut out)));
             push(&mut rows, "scalar DualQuat AoS loop", 1, base, err);
 
@@ -983,7 +1038,7 @@ fn time_peers(args: &Args, w: Workload, d: &Data) -> (Vec<Row>, f64) {
                 }
             };
             glam(&mut out);
-            let err = max_abs_vec3(&out, refp);
+            let err = max_abs_vec3(&out, refp, &d.scale);
             let t = time_best(args, || glam(black_box(&mut out)));
             push(&mut rows, "glam Affine3A per point (64 B)", 1, t, err);
 
@@ -1065,7 +1120,7 @@ fn from_na_dq(q: &nalgebra::DualQuaternion<f32>) -> DualQuat {
     )
 }
 
-fn nalgebra_points(args: &Args, d: &Data, refp: &[Vec3]) -> (f32, f64) {
+fn nalgebra_points(args: &Args, d: &Data, refp: &[Vec3]) -> (Err2, f64) {
     let iso = na_iso(&d.q);
     let src: Vec<nalgebra::Point3<f32>> = d
         .pts
@@ -1081,11 +1136,11 @@ fn nalgebra_points(args: &Args, d: &Data, refp: &[Vec3]) -> (f32, f64) {
     };
     run(&mut out);
     let got: Vec<Vec3> = out.iter().map(|p| Vec3::new(p.x, p.y, p.z)).collect();
-    let err = max_abs_vec3(&got, refp);
+    let err = max_abs_vec3(&got, refp, &d.scale);
     (err, time_best(args, || run(black_box(&mut out))))
 }
 
-fn nalgebra_each(args: &Args, d: &Data, refp: &[Vec3]) -> (f32, f64) {
+fn nalgebra_each(args: &Args, d: &Data, refp: &[Vec3]) -> (Err2, f64) {
     let qs: Vec<nalgebra::UnitDualQuaternion<f32>> = d.a.iter().map(na_udq).collect();
     let src: Vec<nalgebra::Point3<f32>> = d
         .pts
@@ -1100,11 +1155,11 @@ fn nalgebra_each(args: &Args, d: &Data, refp: &[Vec3]) -> (f32, f64) {
     };
     run(&mut out);
     let got: Vec<Vec3> = out.iter().map(|p| Vec3::new(p.x, p.y, p.z)).collect();
-    let err = max_abs_vec3(&got, refp);
+    let err = max_abs_vec3(&got, refp, &d.scale);
     (err, time_best(args, || run(black_box(&mut out))))
 }
 
-fn nalgebra_dqs(args: &Args, w: Workload, d: &Data, refq: &[DualQuat]) -> (f32, f64) {
+fn nalgebra_dqs(args: &Args, w: Workload, d: &Data, refq: &[DualQuat]) -> (Err2, f64) {
     match w {
         Workload::Normalize => {
             let src: Vec<nalgebra::DualQuaternion<f32>> = d.raw.iter().map(na_dq).collect();
@@ -1145,7 +1200,7 @@ fn nalgebra_dqs(args: &Args, w: Workload, d: &Data, refq: &[DualQuat]) -> (f32, 
 }
 
 /// ultraviolet's wide SoA: 8 points per `Vec3x8`. Returns (err, Isometry3x8 s, Mat3x8 s).
-fn ultraviolet_points(args: &Args, d: &Data, refp: &[Vec3]) -> (f32, f64, f64) {
+fn ultraviolet_points(args: &Args, d: &Data, refp: &[Vec3]) -> (Err2, f64, f64) {
     use ultraviolet::{f32x8, Bivec3x8, Isometry3x8, Mat3x8, Rotor3, Rotor3x8, Vec3x8};
     let n = d.pts.len();
     let wide: Vec<Vec3x8> = d
@@ -1197,9 +1252,9 @@ fn ultraviolet_points(args: &Args, d: &Data, refp: &[Vec3]) -> (f32, f64, f64) {
             .map(|p| Vec3::new(p.x, p.y, p.z))
             .collect()
     };
-    let e1 = max_abs_vec3(&unpack(&out), refp);
+    let e1 = max_abs_vec3(&unpack(&out), refp, &d.scale);
     run_mat(&mut out);
-    let e2 = max_abs_vec3(&unpack(&out), refp);
+    let e2 = max_abs_vec3(&unpack(&out), refp, &d.scale);
     let t1 = time_best(args, || run_iso(black_box(&mut out)));
     let t2 = time_best(args, || run_mat(black_box(&mut out)));
     (e1.max(e2), t1, t2)
