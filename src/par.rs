@@ -102,7 +102,7 @@ pub fn for_each<S: Split, F: Fn(S) + Sync>(parts: S, len: usize, parallel: bool,
         split(parts, len, grain(len), f);
         return;
     }
-    let _ = parallel;
+    let _ = (len, parallel);
     f(parts);
 }
 
