@@ -153,6 +153,17 @@ impl Engine {
     }
 
     /// `v[i] = q.transform_vector3(v[i])`: directions or normals, rotation only, in place.
+    ///
+    /// ```
+    /// use dualquat::{DualQuat, Engine, Points};
+    /// use glam::{Quat, Vec3};
+    /// let q = DualQuat::from_rotation_translation(Quat::from_rotation_z(core::f32::consts::FRAC_PI_2),
+    ///                                             Vec3::splat(9.0));
+    /// let mut n = Points::from_vec3s(&[Vec3::X]);
+    /// Engine::new().transform_vectors_in_place(&q, &mut n)?;
+    /// assert!(n.get(0).unwrap().abs_diff_eq(Vec3::Y, 1e-6)); // no translation
+    /// # Ok::<(), dualquat::Error>(())
+    /// ```
     pub fn transform_vectors_in_place(&self, q: &DualQuat, v: &mut Points) -> Result<(), Error> {
         let a = Affine::new(q);
         let n = v.len();
@@ -229,6 +240,16 @@ impl Engine {
 
     /// `out[i] = a[i].normalize()`: division by the dual-number norm, so each result has
     /// `|r| = 1` and `r·d = 0` (see [`DualQuat::normalize`]).
+    ///
+    /// ```
+    /// use dualquat::{DualQuat, DualQuats, Engine};
+    /// use glam::Quat;
+    /// let q = DualQuat::from_real_dual(Quat::from_xyzw(0.0, 0.0, 0.0, 2.0), Quat::from_xyzw(1.0, 0.0, 0.0, 1.0));
+    /// let mut out = DualQuats::zeros(1);
+    /// Engine::new().normalize(&DualQuats::from_slice(&[q]), &mut out)?;
+    /// assert!(out.get(0).unwrap().is_normalized());
+    /// # Ok::<(), dualquat::Error>(())
+    /// ```
     pub fn normalize(&self, a: &DualQuats, out: &mut DualQuats) -> Result<(), Error> {
         let n = a.len();
         check_len(n, out.len())?;
@@ -246,6 +267,17 @@ impl Engine {
     }
 
     /// `out[i] = a[i].inverse()`: the general inverse (see [`DualQuat::inverse`]).
+    ///
+    /// ```
+    /// use dualquat::{DualQuat, DualQuats, Engine};
+    /// use glam::{Quat, Vec3};
+    /// let q = DualQuat::from_rotation_translation(Quat::from_rotation_x(0.4), Vec3::new(1.0, 2.0, 3.0));
+    /// let mut inv = DualQuats::zeros(1);
+    /// Engine::new().inverse(&DualQuats::from_slice(&[q]), &mut inv)?;
+    /// let p = Vec3::new(0.5, -1.0, 2.0);
+    /// assert!(inv.get(0).unwrap().transform_point3(q.transform_point3(p)).abs_diff_eq(p, 1e-5));
+    /// # Ok::<(), dualquat::Error>(())
+    /// ```
     pub fn inverse(&self, a: &DualQuats, out: &mut DualQuats) -> Result<(), Error> {
         let n = a.len();
         check_len(n, out.len())?;
@@ -268,6 +300,17 @@ impl Engine {
     /// per-element algebra ([`DualQuat::sclerp`]) on every backend, over SoA columns, split
     /// across cores like the SIMD workloads (so the backend does not change its results). A
     /// SIMD version with polynomial transcendentals is future work.
+    ///
+    /// ```
+    /// use dualquat::{DualQuat, DualQuats, Engine};
+    /// use glam::Vec3;
+    /// let a = DualQuats::from_slice(&[DualQuat::IDENTITY]);
+    /// let b = DualQuats::from_slice(&[DualQuat::from_translation(Vec3::new(2.0, 0.0, 0.0))]);
+    /// let mut mid = DualQuats::zeros(1);
+    /// Engine::new().sclerp(&a, &b, 0.5, &mut mid)?;
+    /// assert!(mid.get(0).unwrap().translation().abs_diff_eq(Vec3::X, 1e-6));
+    /// # Ok::<(), dualquat::Error>(())
+    /// ```
     pub fn sclerp(
         &self,
         a: &DualQuats,
@@ -305,7 +348,18 @@ impl Engine {
         Ok(())
     }
 
-    /// `dst[i] = q.transform_point3(src[i])` on AoS `Vec3`s (equal lengths).
+    /// `dst[i] = q.transform_point3(src[i])` on AoS `Vec3`s (equal lengths, else
+    /// [`Error::LengthMismatch`]).
+    ///
+    /// ```
+    /// use dualquat::{DualQuat, Engine};
+    /// use glam::Vec3;
+    /// let src = [Vec3::ZERO, Vec3::X];
+    /// let mut dst = [Vec3::ZERO; 2];
+    /// Engine::new().transform_vec3s(&DualQuat::from_translation(Vec3::Y), &src, &mut dst)?;
+    /// assert_eq!(dst, [Vec3::Y, Vec3::new(1.0, 1.0, 0.0)]);
+    /// # Ok::<(), dualquat::Error>(())
+    /// ```
     pub fn transform_vec3s(
         &self,
         q: &DualQuat,
