@@ -294,12 +294,14 @@ impl Engine {
         Ok(())
     }
 
-    /// `out[i] = a[i].sclerp(b[i], t)` (shortest path, see [`DualQuat::sclerp`]).
+    /// `out[i] = a[i].sclerp(b[i], t)` (shortest path, see [`DualQuat::sclerp`]), for unit
+    /// dual quaternions.
     ///
-    /// ScLERP needs `sin`, `cos`, `atan2` and `sqrt` per element; this call runs the
-    /// per-element algebra ([`DualQuat::sclerp`]) on every backend, over SoA columns, split
-    /// across cores like the SIMD workloads (so the backend does not change its results). A
-    /// SIMD version with polynomial transcendentals is future work.
+    /// The SIMD backends follow the algebra step by step (hemisphere flip, `conj(a) b`,
+    /// dual-norm normalisation, the screw `ln` and `exp` with the same series below φ = 0.1)
+    /// with polynomial `sin`/`cos` (Cody-Waite reduction, Cephes polynomials, ~2 ULP) and
+    /// `atan2` (Cephes `atanf`); they agree with the reference to a few f32 ULPs of the
+    /// result's size. The reference backend runs [`DualQuat::sclerp`] per element.
     ///
     /// ```
     /// use dualquat::{DualQuat, DualQuats, Engine};
@@ -321,12 +323,14 @@ impl Engine {
         let n = a.len();
         check_len(n, b.len())?;
         check_len(n, out.len())?;
+        let stream = streams(n);
+        let be = self.backend;
         par::for_each(
             (a.columns(), b.columns(), out.columns_mut()),
             n,
             self.parallel,
             &|(a, b, o)| {
-                kernel::sclerp(a, b, t, o);
+                kernel::sclerp(be, a, b, t, o, stream);
             },
         );
         Ok(())

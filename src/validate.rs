@@ -199,3 +199,12 @@ pub fn inverse(backend: Backend, x: &DualQuats) -> Result<Report, Error> {
     r.inverse(x, &mut b)?;
     Ok(Acc::new(backend, x.len(), 8).dqs(&a, &b))
 }
+
+/// [`Engine::sclerp`] on `backend` against the reference.
+pub fn sclerp(backend: Backend, x: &DualQuats, y: &DualQuats, t: f32) -> Result<Report, Error> {
+    let (r, f) = engines(backend)?;
+    let (mut a, mut b) = (DualQuats::zeros(x.len()), DualQuats::zeros(x.len()));
+    f.sclerp(x, y, t, &mut a)?;
+    r.sclerp(x, y, t, &mut b)?;
+    Ok(Acc::new(backend, x.len(), 8).dqs(&a, &b))
+}

@@ -330,31 +330,96 @@ fn batch_compose_normalize_inverse() {
     }
 }
 
+/// Pairs for ScLERP: random, equal, opposite sign, half-turn apart, pure translation apart,
+/// small angles around the series switch (φ = 0.1).
+fn sclerp_pairs(rng: &mut Rng, n: usize) -> (Vec<DualQuat>, Vec<DualQuat>) {
+    let (mut xs, mut ys) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    for i in 0..n {
+        let a = rng.motion(5.0);
+        let b = match i % 7 {
+            0 => a,
+            1 => -a,
+            2 => {
+                a * DualQuat::from_rotation_translation(
+                    Quat::from_axis_angle(rng.vec(1.0).normalize(), core::f32::consts::PI),
+                    rng.vec(2.0),
+                )
+            }
+            3 => a * DualQuat::from_translation(rng.vec(3.0)),
+            4 => {
+                a * DualQuat::from_rotation_translation(
+                    Quat::from_axis_angle(rng.vec(1.0).normalize(), rng.f64(0.0, 0.4) as f32),
+                    rng.vec(0.5),
+                )
+            }
+            _ => rng.motion(5.0),
+        };
+        xs.push(a);
+        ys.push(b);
+    }
+    (xs, ys)
+}
+
 #[test]
-fn batch_sclerp_matches_the_algebra() {
+fn batch_sclerp() {
     let mut rng = Rng(5);
     for b in Backend::available() {
-        for n in [0, 1, 17, 100_003] {
-            let xs: Vec<DualQuat> = (0..n).map(|_| rng.motion(5.0)).collect();
-            let ys: Vec<DualQuat> = (0..n).map(|_| rng.motion(5.0)).collect();
+        let (mut worst, mut worst64) = (0.0f32, 0.0f64);
+        for n in lengths(b.lanes()) {
+            let (xs, ys) = sclerp_pairs(&mut rng, n);
             let (x, y) = (DualQuats::from_slice(&xs), DualQuats::from_slice(&ys));
             let (ser, par) = engines(b);
-            for t in [0.0, 0.3, 1.0] {
+            for t in [0.0, 0.3, 0.5, 1.0, -0.5, 2.0] {
                 let mut o = DualQuats::zeros(n);
                 ser.sclerp(&x, &y, t, &mut o).unwrap();
                 let mut op = DualQuats::zeros(n);
                 par.sclerp(&x, &y, t, &mut op).unwrap();
-                assert_eq!(bits_dqs(&o), bits_dqs(&op));
-                for i in (0..n).step_by(97) {
-                    assert_eq!(o.get(i).unwrap(), xs[i].sclerp(ys[i], t));
-                    let e = dq_err64(
-                        o.get(i).unwrap(),
-                        xs[i].as_ddualquat().sclerp(ys[i].as_ddualquat(), t as f64),
+                assert_eq!(
+                    bits_dqs(&o),
+                    bits_dqs(&op),
+                    "sclerp {b} n={n}: parallel != serial"
+                );
+                for i in 0..n {
+                    let g = o.get(i).unwrap();
+                    let w = xs[i].sclerp(ys[i], t);
+                    if b == Backend::Reference {
+                        assert_eq!(g, w);
+                    }
+                    let (a64, b64) = (xs[i].as_ddualquat(), ys[i].as_ddualquat());
+                    if xs[i].real.dot(ys[i].real).abs() < 1e-4 {
+                        // Half a turn apart: the path (about n or about -n) is decided by the
+                        // sign of a rounded zero, so f32 and f64 may differ; check the result
+                        // is a rigid motion and the end points.
+                        assert!(g.is_normalized(), "sclerp {b} i={i} t={t}: {g:?}");
+                        if t == 0.0 {
+                            assert!(g.same_motion(xs[i], 1e-4), "{b} i={i}: {g:?}");
+                        }
+                        if t == 1.0 {
+                            assert!(g.same_motion(ys[i], 1e-4), "{b} i={i}: {g:?}");
+                        }
+                        continue;
+                    }
+                    let e = dq_err(g, w);
+                    worst = worst.max(e / dq_size(w));
+                    let tol = 64.0 * f32::EPSILON * dq_size(w);
+                    assert!(
+                        e <= tol,
+                        "sclerp {b} n={n} i={i} t={t}: {g:?} vs {w:?}: {e:e} > {tol:e}"
                     );
-                    assert!(e < 1e-4, "sclerp {b} i={i} t={t}: {e:e} from f64");
+                    let e64 = dq_err64(g, a64.sclerp(b64, t as f64));
+                    worst64 = worst64.max(e64 / dq_size(w) as f64);
+                    assert!(
+                        e64 <= 1e-5 * dq_size(w) as f64,
+                        "sclerp {b} i={i} t={t}: {e64:e} from f64"
+                    );
                 }
             }
         }
+        println!(
+            "sclerp {b}: worst error {:.1} eps of the result's size from the reference, {:.1} from f64",
+            worst / f32::EPSILON,
+            worst64 / f32::EPSILON as f64
+        );
     }
 }
 
@@ -520,6 +585,7 @@ fn validate_reports() {
             validate::compose(b, &qs, &qs).unwrap(),
             validate::normalize(b, &qs).unwrap(),
             validate::inverse(b, &qs).unwrap(),
+            validate::sclerp(b, &qs, &qs, 0.3).unwrap(),
         ] {
             assert_eq!(r.backend, b);
             assert_eq!(r.len, n);
@@ -687,4 +753,39 @@ fn points_store_round_trips() {
     assert_eq!(d.get(1100), None);
     assert_eq!(DualQuats::identity(3).to_vec(), vec![DualQuat::IDENTITY; 3]);
     assert_eq!(DualQuats::zeros(2).to_vec(), vec![DualQuat::ZERO; 2]);
+}
+
+#[test]
+fn nan_stays_in_its_dual_quaternion() {
+    let mut rng = Rng(12);
+    for b in Backend::available() {
+        let n = 3 * b.lanes() + 1;
+        let mut xs: Vec<DualQuat> = (0..n).map(|_| rng.motion(2.0)).collect();
+        let ys: Vec<DualQuat> = (0..n).map(|_| rng.motion(2.0)).collect();
+        let bad = n / 2;
+        xs[bad].dual.x = f32::NAN;
+        let (x, y) = (DualQuats::from_slice(&xs), DualQuats::from_slice(&ys));
+        let e = Engine::new().with_backend(b).unwrap();
+        let mut outs = Vec::new();
+        for k in 0..4 {
+            let mut o = DualQuats::zeros(n);
+            match k {
+                0 => e.compose(&x, &y, &mut o),
+                1 => e.normalize(&x, &mut o),
+                2 => e.inverse(&x, &mut o),
+                _ => e.sclerp(&x, &y, 0.4, &mut o),
+            }
+            .unwrap();
+            outs.push(o);
+        }
+        for (k, o) in outs.iter().enumerate() {
+            for (i, q) in o.to_vec().into_iter().enumerate() {
+                if i == bad {
+                    assert!(q.is_nan(), "op {k} {b}: NaN lost");
+                } else {
+                    assert!(q.is_finite(), "op {k} {b}: NaN leaked to {i}");
+                }
+            }
+        }
+    }
 }

@@ -75,6 +75,8 @@ pub(crate) trait Lanes: Copy {
     fn neg(self) -> Self;
     /// Square root (correctly rounded).
     fn sqrt(self) -> Self;
+    /// Largest integer not above each lane.
+    fn floor(self) -> Self;
     /// `self < o`, per lane.
     #[allow(
         dead_code,
@@ -378,6 +380,18 @@ impl<L: Lanes> Q<L> {
         }
     }
 
+    /// `-self` in the lanes where `m` is set.
+    #[inline(always)]
+    fn neg_where(self, m: L::Mask) -> Self {
+        let n = self.neg();
+        Self {
+            x: L::select(m, n.x, self.x),
+            y: L::select(m, n.y, self.y),
+            z: L::select(m, n.z, self.z),
+            w: L::select(m, n.w, self.w),
+        }
+    }
+
     #[inline(always)]
     fn conj(self) -> Self {
         Self {
@@ -503,6 +517,172 @@ impl<L: Lanes> Kernel<L, 8, 8> for InverseK {
     }
 }
 
+/// `sin` and `cos` of each lane: Cody-Waite reduction by π/2 (three-part constant) and the
+/// Cephes `sinf` / `cosf` polynomials on [-π/4, π/4]; about 2 ULP for |x| up to a few thousand.
+#[inline(always)]
+fn sin_cos<L: Lanes>(x: L) -> (L, L) {
+    let c = L::splat;
+    let j = x.mul(c(core::f32::consts::FRAC_2_PI)).add(c(0.5)).floor();
+    let r = j.neg_mul_add(c(1.570_312_5), x);
+    let r = j.neg_mul_add(c(4.837_513e-4), r);
+    let r = j.neg_mul_add(c(7.549_79e-8), r);
+    let z = r.mul(r);
+    let sp = z.mul_add(c(-1.951_529_6e-4), c(8.332_161e-3));
+    let sp = z.mul_add(sp, c(-1.666_665_5e-1));
+    let sr = r.mul(z).mul_add(sp, r);
+    let cp = z.mul_add(c(2.443_315_7e-5), c(-1.388_731_6e-3));
+    let cp = z.mul_add(cp, c(4.166_664_6e-2));
+    let cr = z.mul(z).mul_add(cp, z.neg_mul_add(c(0.5), c(1.0)));
+    // quadrant q = j mod 4, from floats only: swap sin/cos for odd q; sin < 0 for q = 2, 3;
+    // cos < 0 for q = 1, 2.
+    let q = j.sub(c(4.0).mul(j.mul(c(0.25)).floor()));
+    let hi = q.mul(c(0.5)).floor();
+    let odd = q.sub(hi.mul(c(2.0)));
+    let q1 = q.add(c(1.0));
+    let q1 = q1.sub(c(4.0).mul(q1.mul(c(0.25)).floor()));
+    let hic = q1.mul(c(0.5)).floor();
+    let swap = c(0.5).lt(odd);
+    let sn = L::select(swap, cr, sr).mul(hi.neg_mul_add(c(2.0), c(1.0)));
+    let cs = L::select(swap, sr, cr).mul(hic.neg_mul_add(c(2.0), c(1.0)));
+    (sn, cs)
+}
+
+/// `atan2(y, x)` for `y, x >= 0` (the half angle of a rotation with `w >= 0`): reduced to
+/// `[0, tan(π/8)]` with one division, then the Cephes `atanf` polynomial.
+#[inline(always)]
+fn atan2_pos<L: Lanes>(y: L, x: L) -> L {
+    let c = L::splat;
+    // atan2(y, x) = π/2 − atan(x / y) when y > x, so the ratio is in [0, 1].
+    let swap = x.lt(y);
+    let (num, den) = (L::select(swap, x, y), L::select(swap, y, x));
+    // above tan(π/8): π/4 + atan((z − 1)/(z + 1)), with z = num / den
+    let mid = c(0.414_213_57).mul(den).lt(num);
+    let v = L::select(mid, num.sub(den), num).div(L::select(mid, num.add(den), den));
+    let z = v.mul(v);
+    let p = z.mul_add(c(8.053_744_5e-2), c(-1.387_768_5e-1));
+    let p = z.mul_add(p, c(1.997_771_1e-1));
+    let p = z.mul_add(p, c(-3.333_295e-1));
+    let a = p
+        .mul(z)
+        .mul_add(v, v)
+        .add(L::select(mid, c(core::f32::consts::FRAC_PI_4), L::zero()));
+    L::select(swap, c(core::f32::consts::FRAC_PI_2).sub(a), a)
+}
+
+/// `a (a* b)^t` on the shortest path, mirroring [`DualQuat::sclerp`](crate::DualQuat::sclerp)
+/// step by step (hemisphere flip, dual-norm normalisation, screw `ln` with its series below
+/// φ = 0.1, scale by `t`, `exp` with its series, compose), with polynomial `sin`, `cos` and
+/// `atan2`.
+struct SclerpK<L> {
+    t: L,
+}
+
+impl<L: Lanes> Kernel<L, 16, 8> for SclerpK<L> {
+    #[inline(always)]
+    fn apply(&self, x: [L; 16]) -> [L; 8] {
+        let c = L::splat;
+        let (ar, ad) = (Q::from(&x[0..4]), Q::from(&x[4..8]));
+        let (br, bd) = (Q::from(&x[8..12]), Q::from(&x[12..16]));
+        // shortest path: b negated where real·real < 0
+        let flip = ar.dot(br).lt(L::zero());
+        let (br, bd) = (br.neg_where(flip), bd.neg_where(flip));
+        // d = conj(a) * b
+        let (cr, cd) = (ar.conj(), ad.conj());
+        let dr = cr.mul(br);
+        let u = cr.mul(bd);
+        let v = cd.mul(br);
+        let dd = Q {
+            x: u.x.add(v.x),
+            y: u.y.add(v.y),
+            z: u.z.add(v.z),
+            w: u.w.add(v.w),
+        };
+        // ln: normalise (dual norm), take w >= 0
+        let inv = c(1.0).div(dr.dot(dr).sqrt());
+        let k3 = dr.dot(dd).mul(inv).mul(inv).mul(inv);
+        let nr = dr.scale(inv);
+        let nd = Q {
+            x: dr.x.neg_mul_add(k3, dd.x.mul(inv)),
+            y: dr.y.neg_mul_add(k3, dd.y.mul(inv)),
+            z: dr.z.neg_mul_add(k3, dd.z.mul(inv)),
+            w: dr.w.neg_mul_add(k3, dd.w.mul(inv)),
+        };
+        let negw = nr.w.lt(L::zero());
+        let (r, d) = (nr.neg_where(negw), nd.neg_where(negw));
+        let s = r.z.mul_add(r.z, r.y.mul_add(r.y, r.x.mul(r.x))).sqrt();
+        let phi = atan2_pos(s, r.w);
+        let small = phi.lt(c(0.1));
+        let uu = phi.mul(phi);
+        let k_series = uu
+            .mul(uu)
+            .mul_add(c(7.0 / 360.0), uu.mul_add(c(1.0 / 6.0), c(1.0)));
+        let h_series = uu
+            .mul(uu)
+            .mul_add(c(2.0 / 63.0), uu.mul_add(c(2.0 / 15.0), c(1.0 / 3.0)));
+        let k = L::select(small, k_series, phi.div(s));
+        let h = L::select(
+            small,
+            h_series,
+            phi.neg_mul_add(r.w, s).div(s.mul(s).mul(s)),
+        );
+        // t ln: a = t k rv, b = t (k dv − h dw rv)
+        let hd = h.mul(d.w);
+        let la = [
+            r.x.mul(k).mul(self.t),
+            r.y.mul(k).mul(self.t),
+            r.z.mul(k).mul(self.t),
+        ];
+        let lb = [
+            r.x.neg_mul_add(hd, d.x.mul(k)).mul(self.t),
+            r.y.neg_mul_add(hd, d.y.mul(k)).mul(self.t),
+            r.z.neg_mul_add(hd, d.z.mul(k)).mul(self.t),
+        ];
+        // exp
+        let phi2 = la[2]
+            .mul_add(la[2], la[1].mul_add(la[1], la[0].mul(la[0])))
+            .sqrt();
+        let ab = la[2].mul_add(lb[2], la[1].mul_add(lb[1], la[0].mul(lb[0])));
+        let (sn, cs) = sin_cos(phi2);
+        let small2 = phi2.lt(c(0.1));
+        let u2 = phi2.mul(phi2);
+        let sinc_series = u2
+            .mul(u2)
+            .mul_add(c(1.0 / 120.0), u2.neg_mul_add(c(1.0 / 6.0), c(1.0)));
+        let g_series = u2
+            .mul(u2)
+            .neg_mul_add(c(1.0 / 840.0), u2.mul_add(c(1.0 / 30.0), c(-1.0 / 3.0)));
+        let sinc = L::select(small2, sinc_series, sn.div(phi2));
+        let g = L::select(small2, g_series, phi2.mul_sub(cs, sn).div(u2.mul(phi2)));
+        let abg = ab.mul(g);
+        let er = Q {
+            x: la[0].mul(sinc),
+            y: la[1].mul(sinc),
+            z: la[2].mul(sinc),
+            w: cs,
+        };
+        let ed = Q {
+            x: la[0].mul_add(abg, lb[0].mul(sinc)),
+            y: la[1].mul_add(abg, lb[1].mul(sinc)),
+            z: la[2].mul_add(abg, lb[2].mul(sinc)),
+            w: ab.mul(sinc).neg(),
+        };
+        // a * e
+        let real = ar.mul(er);
+        let u = ar.mul(ed);
+        let v = ad.mul(er);
+        let dual = Q {
+            x: u.x.add(v.x),
+            y: u.y.add(v.y),
+            z: u.z.add(v.z),
+            w: u.w.add(v.w),
+        };
+        let mut o = [L::zero(); 8];
+        real.out(&mut o[0..4]);
+        dual.out(&mut o[4..8]);
+        o
+    }
+}
+
 // ---------------------------------------------------------------------------------------
 // Workloads: what the entry points of portable.rs and x86.rs instantiate.
 // ---------------------------------------------------------------------------------------
@@ -566,6 +746,21 @@ pub(crate) fn normalize<L: Lanes>(a: [&[f32]; 8], out: [&mut [f32]; 8], stream: 
 #[inline(always)]
 pub(crate) fn inverse<L: Lanes>(a: [&[f32]; 8], out: [&mut [f32]; 8], stream: bool) {
     map::<L, InverseK, 8, 8>(&InverseK, a, out, stream);
+}
+
+/// `out[i] = a[i].sclerp(b[i], t)`.
+#[inline(always)]
+pub(crate) fn sclerp<L: Lanes>(
+    a: [&[f32]; 8],
+    b: [&[f32]; 8],
+    t: f32,
+    out: [&mut [f32]; 8],
+    stream: bool,
+) {
+    let mut src = [a[0]; 16];
+    src[..8].copy_from_slice(&a);
+    src[8..].copy_from_slice(&b);
+    map::<L, SclerpK<L>, 16, 8>(&SclerpK { t: L::splat(t) }, src, out, stream);
 }
 
 /// Points per block of the AoS paths: 3 KiB of stack SoA, L1-sized with the AoS block.

@@ -248,10 +248,16 @@ pub(crate) fn inverse(b: Backend, x: [&[f32]; 8], out: [&mut [f32]; 8], stream: 
     dispatch!(b, inverse(x, out, stream), reference => reference::unary(x, out, DualQuat::inverse))
 }
 
-/// `out[i] = x[i].sclerp(y[i], t)`: the per-element algebra on every backend (see
-/// [`Engine::sclerp`](crate::Engine::sclerp)).
-pub(crate) fn sclerp(x: [&[f32]; 8], y: [&[f32]; 8], t: f32, out: [&mut [f32]; 8]) {
-    reference::binary(x, y, out, |p, q| p.sclerp(q, t));
+/// `out[i] = x[i].sclerp(y[i], t)`.
+pub(crate) fn sclerp(
+    b: Backend,
+    x: [&[f32]; 8],
+    y: [&[f32]; 8],
+    t: f32,
+    out: [&mut [f32]; 8],
+    stream: bool,
+) {
+    dispatch!(b, sclerp(x, y, t, out, stream), reference => reference::binary(x, y, out, |p, q| p.sclerp(q, t)))
 }
 
 /// AoS `x, y, z` triples in place.

@@ -53,6 +53,10 @@ impl Lanes for Vec4 {
         Vec4::sqrt(self)
     }
     #[inline(always)]
+    fn floor(self) -> Self {
+        Vec4::floor(self)
+    }
+    #[inline(always)]
     fn lt(self, o: Self) -> BVec4A {
         self.cmplt(o)
     }
@@ -89,6 +93,10 @@ pub(crate) fn normalize(a: [&[f32]; 8], out: [&mut [f32]; 8], stream: bool) {
 /// See [`lanes::inverse`].
 pub(crate) fn inverse(a: [&[f32]; 8], out: [&mut [f32]; 8], stream: bool) {
     lanes::inverse::<Vec4>(a, out, stream);
+}
+/// See [`lanes::sclerp`].
+pub(crate) fn sclerp(a: [&[f32]; 8], b: [&[f32]; 8], t: f32, out: [&mut [f32]; 8], stream: bool) {
+    lanes::sclerp::<Vec4>(a, b, t, out, stream);
 }
 /// See [`lanes::aos_points_in_place`].
 pub(crate) fn aos_points_in_place(a: &Affine, flat: &mut [f32], rotate_only: bool) {

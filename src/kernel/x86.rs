@@ -146,6 +146,11 @@ impl Lanes for F32x8 {
         unsafe { Self(_mm256_sqrt_ps(self.0)) }
     }
     #[inline(always)]
+    fn floor(self) -> Self {
+        // SAFETY: AVX present (module docs).
+        unsafe { Self(_mm256_floor_ps(self.0)) }
+    }
+    #[inline(always)]
     fn lt(self, o: Self) -> Self {
         // SAFETY: AVX present (module docs).
         unsafe { Self(_mm256_cmp_ps::<_CMP_LT_OQ>(self.0, o.0)) }
@@ -260,6 +265,11 @@ impl Lanes for F32x16 {
         unsafe { Self(_mm512_sqrt_ps(self.0)) }
     }
     #[inline(always)]
+    fn floor(self) -> Self {
+        // SAFETY: AVX-512F present (module docs). Imm 0x09: round toward -inf, no exceptions.
+        unsafe { Self(_mm512_roundscale_ps::<0x09>(self.0)) }
+    }
+    #[inline(always)]
     fn lt(self, o: Self) -> __mmask16 {
         // SAFETY: AVX-512F present (module docs).
         unsafe { _mm512_cmp_ps_mask::<_CMP_LT_OQ>(self.0, o.0) }
@@ -294,6 +304,8 @@ macro_rules! entry_points {
                 normalize(a: [&[f32]; 8], out: [&mut [f32]; 8], stream: bool));
             entry_points!(@one $lanes, $features, $check,
                 inverse(a: [&[f32]; 8], out: [&mut [f32]; 8], stream: bool));
+            entry_points!(@one $lanes, $features, $check,
+                sclerp(a: [&[f32]; 8], b: [&[f32]; 8], t: f32, out: [&mut [f32]; 8], stream: bool));
             entry_points!(@one $lanes, $features, $check,
                 aos_points_in_place(a: &Affine, flat: &mut [f32], rotate_only: bool));
             entry_points!(@one $lanes, $features, $check,
