@@ -390,7 +390,8 @@ fn bench_dq_batches(c: &mut Criterion) {
                             *o = if compose {
                                 x * y
                             } else {
-                                x.sclerp(y, SCLERP_T)
+                                // `sclerp` panics on (near-)antipodal rotations.
+                                x.try_sclerp(y, SCLERP_T, 1e-6).unwrap_or(*x)
                             };
                         }
                         black_box(&mut dst);

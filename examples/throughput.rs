@@ -1,7 +1,7 @@
 //! Throughput of the batch engine against its peers and against the memory system.
 //!
 //! ```text
-//! cargo run --release --example throughput                  # N = 1e3, 1e5, 1e7, every workload
+//! cargo run --release --example throughput                  # N = 1e3, 5e4, 1e5, 1e7, all workloads
 //! cargo run --release --example throughput -- --quick       # smaller N, fewer reps (< 30 s)
 //! cargo run --release --example throughput -- --sizes 1e3,5e4 --workload oop,inplace
 //! ```
@@ -41,8 +41,6 @@ struct Args {
     min_samples: usize,
     /// Passes over every cell of a table; each cell keeps its best.
     rounds: usize,
-    /// `--sizes` was on the command line.
-    sizes_given: bool,
 }
 
 fn parse_size(s: &str) -> Result<usize, String> {
@@ -132,7 +130,6 @@ fn parse_args() -> Args {
     };
     Args {
         quick,
-        sizes_given: sizes.is_some(),
         sizes: sizes.unwrap_or(default_sizes),
         workloads: workloads.unwrap_or_else(|| Workload::ALL.to_vec()),
         budget: Duration::from_millis(budget_ms.unwrap_or(if quick { 12 } else { 50 })),
@@ -821,9 +818,6 @@ impl Data {
 
 const SCLERP_T: f32 = 0.3;
 
-/// The largest ScLERP size of a run without `--sizes`.
-const SCLERP_MAX_DEFAULT: usize = 1_000_000;
-
 /// Seconds per call above which a cell is timed in the first round only.
 const SLOW_CALL: f64 = 0.05;
 
@@ -1186,8 +1180,10 @@ fn nalgebra_dqs(args: &Args, w: Workload, d: &Data, refq: &[DualQuat]) -> (Err2,
                         *o = a * b;
                     }
                 } else {
+                    // `sclerp` panics on (near-)antipodal rotations ("ambiguous
+                    // configuration"), which 1e7 random pairs contain: keep `a` there.
                     for ((o, a), b) in it {
-                        *o = a.sclerp(b, SCLERP_T);
+                        *o = a.try_sclerp(b, SCLERP_T, 1e-6).unwrap_or(*a);
                     }
                 }
             };
@@ -1319,22 +1315,12 @@ fn main() {
     };
     for &w in &args.workloads {
         for &n in &args.sizes {
-            // ScLERP runs the scalar algebra per element on every backend (3-10 M DQs/s): at
-            // 1e7 one table would take a minute and show the same compute-bound rate as 1e6.
-            if w == Workload::Sclerp && n > SCLERP_MAX_DEFAULT && !args.sizes_given {
-                println!(
-                    "\n## {} | N = {}: skipped in the default run (compute-bound, see 1e5; \
-                     ask for it with --sizes)",
-                    w.title(),
-                    fmt_n(n)
-                );
-                continue;
-            }
             prog.step(&format!("{} N={} data", w.key(), fmt_n(n)));
             let d = Data::new(n, w);
             let mut best: Vec<Row> = Vec::new();
             let mut bw = (0.0f64, 0.0f64);
             let mut base = f64::INFINITY;
+            let mut peers_secs = 0.0;
             for round in 0..args.rounds {
                 let r = format!(
                     "{} N={} round {}/{}",
@@ -1377,9 +1363,21 @@ fn main() {
                     }
                 }
                 prog.step(&format!("{r} peers"));
-                let (peers, b) = time_peers(&args, w, &d);
-                base = base.min(b);
-                rows.extend(peers);
+                // Peers that took over a second in the first round (ScLERP and the big sizes)
+                // keep their first-round times.
+                if round == 0 || peers_secs < 1.0 {
+                    let t = Instant::now();
+                    let (peers, b) = time_peers(&args, w, &d);
+                    peers_secs = t.elapsed().as_secs_f64();
+                    base = base.min(b);
+                    rows.extend(peers);
+                } else {
+                    rows.extend(best[rows.len()..].iter().map(|r| Row {
+                        name: r.name.clone(),
+                        err: r.err,
+                        ..*r
+                    }));
+                }
                 if best.is_empty() {
                     best = rows;
                 } else {
