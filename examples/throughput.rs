@@ -720,6 +720,10 @@ struct Data {
     refq: Vec<DualQuat>,
     /// `max(1, |p_i|, |t_i|)`: the scale of the error budget of point `i`.
     scale: Vec<f32>,
+    /// `a`, `b` and `raw` as SoA stores, built once for every cell.
+    qa: DualQuats,
+    qb: DualQuats,
+    qraw: DualQuats,
 }
 
 impl Data {
@@ -757,7 +761,13 @@ impl Data {
             refp: Vec::new(),
             refq: Vec::new(),
             scale: Vec::new(),
+            qa: DualQuats::zeros(0),
+            qb: DualQuats::zeros(0),
+            qraw: DualQuats::zeros(0),
         };
+        d.qa = DualQuats::from_slice(&d.a);
+        d.qb = DualQuats::from_slice(&d.b);
+        d.qraw = DualQuats::from_slice(&d.raw);
         let t = q.translation().length();
         d.scale = if w == Workload::PointsEach {
             d.pts
@@ -861,26 +871,25 @@ fn time_engine(args: &Args, w: Workload, eng: &Engine, d: &Data) -> (f64, Err2) 
             (t, err)
         }
         Workload::PointsEach => {
-            let qs = DualQuats::from_slice(&d.a);
+            let qs = &d.qa;
             let mut out = Points::zeros(n);
-            eng.transform_points_each(&qs, &d.soa, &mut out)
+            eng.transform_points_each(qs, &d.soa, &mut out)
                 .expect("transform_points_each");
             let err = max_abs_points(&out, &d.refp, &d.scale);
             let t = time_best(args, || {
-                eng.transform_points_each(black_box(&qs), black_box(&d.soa), black_box(&mut out))
+                eng.transform_points_each(black_box(qs), black_box(&d.soa), black_box(&mut out))
                     .unwrap()
             });
             (t, err)
         }
         Workload::Compose | Workload::Sclerp => {
-            let a = DualQuats::from_slice(&d.a);
-            let b = DualQuats::from_slice(&d.b);
-            let mut out = DualQuats::from_slice(&d.a);
+            let (a, b) = (&d.qa, &d.qb);
+            let mut out = DualQuats::zeros(n);
             let run = |out: &mut DualQuats| {
                 if w == Workload::Compose {
-                    eng.compose(black_box(&a), black_box(&b), black_box(out))
+                    eng.compose(black_box(a), black_box(b), black_box(out))
                 } else {
-                    eng.sclerp(black_box(&a), black_box(&b), SCLERP_T, black_box(out))
+                    eng.sclerp(black_box(a), black_box(b), SCLERP_T, black_box(out))
                 }
                 .unwrap()
             };
@@ -890,12 +899,12 @@ fn time_engine(args: &Args, w: Workload, eng: &Engine, d: &Data) -> (f64, Err2) 
             (t, err)
         }
         Workload::Normalize => {
-            let src = DualQuats::from_slice(&d.raw);
-            let mut out = DualQuats::from_slice(&d.raw);
-            eng.normalize(&src, &mut out).expect("normalize");
+            let src = &d.qraw;
+            let mut out = DualQuats::zeros(n);
+            eng.normalize(src, &mut out).expect("normalize");
             let err = max_abs_dq_store(&out, &d.refq);
             let t = time_best(args, || {
-                eng.normalize(black_box(&src), black_box(&mut out)).unwrap()
+                eng.normalize(black_box(src), black_box(&mut out)).unwrap()
             });
             (t, err)
         }
