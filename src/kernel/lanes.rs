@@ -48,6 +48,34 @@ pub(crate) trait Lanes: Copy {
         let m = s.len();
         s.copy_from_slice(&buf[..m]);
     }
+    /// `true` when [`load_xyz`](Self::load_xyz) / [`store_xyz`](Self::store_xyz) are register
+    /// shuffles; the AoS paths then transpose a vector of points at a time, else an L1 block
+    /// at a time through stack columns.
+    const NATIVE_XYZ: bool = false;
+    /// `N` points from `s[..3 N]` (`x, y, z` triples) as three SoA vectors.
+    #[inline(always)]
+    fn load_xyz(s: &[f32]) -> [Self; 3] {
+        let mut c = [[0.0f32; MAX_LANES]; 3];
+        for i in 0..Self::N {
+            for (k, col) in c.iter_mut().enumerate() {
+                col[i] = s[3 * i + k];
+            }
+        }
+        [Self::load(&c[0]), Self::load(&c[1]), Self::load(&c[2])]
+    }
+    /// Three SoA vectors written as `N` `x, y, z` triples to `d[..3 N]`.
+    #[inline(always)]
+    fn store_xyz(v: [Self; 3], d: &mut [f32]) {
+        let mut c = [[0.0f32; MAX_LANES]; 3];
+        for (col, x) in c.iter_mut().zip(v) {
+            x.store(col);
+        }
+        for i in 0..Self::N {
+            for (k, col) in c.iter().enumerate() {
+                d[3 * i + k] = col[i];
+            }
+        }
+    }
     /// A non-temporal store to `s[..N]` when `s` is [`ALIGN`](Self::ALIGN)
     /// aligned (a plain store otherwise). Panics when `s.len() < N`.
     #[inline(always)]
@@ -770,48 +798,73 @@ pub(crate) const AOS_BLOCK: usize = 256;
 #[repr(C, align(64))]
 struct Block([f32; AOS_BLOCK]);
 
-/// AoS points (`x, y, z` triples) transformed in place: each L1-sized block is transposed
-/// into stack SoA buffers, run through the SIMD kernel, and transposed back.
+/// AoS points, a vector at a time through [`Lanes::load_xyz`] / [`Lanes::store_xyz`] when
+/// those are native shuffles (the last `len % N` points through a zero-padded stack vector);
+/// for the other lane types, 256 points at a time through L1-sized stack columns.
 #[inline(always)]
-pub(crate) fn aos_points_in_place<L: Lanes>(a: &Affine, flat: &mut [f32], rotate_only: bool) {
-    let am = AffineK::<L>::new(a);
-    let rk = RotateK::<L> { m: am.m };
+fn aos_map<L: Lanes, K: Kernel<L, 3, 3>>(k: &K, src: Option<&[f32]>, dst: &mut [f32]) {
+    if L::NATIVE_XYZ {
+        let g = 3 * L::N;
+        let full = dst.len() / g * g;
+        let mut i = 0;
+        while i < full {
+            let x = match src {
+                Some(s) => L::load_xyz(&s[i..i + g]),
+                None => L::load_xyz(&dst[i..i + g]),
+            };
+            L::store_xyz(k.apply(x), &mut dst[i..i + g]);
+            i += g;
+        }
+        if full < dst.len() {
+            // the last `len % N` points through a zero-padded stack vector of points
+            let mut buf = [0.0f32; 3 * MAX_LANES];
+            let m = dst.len() - full;
+            match src {
+                Some(s) => buf[..m].copy_from_slice(&s[full..]),
+                None => buf[..m].copy_from_slice(&dst[full..]),
+            }
+            let x = L::load_xyz(&buf);
+            L::store_xyz(k.apply(x), &mut buf);
+            dst[full..].copy_from_slice(&buf[..m]);
+        }
+        return;
+    }
     let (mut bx, mut by, mut bz) = (
         Block([0.0; AOS_BLOCK]),
         Block([0.0; AOS_BLOCK]),
         Block([0.0; AOS_BLOCK]),
     );
     let (bx, by, bz) = (&mut bx.0, &mut by.0, &mut bz.0);
-    for blk in flat.chunks_mut(3 * AOS_BLOCK) {
-        let m = blk.len() / 3;
-        deinterleave(blk, &mut bx[..m], &mut by[..m], &mut bz[..m]);
-        let cols = [&mut bx[..m], &mut by[..m], &mut bz[..m]];
-        if rotate_only {
-            map_in_place(&rk, cols);
-        } else {
-            map_in_place(&am, cols);
+    let mut i = 0;
+    while i < dst.len() {
+        let e = (i + 3 * AOS_BLOCK).min(dst.len());
+        let m = (e - i) / 3;
+        match src {
+            Some(s) => deinterleave(&s[i..e], &mut bx[..m], &mut by[..m], &mut bz[..m]),
+            None => deinterleave(&dst[i..e], &mut bx[..m], &mut by[..m], &mut bz[..m]),
         }
-        interleave(&bx[..m], &by[..m], &bz[..m], blk);
+        map_in_place(k, [&mut bx[..m], &mut by[..m], &mut bz[..m]]);
+        interleave(&bx[..m], &by[..m], &bz[..m], &mut dst[i..e]);
+        i = e;
+    }
+}
+
+/// AoS points (`x, y, z` triples) transformed in place.
+#[inline(always)]
+pub(crate) fn aos_points_in_place<L: Lanes>(a: &Affine, flat: &mut [f32], rotate_only: bool) {
+    let am = AffineK::<L>::new(a);
+    if rotate_only {
+        aos_map(&RotateK::<L> { m: am.m }, None, flat);
+    } else {
+        aos_map(&am, None, flat);
     }
 }
 
 /// AoS points transformed out of place (`dst.len() == src.len()`, a multiple of 3).
 #[inline(always)]
 pub(crate) fn aos_points<L: Lanes>(a: &Affine, src: &[f32], dst: &mut [f32]) {
-    let am = AffineK::<L>::new(a);
-    let (mut bx, mut by, mut bz) = (
-        Block([0.0; AOS_BLOCK]),
-        Block([0.0; AOS_BLOCK]),
-        Block([0.0; AOS_BLOCK]),
-    );
-    let (bx, by, bz) = (&mut bx.0, &mut by.0, &mut bz.0);
     assert_eq!(src.len(), dst.len());
-    for (s, d) in src.chunks(3 * AOS_BLOCK).zip(dst.chunks_mut(3 * AOS_BLOCK)) {
-        let m = s.len() / 3;
-        deinterleave(s, &mut bx[..m], &mut by[..m], &mut bz[..m]);
-        map_in_place(&am, [&mut bx[..m], &mut by[..m], &mut bz[..m]]);
-        interleave(&bx[..m], &by[..m], &bz[..m], d);
-    }
+    aos_map(&AffineK::<L>::new(a), Some(src), dst);
 }
 
 #[inline(always)]

@@ -162,10 +162,108 @@ impl Lanes for F32x8 {
     }
 }
 
+/// `vpermt2ps` indices that gather component `k` of 16 interleaved points: first from the
+/// first two vectors of 48 floats (`step` 0), then the rest from the third (`step` 1).
+const fn gather_index(k: usize, step: usize) -> [i32; 16] {
+    let mut idx = [0i32; 16];
+    let mut i = 0;
+    while i < 16 {
+        let p = 3 * i + k; // position of point i's component k in the 48 floats
+        idx[i] = if step == 0 {
+            if p < 32 {
+                p as i32
+            } else {
+                0
+            }
+        } else if p < 32 {
+            i as i32
+        } else {
+            (16 + p - 32) as i32
+        };
+        i += 1;
+    }
+    idx
+}
+
+/// `vpermt2ps` indices that build output vector `v` (floats `16 v .. 16 v + 16`) of 16
+/// interleaved points: `step` 0 takes `x` (0..16) and `y` (16..32), `step` 1 keeps those and
+/// takes `z`.
+const fn scatter_index(v: usize, step: usize) -> [i32; 16] {
+    let mut idx = [0i32; 16];
+    let mut j = 0;
+    while j < 16 {
+        let p = 16 * v + j;
+        let (point, k) = (p / 3, p % 3);
+        idx[j] = if step == 0 {
+            match k {
+                0 => point as i32,
+                1 => (16 + point) as i32,
+                _ => 0,
+            }
+        } else if k == 2 {
+            (16 + point) as i32
+        } else {
+            j as i32
+        };
+        j += 1;
+    }
+    idx
+}
+
+const GATHER: [[[i32; 16]; 2]; 3] = [
+    [gather_index(0, 0), gather_index(0, 1)],
+    [gather_index(1, 0), gather_index(1, 1)],
+    [gather_index(2, 0), gather_index(2, 1)],
+];
+const SCATTER: [[[i32; 16]; 2]; 3] = [
+    [scatter_index(0, 0), scatter_index(0, 1)],
+    [scatter_index(1, 0), scatter_index(1, 1)],
+    [scatter_index(2, 0), scatter_index(2, 1)],
+];
+
+/// Sixteen `i32` indices as a vector.
+#[inline(always)]
+fn index16(idx: &[i32; 16]) -> __m512i {
+    // SAFETY: 64 readable bytes (a `[i32; 16]`); unaligned load; AVX-512F present.
+    unsafe { _mm512_loadu_si512(idx.as_ptr().cast()) }
+}
+
 impl Lanes for F32x16 {
     const N: usize = 16;
     const ALIGN: usize = 64;
     type Mask = __mmask16;
+    const NATIVE_XYZ: bool = true;
+
+    #[inline(always)]
+    fn load_xyz(s: &[f32]) -> [Self; 3] {
+        let (a, b, c) = (
+            Self::load(&s[..16]),
+            Self::load(&s[16..32]),
+            Self::load(&s[32..48]),
+        );
+        let mut out = [a; 3];
+        for (k, o) in out.iter_mut().enumerate() {
+            // SAFETY: AVX-512F present (module docs); pure register shuffles.
+            unsafe {
+                let ab = _mm512_permutex2var_ps(a.0, index16(&GATHER[k][0]), b.0);
+                *o = Self(_mm512_permutex2var_ps(ab, index16(&GATHER[k][1]), c.0));
+            }
+        }
+        out
+    }
+
+    #[inline(always)]
+    fn store_xyz(v: [Self; 3], d: &mut [f32]) {
+        let d = &mut d[..48];
+        for (j, chunk) in d.chunks_exact_mut(16).enumerate() {
+            // SAFETY: AVX-512F present (module docs); pure register shuffles.
+            let w = unsafe {
+                let xy = _mm512_permutex2var_ps(v[0].0, index16(&SCATTER[j][0]), v[1].0);
+                Self(_mm512_permutex2var_ps(xy, index16(&SCATTER[j][1]), v[2].0))
+            };
+            w.store(chunk);
+        }
+    }
 
     #[inline(always)]
     fn splat(x: f32) -> Self {
