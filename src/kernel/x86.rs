@@ -50,10 +50,110 @@ fn mask8(m: usize) -> __m256i {
     }
 }
 
+/// Lane `i` of 8 interleaved points: where component `k` of point `i` lies among the three
+/// vectors `a, b, c` (24 floats) is `3 i + k`; vector `(3 i + k) / 8`, lane `(3 i + k) % 8`.
+/// For each component, the blend masks pick, lane by lane, the vector holding the component
+/// of the point whose position in that vector is the lane; the permutation then sorts them.
+const fn blend_masks(k: usize) -> (i32, i32) {
+    // mask_b: lanes taken from b; mask_c: lanes taken from c (else a).
+    let (mut mb, mut mc) = (0i32, 0i32);
+    let mut i = 0;
+    while i < 8 {
+        let p = 3 * i + k;
+        if p / 8 == 1 {
+            mb |= 1 << (p % 8);
+        }
+        if p / 8 == 2 {
+            mc |= 1 << (p % 8);
+        }
+        i += 1;
+    }
+    (mb, mc)
+}
+
+/// The permutation that moves component `k` of point `i` from lane `(3 i + k) % 8` to lane `i`.
+const fn gather_perm(k: usize) -> [i32; 8] {
+    let mut idx = [0i32; 8];
+    let mut i = 0;
+    while i < 8 {
+        idx[i] = ((3 * i + k) % 8) as i32;
+        i += 1;
+    }
+    idx
+}
+
+/// The inverse of [`gather_perm`]: lane `(3 i + k) % 8` takes lane `i`.
+const fn scatter_perm(k: usize) -> [i32; 8] {
+    let mut idx = [0i32; 8];
+    let mut i = 0;
+    while i < 8 {
+        idx[(3 * i + k) % 8] = i as i32;
+        i += 1;
+    }
+    idx
+}
+
+const GATHER8: [[i32; 8]; 3] = [gather_perm(0), gather_perm(1), gather_perm(2)];
+const SCATTER8: [[i32; 8]; 3] = [scatter_perm(0), scatter_perm(1), scatter_perm(2)];
+const BX: (i32, i32) = blend_masks(0);
+const BY: (i32, i32) = blend_masks(1);
+const BZ: (i32, i32) = blend_masks(2);
+
+/// Eight `i32` indices as a vector.
+#[inline(always)]
+fn index8(idx: &[i32; 8]) -> __m256i {
+    // SAFETY: 32 readable bytes (a `[i32; 8]`); unaligned load; AVX present.
+    unsafe { _mm256_loadu_si256(idx.as_ptr().cast()) }
+}
+
 impl Lanes for F32x8 {
     const N: usize = 8;
     const ALIGN: usize = 32;
     type Mask = F32x8;
+    const NATIVE_XYZ: bool = true;
+
+    #[inline(always)]
+    fn load_xyz(s: &[f32]) -> [Self; 3] {
+        let (a, b, c) = (
+            Self::load(&s[..8]),
+            Self::load(&s[8..16]),
+            Self::load(&s[16..24]),
+        );
+        // SAFETY: AVX2 present (module docs); pure register blends and permutations.
+        unsafe {
+            let x = _mm256_blend_ps::<{ BX.1 }>(_mm256_blend_ps::<{ BX.0 }>(a.0, b.0), c.0);
+            let y = _mm256_blend_ps::<{ BY.1 }>(_mm256_blend_ps::<{ BY.0 }>(a.0, b.0), c.0);
+            let z = _mm256_blend_ps::<{ BZ.1 }>(_mm256_blend_ps::<{ BZ.0 }>(a.0, b.0), c.0);
+            [
+                Self(_mm256_permutevar8x32_ps(x, index8(&GATHER8[0]))),
+                Self(_mm256_permutevar8x32_ps(y, index8(&GATHER8[1]))),
+                Self(_mm256_permutevar8x32_ps(z, index8(&GATHER8[2]))),
+            ]
+        }
+    }
+
+    #[inline(always)]
+    fn store_xyz(v: [Self; 3], d: &mut [f32]) {
+        let d = &mut d[..24];
+        // SAFETY: AVX2 present (module docs); pure register blends and permutations.
+        let (a, b, c) = unsafe {
+            let x = _mm256_permutevar8x32_ps(v[0].0, index8(&SCATTER8[0]));
+            let y = _mm256_permutevar8x32_ps(v[1].0, index8(&SCATTER8[1]));
+            let z = _mm256_permutevar8x32_ps(v[2].0, index8(&SCATTER8[2]));
+            // after the permutations, lane l of x, y, z holds the component that belongs at
+            // lane l of one of a, b, c; the blend masks say which
+            let a = _mm256_blend_ps::<{ !(BY.0 | BY.1) & 0xff }>(x, y);
+            let a = _mm256_blend_ps::<{ !(BZ.0 | BZ.1) & 0xff }>(a, z);
+            let b = _mm256_blend_ps::<{ BY.0 }>(x, y);
+            let b = _mm256_blend_ps::<{ BZ.0 }>(b, z);
+            let c = _mm256_blend_ps::<{ BY.1 }>(x, y);
+            let c = _mm256_blend_ps::<{ BZ.1 }>(c, z);
+            (Self(a), Self(b), Self(c))
+        };
+        a.store(&mut d[..8]);
+        b.store(&mut d[8..16]);
+        c.store(&mut d[16..24]);
+    }
 
     #[inline(always)]
     fn splat(x: f32) -> Self {
