@@ -10,7 +10,7 @@
 //! let q = DualQuat::from_rotation_translation(Quat::from_rotation_y(1.0), Vec3::new(1.0, 2.0, 3.0));
 //! let p = Points::from_vec3s(&(0..100).map(|i| Vec3::splat(i as f32)).collect::<Vec<_>>());
 //! let r = validate::points(Backend::detect(), &q, &p)?;
-//! assert!(r.max_abs <= 4.0 * f32::EPSILON * 200.0, "{r}");
+//! assert!(r.meets_point_budget(), "{r}");
 //! # Ok::<(), dualquat::Error>(())
 //! ```
 
@@ -21,6 +21,7 @@ use crate::{DualQuat, Engine};
 
 /// How far a backend's output is from the reference's.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct Report {
     /// The backend compared.
     pub backend: Backend,
@@ -35,6 +36,11 @@ pub struct Report {
     pub max_ulp: u32,
     /// The element with the largest absolute difference; `None` when all agree exactly.
     pub worst_index: Option<usize>,
+    /// The largest `|fast − reference|` divided by the element's scale: `max(1, |p|, |t|)`
+    /// (input point, translation) for the point workloads, `max(1, largest |component| of the
+    /// reference result)` for the dual-quaternion ones. DESIGN.md's budget for point
+    /// transforms is `max_scaled <= 4 f32::EPSILON` ([`meets_point_budget`](Self::meets_point_budget)).
+    pub max_scaled: f32,
 }
 
 impl Report {
@@ -43,14 +49,25 @@ impl Report {
     pub fn within(&self, tol: f32) -> bool {
         self.max_abs <= tol
     }
+
+    /// `true` when [`max_scaled`](Self::max_scaled) is within DESIGN.md's point budget,
+    /// `4 f32::EPSILON`.
+    #[must_use]
+    pub fn meets_point_budget(&self) -> bool {
+        self.max_scaled <= 4.0 * f32::EPSILON
+    }
 }
 
 impl core::fmt::Display for Report {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         write!(
             f,
-            "{} vs reference over {} elements: max abs {:e}, max {} ulp",
-            self.backend, self.len, self.max_abs, self.max_ulp
+            "{} vs reference over {} elements: max abs {:e}, max {} ulp, max scaled {:.2} eps",
+            self.backend,
+            self.len,
+            self.max_abs,
+            self.max_ulp,
+            self.max_scaled / f32::EPSILON
         )?;
         if let Some(i) = self.worst_index {
             write!(f, ", worst at {i}")?;
@@ -102,12 +119,14 @@ impl Acc {
                 max_abs: 0.0,
                 max_ulp: 0,
                 worst_index: None,
+                max_scaled: 0.0,
             },
         }
     }
 
-    fn add(&mut self, i: usize, fast: f32, reference: f32) {
+    fn add(&mut self, i: usize, fast: f32, reference: f32, scale: f32) {
         let d = abs_diff(fast, reference);
+        self.r.max_scaled = self.r.max_scaled.max(d / scale);
         if d > self.r.max_abs || (d > 0.0 && self.r.worst_index.is_none()) {
             self.r.max_abs = d;
             self.r.worst_index = Some(i);
@@ -115,23 +134,30 @@ impl Acc {
         self.r.max_ulp = self.r.max_ulp.max(ulp_distance(fast, reference));
     }
 
-    fn points(mut self, fast: &Points, reference: &Points) -> Report {
+    fn points(mut self, fast: &Points, reference: &Points, scale: &dyn Fn(usize) -> f32) -> Report {
+        let scales: Vec<f32> = (0..fast.len()).map(|i| scale(i).max(1.0)).collect();
         for (a, b) in [
             (fast.xs(), reference.xs()),
             (fast.ys(), reference.ys()),
             (fast.zs(), reference.zs()),
         ] {
             for (i, (x, y)) in a.iter().zip(b).enumerate() {
-                self.add(i, *x, *y);
+                self.add(i, *x, *y, scales[i]);
             }
         }
         self.r
     }
 
     fn dqs(mut self, fast: &DualQuats, reference: &DualQuats) -> Report {
+        let mut scales = vec![1.0f32; reference.len()];
+        for k in 0..8 {
+            for (s, v) in scales.iter_mut().zip(reference.column(k)) {
+                *s = s.max(v.abs());
+            }
+        }
         for k in 0..8 {
             for (i, (x, y)) in fast.column(k).iter().zip(reference.column(k)).enumerate() {
-                self.add(i, *x, *y);
+                self.add(i, *x, *y, scales[i]);
             }
         }
         self.r
@@ -152,7 +178,9 @@ pub fn points(backend: Backend, q: &DualQuat, p: &Points) -> Result<Report, Erro
     let (mut a, mut b) = (Points::zeros(p.len()), Points::zeros(p.len()));
     f.transform_points(q, p, &mut a)?;
     r.transform_points(q, p, &mut b)?;
-    Ok(Acc::new(backend, p.len(), 3).points(&a, &b))
+    let t = q.translation().length();
+    let pl = |i: usize| p.get(i).map_or(0.0, |v| v.length()).max(t);
+    Ok(Acc::new(backend, p.len(), 3).points(&a, &b, &pl))
 }
 
 /// [`Engine::transform_vectors_in_place`] on `backend` against the reference.
@@ -161,7 +189,8 @@ pub fn vectors(backend: Backend, q: &DualQuat, v: &Points) -> Result<Report, Err
     let (mut a, mut b) = (v.clone(), v.clone());
     f.transform_vectors_in_place(q, &mut a)?;
     r.transform_vectors_in_place(q, &mut b)?;
-    Ok(Acc::new(backend, v.len(), 3).points(&a, &b))
+    let vl = |i: usize| v.get(i).map_or(0.0, |x| x.length());
+    Ok(Acc::new(backend, v.len(), 3).points(&a, &b, &vl))
 }
 
 /// [`Engine::transform_points_each`] on `backend` against the reference.
@@ -170,7 +199,11 @@ pub fn points_each(backend: Backend, q: &DualQuats, p: &Points) -> Result<Report
     let (mut a, mut b) = (Points::zeros(p.len()), Points::zeros(p.len()));
     f.transform_points_each(q, p, &mut a)?;
     r.transform_points_each(q, p, &mut b)?;
-    Ok(Acc::new(backend, p.len(), 3).points(&a, &b))
+    let pl = |i: usize| {
+        let t = q.get(i).map_or(0.0, |d| d.translation().length());
+        p.get(i).map_or(0.0, |v| v.length()).max(t)
+    };
+    Ok(Acc::new(backend, p.len(), 3).points(&a, &b, &pl))
 }
 
 /// [`Engine::compose`] on `backend` against the reference.

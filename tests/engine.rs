@@ -566,6 +566,7 @@ fn large_outputs_take_the_streaming_path() {
         );
         let r = validate::points(b, &q, &p).unwrap();
         assert!(r.max_abs <= 4.0 * f32::EPSILON * 40.0, "{r}");
+        assert!(r.meets_point_budget(), "{r}");
     }
 }
 
@@ -582,6 +583,13 @@ fn validate_reports() {
             validate::points(b, &q, &p).unwrap(),
             validate::vectors(b, &q, &p).unwrap(),
             validate::points_each(b, &qs, &p).unwrap(),
+        ] {
+            assert!(r.meets_point_budget(), "{r}");
+        }
+        for r in [
+            validate::points(b, &q, &p).unwrap(),
+            validate::vectors(b, &q, &p).unwrap(),
+            validate::points_each(b, &qs, &p).unwrap(),
             validate::compose(b, &qs, &qs).unwrap(),
             validate::normalize(b, &qs).unwrap(),
             validate::inverse(b, &qs).unwrap(),
@@ -590,6 +598,7 @@ fn validate_reports() {
             assert_eq!(r.backend, b);
             assert_eq!(r.len, n);
             assert!(r.within(tol), "{r}");
+            assert!(r.max_scaled <= 32.0 * f32::EPSILON, "{r}");
             assert!(r.max_ulp < 1 << 20, "{r}");
             if b == Backend::Reference {
                 assert_eq!((r.max_abs, r.max_ulp, r.worst_index), (0.0, 0, None));
