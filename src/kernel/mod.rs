@@ -19,7 +19,6 @@ pub(crate) mod x86;
 
 use crate::error::Error;
 use crate::DualQuat;
-use glam::DVec3;
 
 /// Outputs larger than this many bytes per column are written with non-temporal stores
 /// (AVX2 / AVX-512 only): they bypass the caches, which pays once the output no longer fits
@@ -163,24 +162,36 @@ pub(crate) struct Affine {
 }
 
 impl Affine {
-    /// The matrix of `q`: `R` has columns `r e_k r*` (glam's `mul_vec3` on the basis, exact
-    /// for any real part, as the reference is), `t = 2 (d r*).xyz`.
+    /// The matrix of `q`: `R v = r v r*` without assuming `|r| = 1` (glam's `mul_vec3`
+    /// formula `v (w² − b·b) + 2 b (b·v) + 2 w (b × v)` written out), `t = 2 (d r*).xyz`, both in
+    /// f64 and rounded once.
+    #[inline]
     pub(crate) fn new(q: &DualQuat) -> Self {
-        let d = q.as_ddualquat();
-        let cols = [DVec3::X, DVec3::Y, DVec3::Z].map(|e| {
-            let r = d.real;
-            // r e r* without assuming |r| = 1: glam's formula, in f64.
-            let b = DVec3::new(r.x, r.y, r.z);
-            e * (r.w * r.w - b.dot(b)) + b * (2.0 * e.dot(b)) + b.cross(e) * (2.0 * r.w)
-        });
-        let t = d.translation();
-        let mut m = [0.0f32; 12];
-        for row in 0..3 {
-            for (c, col) in cols.iter().enumerate() {
-                m[4 * row + c] = col[row] as f32;
-            }
-            m[4 * row + 3] = t[row] as f32;
-        }
+        let [x, y, z, w] = q.real.to_array().map(f64::from);
+        let [dx, dy, dz, dw] = q.dual.to_array().map(f64::from);
+        let s = w * w - (x * x + y * y + z * z);
+        let (xx, yy, zz) = (2.0 * x * x, 2.0 * y * y, 2.0 * z * z);
+        let (xy, xz, yz) = (2.0 * x * y, 2.0 * x * z, 2.0 * y * z);
+        let (wx, wy, wz) = (2.0 * w * x, 2.0 * w * y, 2.0 * w * z);
+        // t = 2 (w dv − dw rv + rv × dv)
+        let tx = 2.0 * (w * dx - dw * x + (y * dz - z * dy));
+        let ty = 2.0 * (w * dy - dw * y + (z * dx - x * dz));
+        let tz = 2.0 * (w * dz - dw * z + (x * dy - y * dx));
+        let m = [
+            s + xx,
+            xy - wz,
+            xz + wy,
+            tx,
+            xy + wz,
+            s + yy,
+            yz - wx,
+            ty,
+            xz - wy,
+            yz + wx,
+            s + zz,
+            tz,
+        ]
+        .map(|v| v as f32);
         Self { dq: *q, m }
     }
 }
