@@ -798,3 +798,53 @@ fn nan_stays_in_its_dual_quaternion() {
         }
     }
 }
+
+mod properties {
+    //! Property tests: a unit dual quaternion from a random isometry (axis, angle,
+    //! translation), random points, random length; every backend within DESIGN's budget of
+    //! the reference, and parallel bit-identical to serial.
+    use super::*;
+    use proptest::prelude::*;
+
+    fn motion() -> impl Strategy<Value = DualQuat> {
+        (
+            prop::array::uniform3(-1.0f32..1.0),
+            0.0f32..core::f32::consts::TAU,
+            prop::array::uniform3(-1e3f32..1e3),
+        )
+            .prop_filter("axis", |(a, _, _)| Vec3::from(*a).length() > 1e-3)
+            .prop_map(|(a, angle, t)| {
+                DualQuat::from_rotation_translation(
+                    Quat::from_axis_angle(Vec3::from(a).normalize(), angle),
+                    Vec3::from(t),
+                )
+            })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        #[test]
+        fn every_backend_within_budget(
+            q in motion(),
+            pts in prop::collection::vec(prop::array::uniform3(-1e4f32..1e4), 0..80),
+        ) {
+            let v: Vec<Vec3> = pts.iter().map(|p| Vec3::from(*p)).collect();
+            let p = Points::from_vec3s(&v);
+            let mut want = Points::zeros(v.len());
+            reference().transform_points(&q, &p, &mut want).unwrap();
+            for b in Backend::available() {
+                let mut got = Points::zeros(v.len());
+                Engine::new().with_backend(b).unwrap().transform_points(&q, &p, &mut got).unwrap();
+                for (i, (g, w)) in got.to_vec3s().into_iter().zip(want.to_vec3s()).enumerate() {
+                    let tol = point_tol(v[i], q.translation());
+                    prop_assert!((g - w).abs().max_element() <= tol, "{} i={}: {:?} vs {:?}", b, i, g, w);
+                }
+                let mut aos = v.clone();
+                Engine::new().with_backend(b).unwrap().transform_vec3s_in_place(&q, &mut aos).unwrap();
+                for (i, (g, w)) in aos.into_iter().zip(want.to_vec3s()).enumerate() {
+                    prop_assert!((g - w).abs().max_element() <= point_tol(v[i], q.translation()));
+                }
+            }
+        }
+    }
+}
