@@ -2,6 +2,7 @@
 
 use super::{flat_vec3s, flat_vec3s_mut, flat_xyz, Column, BLOCK};
 use crate::error::{check_len, Error};
+use crate::kernel::{self, Backend};
 use glam::{Vec3, Vec3A};
 
 /// Points (or direction vectors) in structure-of-arrays form: one column of `x`, one of `y`,
@@ -53,8 +54,19 @@ impl Points {
         self.len == 0
     }
 
-    /// Transposes flat `x, y, z` triples (`flat.len()` a multiple of 3) into a new store.
+    /// Transposes flat `x, y, z` triples (`flat.len()` a multiple of 3) into a new store,
+    /// with the detected backend's register transposes.
+    fn from_triples(flat: &[f32]) -> Self {
+        let mut p = Self::zeros(flat.len() / 3);
+        kernel::deinterleave3(Backend::detect(), flat, p.columns_mut());
+        p
+    }
+
+    /// Transposes points at `stride` floats from each other into a new store.
     fn from_flat(flat: &[f32], stride: usize) -> Self {
+        if stride == 3 {
+            return Self::from_triples(flat);
+        }
         let n = flat.len() / stride;
         let mut p = Self::zeros(n);
         let (xs, ys, zs) = p.columns_mut_tuple();
@@ -178,6 +190,12 @@ impl Points {
     }
 
     fn write_flat(&self, flat: &mut [f32]) {
+        kernel::interleave3(Backend::detect(), self.columns(), flat);
+    }
+
+    /// The block-wise scalar transpose (kept for reference; the kernels do it now).
+    #[cfg(test)]
+    fn write_flat_scalar(&self, flat: &mut [f32]) {
         let (xs, ys, zs) = (self.xs(), self.ys(), self.zs());
         for (b, dst) in flat.chunks_mut(BLOCK * 3).enumerate() {
             let o = b * BLOCK;
@@ -252,5 +270,34 @@ impl Points {
 impl From<&[Vec3]> for Points {
     fn from(v: &[Vec3]) -> Self {
         Self::from_vec3s(v)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn transposes_agree_with_the_scalar_ones() {
+        for n in [0, 1, 7, 8, 9, 15, 16, 17, 33, 1025, 5000] {
+            let v: Vec<Vec3> = (0..n)
+                .map(|i| Vec3::new(i as f32, -(i as f32) * 0.5, 1e3 + i as f32))
+                .collect();
+            let p = Points::from_vec3s(&v);
+            let flat: Vec<f32> = v.iter().flat_map(|q| q.to_array()).collect();
+            assert_eq!(p, Points::from_flat(&flat, 3));
+            for (i, q) in v.iter().enumerate() {
+                assert_eq!(p.get(i), Some(*q));
+            }
+            let mut a = vec![Vec3::ZERO; n];
+            let mut b = vec![Vec3::ZERO; n];
+            p.write_vec3s(&mut a).unwrap();
+            p.write_flat_scalar(flat_vec3s_mut(&mut b));
+            assert_eq!(a, v);
+            assert_eq!(b, v);
+            // the stride-4 path (scalar) agrees with the stride-3 path (kernels)
+            let four: Vec<f32> = v.iter().flat_map(|q| [q.x, q.y, q.z, 9.0]).collect();
+            assert_eq!(Points::from_interleaved(&four, 4).unwrap(), p);
+        }
     }
 }

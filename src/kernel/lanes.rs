@@ -888,3 +888,45 @@ fn interleave(x: &[f32], y: &[f32], z: &[f32], d: &mut [f32]) {
         p[2] = z[i];
     }
 }
+
+/// `x, y, z` triples (`flat.len() == 3 x.len()`) into three columns, a vector of points at a
+/// time through [`Lanes::load_xyz`].
+#[inline(always)]
+pub(crate) fn deinterleave3<L: Lanes>(flat: &[f32], cols: [&mut [f32]; 3]) {
+    let [x, y, z] = cols;
+    let n = x.len();
+    let (flat, y, z) = (&flat[..3 * n], &mut y[..n], &mut z[..n]);
+    let mut i = 0;
+    if L::NATIVE_XYZ {
+        while i + L::N <= n {
+            let [a, b, c] = L::load_xyz(&flat[3 * i..3 * (i + L::N)]);
+            a.store(&mut x[i..i + L::N]);
+            b.store(&mut y[i..i + L::N]);
+            c.store(&mut z[i..i + L::N]);
+            i += L::N;
+        }
+    }
+    deinterleave(&flat[3 * i..], &mut x[i..], &mut y[i..], &mut z[i..]);
+}
+
+/// Three columns into `x, y, z` triples (`flat.len() == 3 x.len()`), a vector of points at
+/// a time through [`Lanes::store_xyz`].
+#[inline(always)]
+pub(crate) fn interleave3<L: Lanes>(cols: [&[f32]; 3], flat: &mut [f32]) {
+    let [x, y, z] = cols;
+    let n = x.len();
+    let (flat, y, z) = (&mut flat[..3 * n], &y[..n], &z[..n]);
+    let mut i = 0;
+    if L::NATIVE_XYZ {
+        while i + L::N <= n {
+            let v = [
+                L::load(&x[i..i + L::N]),
+                L::load(&y[i..i + L::N]),
+                L::load(&z[i..i + L::N]),
+            ];
+            L::store_xyz(v, &mut flat[3 * i..3 * (i + L::N)]);
+            i += L::N;
+        }
+    }
+    interleave(&x[i..], &y[i..], &z[i..], &mut flat[3 * i..]);
+}

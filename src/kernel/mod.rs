@@ -271,6 +271,16 @@ pub(crate) fn sclerp(
     dispatch!(b, sclerp(x, y, t, out, stream), reference => reference::binary(x, y, out, |p, q| p.sclerp(q, t)))
 }
 
+/// AoS `x, y, z` triples into three columns (the [`Points`](crate::Points) transposes).
+pub(crate) fn deinterleave3(b: Backend, flat: &[f32], cols: [&mut [f32]; 3]) {
+    dispatch!(b, deinterleave3(flat, cols), reference => reference::deinterleave3(flat, cols))
+}
+
+/// Three columns into AoS `x, y, z` triples.
+pub(crate) fn interleave3(b: Backend, cols: [&[f32]; 3], flat: &mut [f32]) {
+    dispatch!(b, interleave3(cols, flat), reference => reference::interleave3(cols, flat))
+}
+
 /// AoS `x, y, z` triples in place.
 pub(crate) fn aos_points_in_place(b: Backend, a: &Affine, flat: &mut [f32], rotate_only: bool) {
     dispatch!(b, aos_points_in_place(a, flat, rotate_only),

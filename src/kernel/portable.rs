@@ -106,3 +106,11 @@ pub(crate) fn aos_points_in_place(a: &Affine, flat: &mut [f32], rotate_only: boo
 pub(crate) fn aos_points(a: &Affine, src: &[f32], dst: &mut [f32]) {
     lanes::aos_points::<Vec4>(a, src, dst);
 }
+/// See [`lanes::deinterleave3`].
+pub(crate) fn deinterleave3(flat: &[f32], cols: [&mut [f32]; 3]) {
+    lanes::deinterleave3::<Vec4>(flat, cols);
+}
+/// See [`lanes::interleave3`].
+pub(crate) fn interleave3(cols: [&[f32]; 3], flat: &mut [f32]) {
+    lanes::interleave3::<Vec4>(cols, flat);
+}

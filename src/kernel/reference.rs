@@ -100,3 +100,23 @@ pub(crate) fn aos(q: &DualQuat, src: &[f32], dst: &mut [f32]) {
         d.copy_from_slice(&r.to_array());
     }
 }
+
+/// AoS triples into columns, one point at a time.
+pub(crate) fn deinterleave3(flat: &[f32], cols: [&mut [f32]; 3]) {
+    let [x, y, z] = cols;
+    for (i, p) in flat.chunks_exact(3).enumerate() {
+        x[i] = p[0];
+        y[i] = p[1];
+        z[i] = p[2];
+    }
+}
+
+/// Columns into AoS triples, one point at a time.
+pub(crate) fn interleave3(cols: [&[f32]; 3], flat: &mut [f32]) {
+    let [x, y, z] = cols;
+    for (i, p) in flat.chunks_exact_mut(3).enumerate() {
+        p[0] = x[i];
+        p[1] = y[i];
+        p[2] = z[i];
+    }
+}

@@ -508,6 +508,10 @@ macro_rules! entry_points {
                 aos_points_in_place(a: &Affine, flat: &mut [f32], rotate_only: bool));
             entry_points!(@one $lanes, $features, $check,
                 aos_points(a: &Affine, src: &[f32], dst: &mut [f32]));
+            entry_points!(@one $lanes, $features, $check,
+                deinterleave3(flat: &[f32], cols: [&mut [f32]; 3]));
+            entry_points!(@one $lanes, $features, $check,
+                interleave3(cols: [&[f32]; 3], flat: &mut [f32]));
         }
     };
     (@one $lanes:ty, $features:literal, $check:path, $name:ident($($arg:ident: $ty:ty),*)) => {
