@@ -212,17 +212,20 @@ fn align_head<L: Lanes, const O: usize>(cols: &[&mut [f32]; O]) -> Option<usize>
 #[inline(always)]
 pub(crate) fn map<L: Lanes, K: Kernel<L, I, O>, const I: usize, const O: usize>(
     k: &K,
-    src: [&[f32]; I],
+    mut src: [&[f32]; I],
     mut dst: [&mut [f32]; O],
     stream: bool,
 ) {
     assert!(L::N <= MAX_LANES);
     let n = dst[0].len();
-    for s in &src {
-        assert!(s.len() >= n, "input column shorter than the output");
+    // Every column cut to exactly `n` (panics if one is shorter): the loop bound then proves
+    // every access in range, so the body carries no per-column bounds checks.
+    for s in src.iter_mut() {
+        *s = &s[..n];
     }
-    for d in &dst {
-        assert!(d.len() >= n, "output column shorter than the first");
+    for d in dst.iter_mut() {
+        let whole = core::mem::take(d);
+        *d = &mut whole[..n];
     }
     // Align the stores when the output columns allow it (a 64-byte store that splits two
     // cache lines costs about twice as much), then stream or store.
@@ -253,12 +256,13 @@ pub(crate) fn map<L: Lanes, K: Kernel<L, I, O>, const I: usize, const O: usize>(
 #[inline(always)]
 pub(crate) fn map_in_place<L: Lanes, K: Kernel<L, O, O>, const O: usize>(
     k: &K,
-    cols: [&mut [f32]; O],
+    mut cols: [&mut [f32]; O],
 ) {
     assert!(L::N <= MAX_LANES);
     let n = cols[0].len();
-    for d in &cols {
-        assert!(d.len() >= n, "column shorter than the first");
+    for d in cols.iter_mut() {
+        let whole = core::mem::take(d);
+        *d = &mut whole[..n];
     }
     let mut i = align_head::<L, O>(&cols).unwrap_or(0);
     if i > 0 {
