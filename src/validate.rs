@@ -32,7 +32,10 @@ pub struct Report {
     /// The largest `|fast − reference|` over all components (infinite when one of them is
     /// NaN and the other not).
     pub max_abs: f32,
-    /// The largest distance in units in the last place (`u32::MAX` for a NaN mismatch).
+    /// The largest distance in units in the last place (`u32::MAX` for a NaN mismatch). It
+    /// is huge for results near zero (`1e-9` and `-1e-9` are a billion ULP apart), so judge
+    /// accuracy by [`max_scaled`](Self::max_scaled); this tells how many bits agree on
+    /// results well away from zero.
     pub max_ulp: u32,
     /// The element with the largest absolute difference; `None` when all agree exactly.
     pub worst_index: Option<usize>,
