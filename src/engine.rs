@@ -325,10 +325,11 @@ impl Engine {
         check_len(n, out.len())?;
         let stream = streams(n);
         let be = self.backend;
-        par::for_each(
+        par::for_each_min(
             (a.columns(), b.columns(), out.columns_mut()),
             n,
             self.parallel,
+            SCLERP_MIN_TASK,
             &|(a, b, o)| {
                 kernel::sclerp(be, a, b, t, o, stream);
             },
@@ -428,6 +429,10 @@ impl Engine {
         );
     }
 }
+
+/// The smallest parallel task of [`Engine::sclerp`]: ScLERP costs ~15 ns an element (AVX-512,
+/// one thread), so 2 K elements already outweigh a task's start-up.
+const SCLERP_MIN_TASK: usize = 2048;
 
 /// Whether an output of `n` floats a column is large enough for non-temporal stores.
 #[inline]

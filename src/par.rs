@@ -86,20 +86,38 @@ impl<S: Split> Split for Triples<S> {
 /// The chunk size [`for_each`] stops splitting at, for `len` elements.
 #[must_use]
 pub fn grain(len: usize) -> usize {
+    grain_with(len, MIN_TASK)
+}
+
+fn grain_with(len: usize, min_task: usize) -> usize {
     #[cfg(feature = "parallel")]
     let threads = rayon::current_num_threads().max(1);
     #[cfg(not(feature = "parallel"))]
     let threads = 1;
-    MIN_TASK.max(len.div_ceil(threads * TASKS_PER_THREAD))
+    min_task.max(len.div_ceil(threads * TASKS_PER_THREAD))
 }
 
 /// Calls `f` on chunks of `parts` (which holds `len` elements) that together cover it once:
-/// in parallel when `parallel` is set, the `parallel` feature is on and `len` is large; as
-/// one call otherwise.
+/// in parallel when `parallel` is set, the `parallel` feature is on and `len` is at least
+/// `2 * MIN_TASK`; as one call otherwise.
 pub fn for_each<S: Split, F: Fn(S) + Sync>(parts: S, len: usize, parallel: bool, f: &F) {
+    for_each_min(parts, len, parallel, MIN_TASK, f);
+}
+
+/// [`for_each`] with the smallest task given in elements (rounded up to
+/// [`LANES`](crate::batch::LANES)): for workloads that cost far more than a memory pass per
+/// element (ScLERP: about 15 ns), where a smaller batch already pays for a task.
+pub fn for_each_min<S: Split, F: Fn(S) + Sync>(
+    parts: S,
+    len: usize,
+    parallel: bool,
+    min_task: usize,
+    f: &F,
+) {
+    let min_task = min_task.max(1).div_ceil(crate::batch::LANES) * crate::batch::LANES;
     #[cfg(feature = "parallel")]
-    if parallel && len >= 2 * MIN_TASK && rayon::current_num_threads() > 1 {
-        split(parts, len, grain(len), f);
+    if parallel && len >= 2 * min_task && rayon::current_num_threads() > 1 {
+        split(parts, len, grain_with(len, min_task), f);
         return;
     }
     let _ = (len, parallel);
