@@ -120,7 +120,7 @@ pub fn for_each_min<S: Split, F: Fn(S) + Sync>(
         split(parts, len, grain_with(len, min_task), f);
         return;
     }
-    let _ = (len, parallel);
+    let _ = (len, parallel, min_task);
     f(parts);
 }
 
