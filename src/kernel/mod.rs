@@ -23,7 +23,7 @@ use crate::DualQuat;
 /// Outputs larger than this many bytes per column are written with non-temporal stores
 /// (AVX2 / AVX-512 only): they bypass the caches, which pays once the output no longer fits
 /// in L2 but costs about 3x in cache. Measured on the 2-core AVX-512 development machine
-/// (see `docs/ENGINE.md`).
+/// (see ARCHITECTURE.md, "Non-temporal store threshold").
 pub const STREAM_MIN_BYTES: usize = 512 << 10;
 
 /// Which implementation of the kernels runs a batch call.
