@@ -212,17 +212,20 @@ fn align_head<L: Lanes, const O: usize>(cols: &[&mut [f32]; O]) -> Option<usize>
 #[inline(always)]
 pub(crate) fn map<L: Lanes, K: Kernel<L, I, O>, const I: usize, const O: usize>(
     k: &K,
-    src: [&[f32]; I],
+    mut src: [&[f32]; I],
     mut dst: [&mut [f32]; O],
     stream: bool,
 ) {
     assert!(L::N <= MAX_LANES);
     let n = dst[0].len();
-    for s in &src {
-        assert!(s.len() >= n, "input column shorter than the output");
+    // Every column cut to exactly `n` (panics if one is shorter): the loop bound then proves
+    // every access in range, so the body carries no per-column bounds checks.
+    for s in src.iter_mut() {
+        *s = &s[..n];
     }
-    for d in &dst {
-        assert!(d.len() >= n, "output column shorter than the first");
+    for d in dst.iter_mut() {
+        let whole = core::mem::take(d);
+        *d = &mut whole[..n];
     }
     // Align the stores when the output columns allow it (a 64-byte store that splits two
     // cache lines costs about twice as much), then stream or store.
@@ -253,12 +256,13 @@ pub(crate) fn map<L: Lanes, K: Kernel<L, I, O>, const I: usize, const O: usize>(
 #[inline(always)]
 pub(crate) fn map_in_place<L: Lanes, K: Kernel<L, O, O>, const O: usize>(
     k: &K,
-    cols: [&mut [f32]; O],
+    mut cols: [&mut [f32]; O],
 ) {
     assert!(L::N <= MAX_LANES);
     let n = cols[0].len();
-    for d in &cols {
-        assert!(d.len() >= n, "column shorter than the first");
+    for d in cols.iter_mut() {
+        let whole = core::mem::take(d);
+        *d = &mut whole[..n];
     }
     let mut i = align_head::<L, O>(&cols).unwrap_or(0);
     if i > 0 {
@@ -887,4 +891,46 @@ fn interleave(x: &[f32], y: &[f32], z: &[f32], d: &mut [f32]) {
         p[1] = y[i];
         p[2] = z[i];
     }
+}
+
+/// `x, y, z` triples (`flat.len() == 3 x.len()`) into three columns, a vector of points at a
+/// time through [`Lanes::load_xyz`].
+#[inline(always)]
+pub(crate) fn deinterleave3<L: Lanes>(flat: &[f32], cols: [&mut [f32]; 3]) {
+    let [x, y, z] = cols;
+    let n = x.len();
+    let (flat, y, z) = (&flat[..3 * n], &mut y[..n], &mut z[..n]);
+    let mut i = 0;
+    if L::NATIVE_XYZ {
+        while i + L::N <= n {
+            let [a, b, c] = L::load_xyz(&flat[3 * i..3 * (i + L::N)]);
+            a.store(&mut x[i..i + L::N]);
+            b.store(&mut y[i..i + L::N]);
+            c.store(&mut z[i..i + L::N]);
+            i += L::N;
+        }
+    }
+    deinterleave(&flat[3 * i..], &mut x[i..], &mut y[i..], &mut z[i..]);
+}
+
+/// Three columns into `x, y, z` triples (`flat.len() == 3 x.len()`), a vector of points at
+/// a time through [`Lanes::store_xyz`].
+#[inline(always)]
+pub(crate) fn interleave3<L: Lanes>(cols: [&[f32]; 3], flat: &mut [f32]) {
+    let [x, y, z] = cols;
+    let n = x.len();
+    let (flat, y, z) = (&mut flat[..3 * n], &y[..n], &z[..n]);
+    let mut i = 0;
+    if L::NATIVE_XYZ {
+        while i + L::N <= n {
+            let v = [
+                L::load(&x[i..i + L::N]),
+                L::load(&y[i..i + L::N]),
+                L::load(&z[i..i + L::N]),
+            ];
+            L::store_xyz(v, &mut flat[3 * i..3 * (i + L::N)]);
+            i += L::N;
+        }
+    }
+    interleave(&x[i..], &y[i..], &z[i..], &mut flat[3 * i..]);
 }
