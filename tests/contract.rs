@@ -310,3 +310,51 @@ contract_tests!(
     DMat4,
     1e-13
 );
+
+/// DESIGN: "f32 paths vs an f64 computation of the same input: relative error ≤ 1e-6". The f32
+/// point and vector transforms widen to f64 and round once, so each component is within half
+/// an ulp of the exact sandwich `r p r* + 2 d r*` of the given f32 dual quaternion (computed
+/// here with f64 quaternion products), and within 1e-6 relative of glam's `DAffine3` of the
+/// same rotation and translation (which also absorbs the f32 rounding of |r| = 1).
+#[test]
+fn f32_point_transform_is_correctly_rounded_against_f64() {
+    let mut s = 0x1234_5678_9abc_def0u64;
+    let mut next = move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    let mut worst_rel = 0.0f64;
+    for _ in 0..20_000 {
+        let axis = DVec3::new(next(), next(), next()).normalize_or(DVec3::X);
+        let r = DQuat::from_axis_angle(axis, next() * 3.2).as_quat();
+        let t = Vec3::new(next() as f32, next() as f32, next() as f32) * 1000.0;
+        let p = Vec3::new(next() as f32, next() as f32, next() as f32) * 1e4;
+        let q = DualQuat::from_rotation_translation(r, t);
+        let (rr, dd) = (q.real.as_dquat(), q.dual.as_dquat());
+        let pq = DQuat::from_xyzw(p.x as f64, p.y as f64, p.z as f64, 0.0);
+        let rot = rr * pq * rr.conjugate();
+        let tq = dd * rr.conjugate() * 2.0;
+        let exact = DVec3::new(rot.x + tq.x, rot.y + tq.y, rot.z + tq.z);
+        let got = q.transform_point3(p).as_dvec3();
+        let scale = 1f64.max(p.length() as f64).max(t.length() as f64);
+        for c in 0..3 {
+            let err = (got[c] - exact[c]).abs();
+            assert!(
+                err <= 0.5 * f32::EPSILON as f64 * exact[c].abs() + 1e-12 * scale,
+                "{got} vs {exact}"
+            );
+        }
+        let v = q.transform_vector3(p).as_dvec3();
+        assert!(
+            (v - DVec3::new(rot.x, rot.y, rot.z)).abs().max_element()
+                <= f32::EPSILON as f64 * v.abs().max_element() + 1e-12 * scale
+        );
+        // The rigid motion of the same rotation and translation, through glam's matrices.
+        let aff = glam::DAffine3::from_rotation_translation(rr.normalize(), t.as_dvec3());
+        let want = aff.transform_point3(p.as_dvec3());
+        worst_rel = worst_rel.max((got - want).abs().max_element() / scale);
+    }
+    assert!(worst_rel <= 1e-6, "worst relative error {worst_rel}");
+}

@@ -218,6 +218,10 @@ macro_rules! impl_dual_quat_core {
             /// `r p r* + t`: the point `p` moved by the rigid motion (equal to
             /// `Q̂ (1 + ε p) Q̂‡` with the combined conjugate).
             ///
+            /// The f32 point and vector transforms compute in f64 and round once, so their
+            /// result is within an ulp of the exact one for the given f32 inputs: they are the
+            /// oracle of the batch engine. For bulk work use [`Engine`](crate::Engine).
+            ///
             /// ```
             /// # use dualquat::DDualQuat;
             /// # use glam::{DQuat, DVec3};
@@ -229,28 +233,28 @@ macro_rules! impl_dual_quat_core {
             #[inline]
             #[must_use]
             pub fn transform_point3(self, p: $vec) -> $vec {
-                self.real.mul_vec3(p) + self.translation()
+                self.point_kernel(p)
             }
 
             /// `r v r*`: the direction or normal `v` rotated (translation does not apply).
             #[inline]
             #[must_use]
             pub fn transform_vector3(self, v: $vec) -> $vec {
-                self.real.mul_vec3(v)
+                self.vector_kernel(v)
             }
 
             /// `r* (p − t) r`: the inverse motion applied to the point `p`.
             #[inline]
             #[must_use]
             pub fn inverse_transform_point3(self, p: $vec) -> $vec {
-                self.real.conjugate().mul_vec3(p - self.translation())
+                self.inverse_point_kernel(p)
             }
 
             /// `r* v r`: the inverse rotation applied to `v`.
             #[inline]
             #[must_use]
             pub fn inverse_transform_vector3(self, v: $vec) -> $vec {
-                self.real.conjugate().mul_vec3(v)
+                self.conjugate().vector_kernel(v)
             }
 
             /// The line moved by the rigid motion: direction' = `r n r*`, moment' =
@@ -451,6 +455,40 @@ macro_rules! impl_dual_quat_core {
 
 impl_dual_quat_core!(DualQuat, Quat, Vec3, f32, Line, DualVec3);
 impl_dual_quat_core!(DDualQuat, DQuat, DVec3, f64, DLine, DDualVec3);
+
+// The point and vector transforms. f32 widens to f64 and rounds once (within an ulp of the
+// exact result: the batch engine's reference); f64 computes directly.
+impl DualQuat {
+    #[inline]
+    fn point_kernel(self, p: Vec3) -> Vec3 {
+        self.as_ddualquat().point_kernel(p.as_dvec3()).as_vec3()
+    }
+    #[inline]
+    fn vector_kernel(self, v: Vec3) -> Vec3 {
+        self.real.as_dquat().mul_vec3(v.as_dvec3()).as_vec3()
+    }
+    #[inline]
+    fn inverse_point_kernel(self, p: Vec3) -> Vec3 {
+        self.as_ddualquat()
+            .inverse_point_kernel(p.as_dvec3())
+            .as_vec3()
+    }
+}
+
+impl DDualQuat {
+    #[inline]
+    fn point_kernel(self, p: DVec3) -> DVec3 {
+        self.real.mul_vec3(p) + self.translation()
+    }
+    #[inline]
+    fn vector_kernel(self, v: DVec3) -> DVec3 {
+        self.real.mul_vec3(v)
+    }
+    #[inline]
+    fn inverse_point_kernel(self, p: DVec3) -> DVec3 {
+        self.real.conjugate().mul_vec3(p - self.translation())
+    }
+}
 
 impl DualQuat {
     /// The same dual quaternion in f64.
