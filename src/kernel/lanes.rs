@@ -169,6 +169,42 @@ fn partial<L: Lanes, K: Kernel<L, I, O>, const I: usize, const O: usize>(
     }
 }
 
+/// The outputs of the full vector of elements `i..i + N`.
+#[inline(always)]
+fn compute<L: Lanes, K: Kernel<L, I, O>, const I: usize, const O: usize>(
+    k: &K,
+    src: &[&[f32]; I],
+    i: usize,
+) -> [L; O] {
+    let mut x = [L::zero(); I];
+    for c in 0..I {
+        x[c] = L::load(&src[c][i..i + L::N]);
+    }
+    k.apply(x)
+}
+
+/// Floats in a 64-byte cache line.
+const LINE_FLOATS: usize = 16;
+
+/// Streams two vectors of elements `i..i + 2N` when a vector is half a cache line (AVX2):
+/// each output column's line is then written by two back-to-back non-temporal stores, so it
+/// leaves the write-combining buffer whole. Writing 8 columns one half-line at a time let
+/// lines leave half-filled and cost 2-4x (compose/normalize at 1e7, BENCHMARKS.md).
+#[inline(always)]
+fn full_line_pair<L: Lanes, K: Kernel<L, I, O>, const I: usize, const O: usize>(
+    k: &K,
+    src: &[&[f32]; I],
+    dst: &mut [&mut [f32]; O],
+    i: usize,
+) {
+    let y0 = compute(k, src, i);
+    let y1 = compute(k, src, i + L::N);
+    for c in 0..O {
+        y0[c].store_stream(&mut dst[c][i..i + L::N]);
+        y1[c].store_stream(&mut dst[c][i + L::N..i + 2 * L::N]);
+    }
+}
+
 #[inline(always)]
 fn full<L: Lanes, K: Kernel<L, I, O>, const I: usize, const O: usize, const STREAM: bool>(
     k: &K,
@@ -176,11 +212,7 @@ fn full<L: Lanes, K: Kernel<L, I, O>, const I: usize, const O: usize, const STRE
     dst: &mut [&mut [f32]; O],
     i: usize,
 ) {
-    let mut x = [L::zero(); I];
-    for c in 0..I {
-        x[c] = L::load(&src[c][i..i + L::N]);
-    }
-    let y = k.apply(x);
+    let y = compute(k, src, i);
     for c in 0..O {
         if STREAM {
             y[c].store_stream(&mut dst[c][i..i + L::N]);
@@ -235,6 +267,18 @@ pub(crate) fn map<L: Lanes, K: Kernel<L, I, O>, const I: usize, const O: usize>(
         partial(k, &src, &mut dst, 0, i);
     }
     if stream && head.is_some() {
+        if 2 * L::N == LINE_FLOATS {
+            // Reach a line boundary of the first column (store-allocated columns are all
+            // 64-byte aligned, so then every column is).
+            if !(dst[0][i..].as_ptr() as usize).is_multiple_of(64) && i + L::N <= n {
+                full::<L, K, I, O, true>(k, &src, &mut dst, i);
+                i += L::N;
+            }
+            while i + 2 * L::N <= n {
+                full_line_pair(k, &src, &mut dst, i);
+                i += 2 * L::N;
+            }
+        }
         while i + L::N <= n {
             full::<L, K, I, O, true>(k, &src, &mut dst, i);
             i += L::N;
