@@ -174,6 +174,29 @@ impl Engine {
         Ok(())
     }
 
+    /// `dst[i] = q.transform_vector3(src[i])`: directions or normals, rotation only, out of
+    /// place (the point kernel with a zero translation).
+    ///
+    /// ```
+    /// use dualquat::{DualQuat, Engine, Points};
+    /// use glam::{Quat, Vec3};
+    /// let q = DualQuat::from_rotation_translation(Quat::from_rotation_z(core::f32::consts::FRAC_PI_2),
+    ///                                             Vec3::splat(9.0));
+    /// let src = Points::from_vec3s(&[Vec3::X]);
+    /// let mut dst = Points::zeros(1);
+    /// Engine::new().transform_vectors(&q, &src, &mut dst)?;
+    /// assert!(dst.get(0).unwrap().abs_diff_eq(Vec3::Y, 1e-6)); // no translation
+    /// # Ok::<(), dualquat::Error>(())
+    /// ```
+    pub fn transform_vectors(
+        &self,
+        q: &DualQuat,
+        src: &Points,
+        dst: &mut Points,
+    ) -> Result<(), Error> {
+        self.transform_points(&DualQuat::from_rotation(q.real), src, dst)
+    }
+
     /// `dst[i] = q[i].transform_point3(src[i])`: one dual quaternion per point (all three
     /// lengths equal).
     ///

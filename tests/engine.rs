@@ -201,6 +201,19 @@ fn one_motion_vectors_in_place() {
                 bits_points(&c),
                 "{b} n={n}: parallel != serial"
             );
+            // Out of place: the same vectors, the same budget.
+            let mut o = Points::zeros(n);
+            ser.transform_vectors(&q, &p, &mut o).unwrap();
+            check_points("vectors out of place", b, &v, &zero, &o, &want, &|i| {
+                d.transform_vector3(v[i].as_dvec3())
+            });
+            let mut op = Points::zeros(n);
+            par.transform_vectors(&q, &p, &mut op).unwrap();
+            assert_eq!(
+                bits_points(&o),
+                bits_points(&op),
+                "{b} n={n}: parallel != serial"
+            );
         }
     }
 }
