@@ -10,6 +10,7 @@
 mod dual_quats;
 mod points;
 
+use core::sync::atomic::{AtomicUsize, Ordering};
 pub use dual_quats::DualQuats;
 pub use points::Points;
 
@@ -29,6 +30,16 @@ pub(crate) const fn padded(n: usize) -> usize {
 /// store never splits across two lines.
 pub const ALIGN: usize = 64;
 
+/// Columns of at least this many bytes are staggered (see [`Column::zeros`]).
+const STAGGER_MIN_BYTES: usize = 64 << 10;
+/// Distinct offsets given to large columns in turn, `STAGGER_STEP` bytes apart: 16 slots
+/// spread a kernel's streams (up to 14 for one DQ per point) over the whole 4 KiB page.
+const STAGGER_SLOTS: usize = 16;
+/// Bytes between two stagger slots (4 cache lines).
+const STAGGER_STEP: usize = 4096 / STAGGER_SLOTS;
+/// The next large column's offset slot.
+static NEXT_STAGGER: AtomicUsize = AtomicUsize::new(0);
+
 /// One column: `cap` (a multiple of [`LANES`]) floats starting at `buf[off]`, where `off`
 /// puts the start on an [`ALIGN`] boundary when the store allocated the column itself.
 /// Everything past the data is zero.
@@ -43,13 +54,22 @@ impl Column {
     /// A zeroed, aligned column for `n` elements.
     pub(crate) fn zeros(n: usize) -> Self {
         let cap = padded(n);
-        let slack = ALIGN / 4 - 1;
+        // Large columns come from fresh pages, all at the same offset within a 4 KiB page;
+        // a kernel's input and output streams then alias in the low 12 address bits ("4K
+        // aliasing": loads wait on unrelated stores). Each large column starts a different
+        // number of cache lines into its allocation, so concurrent streams do not collide.
+        let stagger = if cap * 4 >= STAGGER_MIN_BYTES {
+            (NEXT_STAGGER.fetch_add(1, Ordering::Relaxed) % STAGGER_SLOTS) * (STAGGER_STEP / 4)
+        } else {
+            0
+        };
+        let slack = ALIGN / 4 - 1 + stagger;
         let buf = vec![0.0f32; cap + slack];
         let mis = buf.as_ptr() as usize % ALIGN;
         let off = if cap == 0 {
             0
         } else {
-            ((ALIGN - mis) % ALIGN) / 4
+            ((ALIGN - mis) % ALIGN) / 4 + stagger
         };
         Self { buf, off, cap }
     }
