@@ -5,20 +5,13 @@
 use dualquat::{validate, Backend, DDualQuat, DualQuat, DualQuats, Engine, Error, Points};
 use glam::{DQuat, DVec3, Quat, Vec3};
 
-/// SplitMix64: a small seeded generator, so failures reproduce.
-struct Rng(u64);
+mod rng;
+use rng::Rng;
 
 impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
     /// Uniform in [lo, hi).
     fn f64(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+        self.range(lo, hi)
     }
     fn vec(&mut self, s: f64) -> Vec3 {
         Vec3::new(

@@ -6,20 +6,10 @@ use dualquat::{DDualQuat, DualQuat};
 use glam::{DQuat, DVec3};
 use nalgebra as na;
 
-/// SplitMix64: a small, seeded generator, so failures are reproducible.
-struct Rng(u64);
+mod rng;
+use rng::Rng;
+
 impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [lo, hi).
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
     fn unit_vec(&mut self) -> DVec3 {
         loop {
             let v = DVec3::new(
