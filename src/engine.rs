@@ -274,19 +274,7 @@ impl Engine {
     /// # Ok::<(), dualquat::Error>(())
     /// ```
     pub fn normalize(&self, a: &DualQuats, out: &mut DualQuats) -> Result<(), Error> {
-        let n = a.len();
-        check_len(n, out.len())?;
-        let stream = streams(n);
-        let be = self.backend;
-        par::for_each(
-            (a.columns(), out.columns_mut()),
-            n,
-            self.parallel,
-            &|(a, o)| {
-                kernel::normalize(be, a, o, stream);
-            },
-        );
-        Ok(())
+        self.map_dqs(a, out, kernel::normalize)
     }
 
     /// `out[i] = a[i].inverse()`: the general inverse (see [`DualQuat::inverse`]).
@@ -302,6 +290,12 @@ impl Engine {
     /// # Ok::<(), dualquat::Error>(())
     /// ```
     pub fn inverse(&self, a: &DualQuats, out: &mut DualQuats) -> Result<(), Error> {
+        self.map_dqs(a, out, kernel::inverse)
+    }
+
+    /// `out[i] = f(a[i])` for a one-input dual-quaternion kernel: lengths checked, then one
+    /// backend dispatch per chunk.
+    fn map_dqs(&self, a: &DualQuats, out: &mut DualQuats, f: DqKernel) -> Result<(), Error> {
         let n = a.len();
         check_len(n, out.len())?;
         let stream = streams(n);
@@ -310,9 +304,7 @@ impl Engine {
             (a.columns(), out.columns_mut()),
             n,
             self.parallel,
-            &|(a, o)| {
-                kernel::inverse(be, a, o, stream);
-            },
+            &|(a, o)| f(be, a, o, stream),
         );
         Ok(())
     }
@@ -456,6 +448,10 @@ impl Engine {
 /// The smallest parallel task of [`Engine::sclerp`]: ScLERP costs ~15 ns an element (AVX-512,
 /// one thread), so 2 K elements already outweigh a task's start-up.
 const SCLERP_MIN_TASK: usize = 2048;
+
+/// A one-input dual-quaternion kernel of `kernel`: backend, 8 input and 8 output columns,
+/// streaming stores or not.
+type DqKernel = fn(Backend, [&[f32]; 8], [&mut [f32]; 8], bool);
 
 /// Whether an output of `n` floats a column is large enough for non-temporal stores.
 #[inline]

@@ -487,6 +487,15 @@ impl<L: Lanes> Q<L> {
     }
 }
 
+/// A dual quaternion's 8 output lanes: the real part's columns, then the dual part's.
+#[inline(always)]
+fn dq_out<L: Lanes>(real: Q<L>, dual: Q<L>) -> [L; 8] {
+    let mut o = [L::zero(); 8];
+    real.out(&mut o[0..4]);
+    dual.out(&mut o[4..8]);
+    o
+}
+
 #[inline(always)]
 fn cross<L: Lanes>(a: [L; 3], b: [L; 3]) -> [L; 3] {
     [
@@ -546,10 +555,7 @@ impl<L: Lanes> Kernel<L, 16, 8> for ComposeK {
             z: u.z.add(v.z),
             w: u.w.add(v.w),
         };
-        let mut o = [L::zero(); 8];
-        real.out(&mut o[0..4]);
-        dual.out(&mut o[4..8]);
-        o
+        dq_out(real, dual)
     }
 }
 
@@ -570,10 +576,7 @@ impl<L: Lanes> Kernel<L, 8, 8> for NormalizeK {
             z: r.z.neg_mul_add(k, d.z.mul(inv)),
             w: r.w.neg_mul_add(k, d.w.mul(inv)),
         };
-        let mut o = [L::zero(); 8];
-        real.out(&mut o[0..4]);
-        dual.out(&mut o[4..8]);
-        o
+        dq_out(real, dual)
     }
 }
 
@@ -586,10 +589,7 @@ impl<L: Lanes> Kernel<L, 8, 8> for InverseK {
         let (r, d) = (Q::from(&x[0..4]), Q::from(&x[4..8]));
         let ri = r.conj().scale(L::splat(1.0).div(r.dot(r)));
         let dual = ri.mul(d).mul(ri).neg();
-        let mut o = [L::zero(); 8];
-        ri.out(&mut o[0..4]);
-        dual.out(&mut o[4..8]);
-        o
+        dq_out(ri, dual)
     }
 }
 
@@ -752,10 +752,7 @@ impl<L: Lanes> Kernel<L, 16, 8> for SclerpK<L> {
             z: u.z.add(v.z),
             w: u.w.add(v.w),
         };
-        let mut o = [L::zero(); 8];
-        real.out(&mut o[0..4]);
-        dual.out(&mut o[4..8]);
-        o
+        dq_out(real, dual)
     }
 }
 
