@@ -2,9 +2,9 @@
 //! call.
 
 use crate::batch::{flat_vec3s, flat_vec3s_mut, flat_xyz, flat_xyz_mut, DualQuats, Points};
-use crate::error::{check_len, Error};
+use crate::error::{check_len, strided_window, Error};
 use crate::kernel::{self, Affine, Backend, STREAM_MIN_BYTES};
-use crate::par::{self, Triples};
+use crate::par::{self, Strided, Triples};
 use crate::DualQuat;
 use glam::Vec3;
 
@@ -416,6 +416,139 @@ impl Engine {
     ) -> Result<(), Error> {
         check_len(src.len(), dst.len())?;
         self.aos(q, flat_xyz(src), flat_xyz_mut(dst));
+        Ok(())
+    }
+
+    /// `p = q.transform_point3(p)` on three columns the caller owns (equal lengths, else
+    /// [`Error::LengthMismatch`] and nothing is touched): no copy, any alignment.
+    ///
+    /// ```
+    /// use dualquat::{DualQuat, Engine};
+    /// use glam::Vec3;
+    /// let (mut x, mut y, mut z) = (vec![1.0f32, 2.0], vec![0.0f32; 2], vec![0.0f32; 2]);
+    /// Engine::new().transform_xyz_columns_in_place(&DualQuat::from_translation(Vec3::Z), &mut x, &mut y, &mut z)?;
+    /// assert_eq!((x, y, z), (vec![1.0, 2.0], vec![0.0, 0.0], vec![1.0, 1.0]));
+    /// # Ok::<(), dualquat::Error>(())
+    /// ```
+    pub fn transform_xyz_columns_in_place(
+        &self,
+        q: &DualQuat,
+        x: &mut [f32],
+        y: &mut [f32],
+        z: &mut [f32],
+    ) -> Result<(), Error> {
+        let n = x.len();
+        check_len(n, y.len())?;
+        check_len(n, z.len())?;
+        let a = Affine::new(q);
+        let b = self.backend;
+        par::for_each([x, y, z], n, self.parallel, &|c| {
+            kernel::points_in_place(b, &a, c)
+        });
+        Ok(())
+    }
+
+    /// `(xo, yo, zo)[i] = q.transform_point3((x, y, z)[i])` from three columns the caller
+    /// owns into three more (all six of one length, else [`Error::LengthMismatch`] and
+    /// nothing is touched): no copy, any alignment.
+    ///
+    /// ```
+    /// use dualquat::{DualQuat, Engine};
+    /// use glam::Vec3;
+    /// let (x, y, z) = ([1.0f32], [2.0f32], [3.0f32]);
+    /// let (mut xo, mut yo, mut zo) = ([0.0f32], [0.0f32], [0.0f32]);
+    /// Engine::new().transform_xyz_columns(&DualQuat::from_translation(Vec3::X), &x, &y, &z,
+    ///                                     &mut xo, &mut yo, &mut zo)?;
+    /// assert_eq!((xo, yo, zo), ([2.0], [2.0], [3.0]));
+    /// # Ok::<(), dualquat::Error>(())
+    /// ```
+    #[allow(clippy::too_many_arguments)]
+    pub fn transform_xyz_columns(
+        &self,
+        q: &DualQuat,
+        x: &[f32],
+        y: &[f32],
+        z: &[f32],
+        xo: &mut [f32],
+        yo: &mut [f32],
+        zo: &mut [f32],
+    ) -> Result<(), Error> {
+        let n = x.len();
+        for l in [y.len(), z.len(), xo.len(), yo.len(), zo.len()] {
+            check_len(n, l)?;
+        }
+        let a = Affine::new(q);
+        let stream = streams(n);
+        let b = self.backend;
+        par::for_each(([x, y, z], [xo, yo, zo]), n, self.parallel, &|(s, d)| {
+            kernel::points(b, &a, s, d, stream);
+        });
+        Ok(())
+    }
+
+    /// `p = q.transform_point3(p)` for `count` points inside an interleaved buffer the caller
+    /// owns, in floats: point `i` is `buf[offset + i * stride..][..3]` (a vertex buffer with
+    /// other attributes beside the position, say). Nothing else in `buf` is read or written.
+    /// A `stride` below 3 is [`Error::BadStride`]; a view past the end of `buf` is
+    /// [`Error::OutOfBounds`]; either way nothing is touched.
+    ///
+    /// ```
+    /// use dualquat::{DualQuat, Engine, Error};
+    /// use glam::Vec3;
+    /// // position at offset 1 of an 4-float vertex (a tag before it)
+    /// let mut buf = [7.0f32, 1.0, 2.0, 3.0, 7.0, 4.0, 5.0, 6.0];
+    /// let e = Engine::new();
+    /// e.transform_strided_in_place(&DualQuat::from_translation(Vec3::X), &mut buf, 1, 4, 2)?;
+    /// assert_eq!(buf, [7.0, 2.0, 2.0, 3.0, 7.0, 5.0, 5.0, 6.0]);
+    /// assert!(matches!(e.transform_strided_in_place(&DualQuat::IDENTITY, &mut buf, 1, 4, 3),
+    ///                  Err(Error::OutOfBounds { .. })));
+    /// # Ok::<(), dualquat::Error>(())
+    /// ```
+    pub fn transform_strided_in_place(
+        &self,
+        q: &DualQuat,
+        buf: &mut [f32],
+        offset: usize,
+        stride: usize,
+        count: usize,
+    ) -> Result<(), Error> {
+        self.strided(q, buf, offset, stride, count, false)
+    }
+
+    /// [`transform_strided_in_place`](Self::transform_strided_in_place) for directions or
+    /// normals: rotation only (`q.transform_vector3`).
+    pub fn transform_strided_vectors_in_place(
+        &self,
+        q: &DualQuat,
+        buf: &mut [f32],
+        offset: usize,
+        stride: usize,
+        count: usize,
+    ) -> Result<(), Error> {
+        self.strided(q, buf, offset, stride, count, true)
+    }
+
+    fn strided(
+        &self,
+        q: &DualQuat,
+        buf: &mut [f32],
+        offset: usize,
+        stride: usize,
+        count: usize,
+        rotate_only: bool,
+    ) -> Result<(), Error> {
+        let w = strided_window(buf.len(), offset, stride, count)?;
+        let a = Affine::new(q);
+        let b = self.backend;
+        par::for_each(
+            Strided {
+                buf: &mut buf[w],
+                stride,
+            },
+            count,
+            self.parallel,
+            &|s: Strided<'_>| kernel::strided_in_place(b, &a, s.buf, s.stride, rotate_only),
+        );
         Ok(())
     }
 

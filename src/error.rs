@@ -28,6 +28,14 @@ pub enum Error {
         /// The length of the buffer, in `f32`s.
         len: usize,
     },
+    /// A strided view (`offset`, `stride`, `count`) that runs past the end of its buffer:
+    /// its last element needs `needed` floats, the buffer has `len`.
+    OutOfBounds {
+        /// Floats the view needs: `offset + (count - 1) * stride + 3`.
+        needed: usize,
+        /// Floats the buffer has.
+        len: usize,
+    },
 }
 
 impl core::fmt::Display for Error {
@@ -60,6 +68,10 @@ impl core::fmt::Display for Error {
                 "bad interleaved layout: stride {stride} (must be >= 3) with {len} floats \
                  (must be a multiple of the stride)"
             ),
+            Error::OutOfBounds { needed, len } => write!(
+                f,
+                "strided view runs past its buffer: it needs {needed} floats, the buffer has {len}"
+            ),
         }
     }
 }
@@ -74,4 +86,33 @@ pub(crate) fn check_len(expected: usize, found: usize) -> Result<(), Error> {
     } else {
         Err(Error::LengthMismatch { expected, found })
     }
+}
+
+/// The floats of `buf` that a strided view of `count` elements (x of element `i` at
+/// `offset + i * stride`, three floats an element) covers, checked: a stride below 3 is
+/// [`Error::BadStride`], a view past the end [`Error::OutOfBounds`].
+pub(crate) fn strided_window(
+    len: usize,
+    offset: usize,
+    stride: usize,
+    count: usize,
+) -> Result<core::ops::Range<usize>, Error> {
+    if count == 0 {
+        return Ok(0..0);
+    }
+    if stride < 3 {
+        return Err(Error::BadStride { stride, len });
+    }
+    let needed = (count - 1)
+        .checked_mul(stride)
+        .and_then(|v| v.checked_add(offset))
+        .and_then(|v| v.checked_add(3))
+        .ok_or(Error::OutOfBounds {
+            needed: usize::MAX,
+            len,
+        })?;
+    if needed > len {
+        return Err(Error::OutOfBounds { needed, len });
+    }
+    Ok(offset..needed)
 }

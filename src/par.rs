@@ -83,6 +83,26 @@ impl<S: Split> Split for Triples<S> {
     }
 }
 
+/// Elements `stride` floats apart in one flat buffer (the last one may end right after its
+/// three floats), split at an element index.
+#[derive(Debug)]
+pub struct Strided<'a> {
+    /// The floats, from the first element's `x` to the last one's `z`.
+    pub buf: &'a mut [f32],
+    /// Floats from one element to the next (at least 3).
+    pub stride: usize,
+}
+
+impl Split for Strided<'_> {
+    #[inline]
+    fn split_at(self, mid: usize) -> (Self, Self) {
+        let at = (mid * self.stride).min(self.buf.len());
+        let (a, b) = self.buf.split_at_mut(at);
+        let stride = self.stride;
+        (Strided { buf: a, stride }, Strided { buf: b, stride })
+    }
+}
+
 /// The chunk size [`for_each`] stops splitting at, for `len` elements.
 #[must_use]
 pub fn grain(len: usize) -> usize {

@@ -19,7 +19,7 @@ use crate::DualQuat;
 /// assert_eq!(b.get(1), Some(q));
 /// assert_eq!(b.get(2), None);
 /// ```
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default)]
 pub struct DualQuats {
     c: [Column; 8],
     len: usize,
@@ -150,6 +150,13 @@ impl DualQuats {
             g.get_mut(n),
             h.get_mut(n),
         ]
+    }
+}
+
+impl PartialEq for DualQuats {
+    /// Equal lengths and equal values (padding does not count).
+    fn eq(&self, o: &Self) -> bool {
+        self.len == o.len && self.columns() == o.columns()
     }
 }
 

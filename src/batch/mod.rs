@@ -74,11 +74,10 @@ impl Column {
         Self { buf, off, cap }
     }
 
-    /// Takes `v` as it is, grown with zeros to its padded length (the allocation, and so
-    /// its alignment, stays the caller's unless `Vec` must grow it).
-    pub(crate) fn from_vec(mut v: Vec<f32>) -> Self {
-        let cap = padded(v.len());
-        v.resize(cap, 0.0);
+    /// Takes `v` as it is: the caller's allocation (and so its alignment), no padding (the
+    /// kernels never read past a column's length, so none is needed).
+    pub(crate) fn from_vec(v: Vec<f32>) -> Self {
+        let cap = v.len();
         Self {
             buf: v,
             off: 0,
@@ -112,12 +111,6 @@ impl Clone for Column {
         let mut c = Self::zeros(self.cap);
         c.get_mut(self.cap).copy_from_slice(self.get(self.cap));
         c
-    }
-}
-
-impl PartialEq for Column {
-    fn eq(&self, o: &Self) -> bool {
-        self.get(self.cap) == o.get(o.cap)
     }
 }
 

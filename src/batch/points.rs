@@ -20,7 +20,7 @@ use glam::{Vec3, Vec3A};
 /// assert_eq!(p.ys(), &[0.0, 2.0]);
 /// assert_eq!(p.to_vec3s()[1], Vec3::new(1.0, 2.0, 3.0));
 /// ```
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default)]
 pub struct Points {
     x: Column,
     y: Column,
@@ -128,10 +128,10 @@ impl Points {
         Ok(Self::from_flat(data, stride))
     }
 
-    /// Takes three columns as they are (equal lengths, else [`Error::LengthMismatch`]); the
-    /// only copy is the one `Vec` may make to grow each to its padded length. (Columns the
-    /// store allocates itself start on a 64-byte boundary; these keep the caller's
-    /// allocation, which out-of-place kernels write a little slower when it is not aligned.)
+    /// Takes three columns as they are (equal lengths, else [`Error::LengthMismatch`]): no
+    /// copy, no reallocation, whatever the length. (Columns the store allocates itself start
+    /// on a 64-byte boundary; these keep the caller's allocation, which out-of-place kernels
+    /// write a little slower when it is not aligned.)
     pub fn from_columns(x: Vec<f32>, y: Vec<f32>, z: Vec<f32>) -> Result<Self, Error> {
         let len = x.len();
         check_len(len, y.len())?;
@@ -264,6 +264,13 @@ impl Points {
     fn columns_mut_tuple(&mut self) -> (&mut [f32], &mut [f32], &mut [f32]) {
         let [x, y, z] = self.columns_mut();
         (x, y, z)
+    }
+}
+
+impl PartialEq for Points {
+    /// Equal lengths and equal values (padding and allocation do not count).
+    fn eq(&self, o: &Self) -> bool {
+        self.len == o.len && self.xs() == o.xs() && self.ys() == o.ys() && self.zs() == o.zs()
     }
 }
 

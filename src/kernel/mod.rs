@@ -292,6 +292,48 @@ pub(crate) fn aos_points(b: Backend, a: &Affine, src: &[f32], dst: &mut [f32]) {
     dispatch!(b, aos_points(a, src, dst), reference => reference::aos(&a.dq, src, dst))
 }
 
+/// Points (or vectors) at `stride` floats from each other in `buf` (element `i`'s `x` at
+/// `i * stride`; `buf` ends with the last element's `z`), in place: L1-sized blocks are
+/// gathered into stack columns, run through the column kernel and scattered back.
+pub(crate) fn strided_in_place(
+    b: Backend,
+    a: &Affine,
+    buf: &mut [f32],
+    stride: usize,
+    rotate_only: bool,
+) {
+    if stride == 3 {
+        return aos_points_in_place(b, a, buf, rotate_only);
+    }
+    const B: usize = 256;
+    let count = if buf.len() < 3 {
+        0
+    } else {
+        (buf.len() - 3) / stride + 1
+    };
+    let (mut x, mut y, mut z) = ([0f32; B], [0f32; B], [0f32; B]);
+    let mut i0 = 0;
+    while i0 < count {
+        let m = B.min(count - i0);
+        let base = i0 * stride;
+        for i in 0..m {
+            let s = &buf[base + i * stride..][..3];
+            (x[i], y[i], z[i]) = (s[0], s[1], s[2]);
+        }
+        let cols = [&mut x[..m], &mut y[..m], &mut z[..m]];
+        if rotate_only {
+            vectors_in_place(b, a, cols);
+        } else {
+            points_in_place(b, a, cols);
+        }
+        for i in 0..m {
+            let s = &mut buf[base + i * stride..][..3];
+            (s[0], s[1], s[2]) = (x[i], y[i], z[i]);
+        }
+        i0 += m;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     //! The kernels on raw columns at every alignment: results must not depend on where a
