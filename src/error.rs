@@ -36,6 +36,37 @@ pub enum Error {
         /// Floats the buffer has.
         len: usize,
     },
+    // ---- skinning (issue 7): errors of `crate::skinning` ----
+    /// A skin refers to a joint the palette does not have: the skin's largest joint index is
+    /// `joint`, the palette has `palette_len` joints.
+    JointOutOfRange {
+        /// The offending joint index.
+        joint: usize,
+        /// Joints in the palette (or the palette length the skin was built for).
+        palette_len: usize,
+    },
+    /// A vertex's weights are unusable: `reason` says which rule they break (not finite,
+    /// negative, all zero).
+    BadWeights {
+        /// The vertex.
+        vertex: usize,
+        /// What is wrong with its weights.
+        reason: &'static str,
+    },
+    /// A joint matrix that dual-quaternion skinning cannot represent (a reflection, a
+    /// non-uniform scale or shear, a singular or non-finite matrix).
+    UnsupportedJoint {
+        /// The joint's index in the palette.
+        joint: usize,
+        /// What is wrong with it.
+        reason: &'static str,
+    },
+    /// Skin data that cannot be used (inconsistent lengths, influence count out of 1..=4, an
+    /// interleaved layout that does not fit its buffer, ...).
+    InvalidSkin(String),
+    /// A glTF file that cannot be loaded (malformed, truncated, or using a feature the
+    /// loader refuses, such as sparse accessors or morph targets).
+    Gltf(String),
 }
 
 impl core::fmt::Display for Error {
@@ -72,6 +103,19 @@ impl core::fmt::Display for Error {
                 f,
                 "strided view runs past its buffer: it needs {needed} floats, the buffer has {len}"
             ),
+            Error::JointOutOfRange { joint, palette_len } => write!(
+                f,
+                "joint index {joint} is outside the palette of {palette_len} joints"
+            ),
+            Error::BadWeights { vertex, reason } => {
+                write!(f, "vertex {vertex}: bad skinning weights ({reason})")
+            }
+            Error::UnsupportedJoint { joint, reason } => write!(
+                f,
+                "joint {joint} cannot be used for dual-quaternion skinning: {reason}"
+            ),
+            Error::InvalidSkin(m) => write!(f, "invalid skin: {m}"),
+            Error::Gltf(m) => write!(f, "glTF: {m}"),
         }
     }
 }

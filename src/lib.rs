@@ -28,6 +28,7 @@ mod engine;
 mod error;
 pub mod kernel;
 pub mod par;
+pub mod skinning;
 pub mod validate;
 
 pub use algebra::dual::Dual;

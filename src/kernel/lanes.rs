@@ -142,7 +142,72 @@ pub(crate) trait Lanes: Copy {
     fn rsqrt(self) -> Self {
         Self::splat(1.0).div(self.sqrt())
     }
+
+    // ---- BEGIN skinning (issue 7): lane methods of the LBS/DQS kernels (src/skinning) ----
+    /// Lanes `table[g.offset(l) + field]` for `l < N`: one field of the palette rows the
+    /// lanes' joint indices pick. Panics when `field >= g.stride()` or `table` is shorter
+    /// than the rows `g` was built for; `g`'s offsets are clamped to those rows when it is
+    /// built, so no lane ever reads outside `table`.
+    #[inline(always)]
+    fn gather(table: &[f32], g: &GatherIdx, field: usize) -> Self {
+        assert!(field < g.stride && g.table_len <= table.len());
+        let mut buf = [0.0f32; MAX_LANES];
+        for (b, &o) in buf.iter_mut().zip(g.off.iter()).take(Self::N) {
+            *b = table[o as usize + field];
+        }
+        Self::load(&buf)
+    }
+    // ---- END skinning ----
 }
+
+// ---- BEGIN skinning (issue 7): gather offsets for `Lanes::gather` ----
+/// Per lane, the offset of a palette row in a table of `rows` rows of `stride` floats. Built
+/// only by [`GatherIdx::new`], which clamps every index to the last row: whatever the indices,
+/// `offset + field < rows * stride` for every `field < stride`.
+#[derive(Clone, Copy)]
+#[repr(C, align(64))]
+pub(crate) struct GatherIdx {
+    off: [i32; MAX_LANES],
+    stride: usize,
+    table_len: usize,
+}
+
+impl GatherIdx {
+    /// The offsets of rows `idx[l]` (clamped to `rows - 1`); lanes past `idx.len()` get row 0.
+    /// Panics when `rows == 0`, `idx.len() > MAX_LANES` or `rows * stride > i32::MAX`.
+    #[inline(always)]
+    pub(crate) fn new<I: Copy + Into<u32>>(idx: &[I], rows: usize, stride: usize) -> Self {
+        assert!(rows > 0 && idx.len() <= MAX_LANES);
+        let table_len = rows.checked_mul(stride).expect("palette size");
+        assert!(i32::try_from(table_len).is_ok());
+        let last = (rows - 1) as u32;
+        let mut off = [0i32; MAX_LANES];
+        for (o, &j) in off.iter_mut().zip(idx) {
+            *o = (j.into().min(last) * stride as u32) as i32;
+        }
+        Self {
+            off,
+            stride,
+            table_len,
+        }
+    }
+
+    /// The offsets (lanes past the vector's width are 0).
+    #[inline(always)]
+    #[allow(dead_code, reason = "read by the x86 gathers")]
+    pub(crate) fn offsets(&self) -> &[i32; MAX_LANES] {
+        &self.off
+    }
+
+    /// `true` when `field` is inside a row and `table` holds every row: what a hardware
+    /// gather checks before it reads.
+    #[inline(always)]
+    #[allow(dead_code, reason = "read by the x86 gathers")]
+    pub(crate) fn fits(&self, table: &[f32], field: usize) -> bool {
+        field < self.stride && self.table_len <= table.len()
+    }
+}
+// ---- END skinning ----
 
 /// One vector's worth of a workload: `I` input columns to `O` output columns.
 pub(crate) trait Kernel<L: Lanes, const I: usize, const O: usize> {

@@ -260,6 +260,11 @@ impl Lanes for F32x8 {
         // SAFETY: AVX present (module docs).
         unsafe { Self(_mm256_blendv_ps(f.0, t.0, m.0)) }
     }
+    // ---- skinning (issue 7) ----
+    #[inline(always)]
+    fn gather(table: &[f32], g: &lanes::GatherIdx, field: usize) -> Self {
+        Self::gather_hw(table, g, field)
+    }
 }
 
 /// `vpermt2ps` indices that gather component `k` of 16 interleaved points: first from the
@@ -477,6 +482,11 @@ impl Lanes for F32x16 {
         // SAFETY: AVX-512F present (module docs).
         unsafe { Self(_mm512_mask_blend_ps(m, f.0, t.0)) }
     }
+    // ---- skinning (issue 7) ----
+    #[inline(always)]
+    fn gather(table: &[f32], g: &lanes::GatherIdx, field: usize) -> Self {
+        Self::gather_hw(table, g, field)
+    }
 }
 
 /// For one lane type: a `#[target_feature]` function per workload that instantiates the
@@ -534,3 +544,63 @@ macro_rules! entry_points {
 
 entry_points!(avx2, F32x8, "avx2,fma", has_avx2);
 entry_points!(avx512, F32x16, "avx512f,avx2,fma", has_avx512);
+
+// ---- BEGIN skinning (issue 7): gathers and entry points of the LBS/DQS workloads ----
+/// `Lanes::gather` for the x86 widths: one hardware gather, after the cheap check that the
+/// table holds every row the offsets can name (they are clamped when built).
+impl F32x8 {
+    #[inline(always)]
+    fn gather_hw(table: &[f32], g: &lanes::GatherIdx, field: usize) -> Self {
+        assert!(g.fits(table, field));
+        // SAFETY: AVX2 present (module docs); every offset is at most `table_len - stride`
+        // (clamped in `GatherIdx::new`) and `field < stride`, and `table_len <= table.len()`
+        // (checked): every lane reads inside `table`.
+        unsafe {
+            let v = _mm256_loadu_si256(g.offsets().as_ptr().cast());
+            Self(_mm256_i32gather_ps::<4>(table.as_ptr().add(field), v))
+        }
+    }
+}
+
+impl F32x16 {
+    #[inline(always)]
+    fn gather_hw(table: &[f32], g: &lanes::GatherIdx, field: usize) -> Self {
+        assert!(g.fits(table, field));
+        // SAFETY: as for `F32x8::gather_hw`, with AVX-512F present.
+        unsafe {
+            let v = _mm512_loadu_si512(g.offsets().as_ptr().cast());
+            Self(_mm512_i32gather_ps::<4>(v, table.as_ptr().add(field)))
+        }
+    }
+}
+
+/// The skinning workloads of `crate::skinning::kernel` at each x86 width.
+pub(crate) mod skin {
+    use super::*;
+    use crate::skinning::kernel::SkinWork;
+
+    /// Runs `w` with AVX2 + FMA. Panics when the CPU lacks them.
+    #[inline]
+    pub(crate) fn avx2<W: SkinWork>(w: W) {
+        #[target_feature(enable = "avx2,fma")]
+        fn inner<W: SkinWork>(w: W) {
+            w.run::<F32x8>();
+        }
+        assert!(has_avx2(), "CPU lacks avx2,fma");
+        // SAFETY: the CPU has the features `inner` is compiled for (checked just above).
+        unsafe { inner(w) }
+    }
+
+    /// Runs `w` with AVX-512F. Panics when the CPU lacks it.
+    #[inline]
+    pub(crate) fn avx512<W: SkinWork>(w: W) {
+        #[target_feature(enable = "avx512f,avx2,fma")]
+        fn inner<W: SkinWork>(w: W) {
+            w.run::<F32x16>();
+        }
+        assert!(has_avx512(), "CPU lacks avx512f");
+        // SAFETY: the CPU has the features `inner` is compiled for (checked just above).
+        unsafe { inner(w) }
+    }
+}
+// ---- END skinning ----

@@ -1,0 +1,145 @@
+//! `Engine::skin_lbs` / `Engine::skin_dqs`: checks up front, then one dispatch per chunk.
+
+use super::kernel::{dispatch, Chunk, JointIndex, Pal, WeightElem, Work};
+use super::palette::{DqPalette, MatrixPalette};
+use super::skin::{JointIndices, Skin, Weights};
+use crate::batch::Points;
+use crate::error::{check_len, Error};
+use crate::{par, Engine};
+
+/// The smallest task of a parallel skinning call, in vertices: a vertex costs 2-10 ns, so
+/// 8 K vertices (20-80 µs) pay for a task start-up (10-15 µs, 80-100 µs after sleep) only
+/// when the call has several.
+const SKIN_MIN_TASK: usize = 8 * 1024;
+
+impl Engine {
+    /// Linear-blend skinning: `positions[i] = Σ wᵢ Mᵢ p` over the skin's influences, with the
+    /// weights as stored; `normals[i]` (when given) by the blended matrix when the palette is
+    /// rigid, else by its cofactor (inverse-transpose) matrix, not renormalised
+    /// (see [`MatrixPalette`]).
+    ///
+    /// Errors (before anything is written): [`Error::LengthMismatch`] for outputs of another
+    /// length, [`Error::JointOutOfRange`] when the palette has fewer joints than the skin
+    /// uses, [`Error::InvalidSkin`] when normals are asked of a skin without them.
+    ///
+    /// ```
+    /// use dualquat::skinning::{MatrixPalette, Skin};
+    /// use dualquat::{Engine, Points};
+    /// use glam::{Affine3A, Vec3};
+    /// let skin = Skin::builder(&[Vec3::X])
+    ///     .joints_u8(&[[0, 1, 0, 0]])
+    ///     .weights_f32(&[[0.5, 0.5, 0.0, 0.0]])
+    ///     .influences(2)
+    ///     .build(2)?;
+    /// let pal = MatrixPalette::from_affines(&[
+    ///     Affine3A::IDENTITY,
+    ///     Affine3A::from_translation(Vec3::new(0.0, 2.0, 0.0)),
+    /// ]);
+    /// let mut out = Points::zeros(1);
+    /// Engine::new().skin_lbs(&skin, &pal, &mut out, None)?;
+    /// assert!(out.get(0).unwrap().abs_diff_eq(Vec3::new(1.0, 1.0, 0.0), 1e-6));
+    /// # Ok::<(), dualquat::Error>(())
+    /// ```
+    pub fn skin_lbs(
+        &self,
+        skin: &Skin,
+        palette: &MatrixPalette,
+        positions: &mut Points,
+        normals: Option<&mut Points>,
+    ) -> Result<(), Error> {
+        self.skin(skin, Pal::Lbs(palette), palette.len(), positions, normals)
+    }
+
+    /// Dual-quaternion skinning (Kavan's DLB): per vertex, the pivot is the first influence
+    /// with a non-zero weight; influences whose real part has a negative dot with the pivot's
+    /// are negated (a lane select, no branch); `b = Σ wᵢ qᵢ`, `c = b / |real(b)|`; the
+    /// position is `c(s p)` with `s = Σ wᵢ sᵢ / Σ wᵢ` the blended uniform scale of the joints
+    /// (1 for a palette of rigid motions), the normal `real(c) n` (unit when `n` is).
+    ///
+    /// Errors: as [`skin_lbs`](Self::skin_lbs).
+    pub fn skin_dqs(
+        &self,
+        skin: &Skin,
+        palette: &DqPalette,
+        positions: &mut Points,
+        normals: Option<&mut Points>,
+    ) -> Result<(), Error> {
+        self.skin(skin, Pal::Dqs(palette), palette.len(), positions, normals)
+    }
+
+    fn skin(
+        &self,
+        skin: &Skin,
+        pal: Pal<'_>,
+        palette_len: usize,
+        positions: &mut Points,
+        normals: Option<&mut Points>,
+    ) -> Result<(), Error> {
+        let n = skin.len();
+        check_len(n, positions.len())?;
+        if let Some(o) = normals.as_ref() {
+            if skin.normals.is_none() {
+                return Err(Error::InvalidSkin(
+                    "normals asked for, but the skin has none".into(),
+                ));
+            }
+            check_len(n, o.len())?;
+        }
+        if skin.joint_bound > palette_len {
+            return Err(Error::JointOutOfRange {
+                joint: skin.joint_bound - 1,
+                palette_len,
+            });
+        }
+        if n == 0 {
+            return Ok(());
+        }
+        let out_nrm = normals.map(|o| o.columns_mut());
+        let out_pos = positions.columns_mut();
+        match (&skin.joints, &skin.weights) {
+            (JointIndices::U8(j), Weights::F32(w)) => self.run(skin, pal, j, w, out_pos, out_nrm),
+            (JointIndices::U8(j), Weights::Unorm8(w)) => {
+                self.run(skin, pal, j, w, out_pos, out_nrm)
+            }
+            (JointIndices::U8(j), Weights::Unorm16(w)) => {
+                self.run(skin, pal, j, w, out_pos, out_nrm)
+            }
+            (JointIndices::U16(j), Weights::F32(w)) => {
+                self.run(skin, pal, j, w, out_pos, out_nrm)
+            }
+            (JointIndices::U16(j), Weights::Unorm8(w)) => {
+                self.run(skin, pal, j, w, out_pos, out_nrm)
+            }
+            (JointIndices::U16(j), Weights::Unorm16(w)) => {
+                self.run(skin, pal, j, w, out_pos, out_nrm)
+            }
+        }
+        Ok(())
+    }
+
+    fn run<I: JointIndex, W: WeightElem>(
+        &self,
+        skin: &Skin,
+        pal: Pal<'_>,
+        j: &[I],
+        w: &[W],
+        out_pos: [&mut [f32]; 3],
+        out_nrm: Option<[&mut [f32]; 3]>,
+    ) {
+        let n = skin.len();
+        let k = skin.influences;
+        let slot = |s: usize| s.min(k - 1) * n;
+        let chunk = Chunk {
+            pos: skin.positions.columns(),
+            nrm: skin.normals.as_ref().map(Points::columns),
+            idx: [0, 1, 2, 3].map(|s| &j[slot(s)..slot(s) + n]),
+            w: [0, 1, 2, 3].map(|s| &w[slot(s)..slot(s) + n]),
+            out_pos,
+            out_nrm,
+        };
+        let b = self.backend();
+        par::for_each_min(chunk, n, self.is_parallel(), SKIN_MIN_TASK, &|c| {
+            dispatch(b, Work { pal, k, chunk: c });
+        });
+    }
+}

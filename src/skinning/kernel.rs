@@ -1,0 +1,439 @@
+//! LBS and DQS written once, generic over [`Lanes`], and their dispatch.
+//!
+//! Provides: [`Chunk`] (the columns of one piece of a skinning call, [`Split`] for
+//! `par::for_each`), the per-vector kernels [`lbs_vector`] / [`dqs_vector`], the driver
+//! [`drive`] (full vectors, then one masked tail whose padding lanes carry weight 1 on
+//! joint 0, so no lane computes on garbage or denormals), and [`dispatch`] (one `match` on the
+//! backend per chunk: the reference per vertex through the algebra types, the SIMD backends
+//! through `#[target_feature]` entry points in `kernel::x86`).
+//!
+//! Every vertex goes through the same operations wherever it lands (full vector, tail, any
+//! chunk), so parallel output is bit-identical to serial output.
+
+use super::palette::{DqPalette, MatrixPalette, DQS_STRIDE, LBS_STRIDE};
+use super::reference::{self, Influences};
+use crate::kernel::lanes::{GatherIdx, Lanes, MAX_LANES};
+use crate::kernel::Backend;
+use crate::par::Split;
+use glam::Vec3;
+
+/// A joint index type of a skin (u8 or u16).
+pub(crate) trait JointIndex: Copy + Into<u32> + Send + Sync {}
+impl JointIndex for u8 {}
+impl JointIndex for u16 {}
+
+/// A weight type of a skin (f32, unorm8, unorm16), read as `f32` lanes.
+pub(crate) trait WeightElem: Copy + Send + Sync {
+    /// The weight as `f32` (`c / 255`, `c / 65535` for the unorm types).
+    fn to_f32(self) -> f32;
+    /// `s.len() <= N` weights as lanes, the rest `pad`.
+    #[inline(always)]
+    fn load<L: Lanes>(s: &[Self], pad: f32) -> L {
+        let mut b = [pad; MAX_LANES];
+        for (d, &w) in b.iter_mut().zip(s) {
+            *d = w.to_f32();
+        }
+        L::load(&b)
+    }
+}
+impl WeightElem for f32 {
+    #[inline(always)]
+    fn to_f32(self) -> f32 {
+        self
+    }
+    #[inline(always)]
+    fn load<L: Lanes>(s: &[f32], pad: f32) -> L {
+        if s.len() >= L::N {
+            L::load(s)
+        } else {
+            let mut b = [pad; MAX_LANES];
+            b[..s.len()].copy_from_slice(s);
+            L::load(&b)
+        }
+    }
+}
+impl WeightElem for u8 {
+    #[inline(always)]
+    fn to_f32(self) -> f32 {
+        f32::from(self) / 255.0
+    }
+}
+impl WeightElem for u16 {
+    #[inline(always)]
+    fn to_f32(self) -> f32 {
+        f32::from(self) / 65535.0
+    }
+}
+
+/// The columns of one piece of a skinning call: bind-pose positions (and normals), the
+/// influence columns (4 entries; slots past `k` repeat slot 0 and are not read), and the
+/// outputs. All columns have the length of `out_pos[0]`.
+pub(crate) struct Chunk<'a, I, W> {
+    pub pos: [&'a [f32]; 3],
+    pub nrm: Option<[&'a [f32]; 3]>,
+    pub idx: [&'a [I]; 4],
+    pub w: [&'a [W]; 4],
+    pub out_pos: [&'a mut [f32]; 3],
+    pub out_nrm: Option<[&'a mut [f32]; 3]>,
+}
+
+impl<T: Sync> Split for Slice<'_, T> {
+    #[inline]
+    fn split_at(self, mid: usize) -> (Self, Self) {
+        let (a, b) = self.0.split_at(mid);
+        (Slice(a), Slice(b))
+    }
+}
+
+/// A slice of any `Sync` element type, splittable.
+pub(crate) struct Slice<'a, T>(pub &'a [T]);
+
+impl<'a, I: Sync, W: Sync> Split for Chunk<'a, I, W> {
+    #[inline]
+    fn split_at(self, mid: usize) -> (Self, Self) {
+        let (p0, p1) = self.pos.split_at(mid);
+        let (n0, n1) = match self.nrm {
+            Some(n) => {
+                let (a, b) = n.split_at(mid);
+                (Some(a), Some(b))
+            }
+            None => (None, None),
+        };
+        let (i0, i1) = self.idx.map(|s| Slice(s)).split_at(mid);
+        let (w0, w1) = self.w.map(|s| Slice(s)).split_at(mid);
+        let (o0, o1) = self.out_pos.split_at(mid);
+        let (m0, m1) = match self.out_nrm {
+            Some(n) => {
+                let (a, b) = n.split_at(mid);
+                (Some(a), Some(b))
+            }
+            None => (None, None),
+        };
+        (
+            Chunk {
+                pos: p0,
+                nrm: n0,
+                idx: i0.map(|s| s.0),
+                w: w0.map(|s| s.0),
+                out_pos: o0,
+                out_nrm: m0,
+            },
+            Chunk {
+                pos: p1,
+                nrm: n1,
+                idx: i1.map(|s| s.0),
+                w: w1.map(|s| s.0),
+                out_pos: o1,
+                out_nrm: m1,
+            },
+        )
+    }
+}
+
+/// The palette a kernel reads: its SIMD table, its rows and how to treat it.
+#[derive(Clone, Copy)]
+pub(crate) enum Pal<'a> {
+    Lbs(&'a MatrixPalette),
+    Dqs(&'a DqPalette),
+}
+
+/// One chunk of work for one backend.
+pub(crate) struct Work<'a, I, W> {
+    pub pal: Pal<'a>,
+    pub k: usize,
+    pub chunk: Chunk<'a, I, W>,
+}
+
+/// A piece of work the x86 entry points can run at their width.
+pub(crate) trait SkinWork {
+    /// Runs at the width of `L` (inlined into the caller's `#[target_feature]` function).
+    fn run<L: Lanes>(self);
+}
+
+impl<I: JointIndex, W: WeightElem> SkinWork for Work<'_, I, W> {
+    #[inline(always)]
+    fn run<L: Lanes>(self) {
+        drive::<L, I, W>(self.pal, self.k, self.chunk);
+    }
+}
+
+impl<I: JointIndex, W: WeightElem> Work<'_, I, W> {
+    /// The oracle: per vertex through [`reference`].
+    pub(crate) fn reference(self) {
+        let Chunk {
+            pos,
+            nrm,
+            idx,
+            w,
+            out_pos,
+            mut out_nrm,
+        } = self.chunk;
+        for i in 0..out_pos[0].len() {
+            let mut inf: Influences = ([0; 4], [0.0; 4], self.k);
+            for s in 0..self.k {
+                inf.0[s] = idx[s][i].into() as usize;
+                inf.1[s] = w[s][i].to_f32();
+            }
+            let p = Vec3::new(pos[0][i], pos[1][i], pos[2][i]);
+            let n = nrm.map(|c| Vec3::new(c[0][i], c[1][i], c[2][i]));
+            let n = if out_nrm.is_some() { n } else { None };
+            let (p, n) = match self.pal {
+                Pal::Lbs(pal) => reference::lbs_vertex(pal, &inf, p, n),
+                Pal::Dqs(pal) => reference::dqs_vertex(pal, &inf, p, n),
+            };
+            for c in 0..3 {
+                out_pos[c][i] = p[c];
+            }
+            if let (Some(o), Some(n)) = (out_nrm.as_mut(), n) {
+                for c in 0..3 {
+                    o[c][i] = n[c];
+                }
+            }
+        }
+    }
+}
+
+/// Runs `w` on backend `b`: one `match` per chunk.
+pub(crate) fn dispatch<I: JointIndex, W: WeightElem>(b: Backend, w: Work<'_, I, W>) {
+    match b {
+        Backend::Reference => w.reference(),
+        Backend::Portable => w.run::<glam::Vec4>(),
+        #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+        Backend::Avx2 => crate::kernel::x86::skin::avx2(w),
+        #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+        Backend::Avx512 => crate::kernel::x86::skin::avx512(w),
+        #[cfg(not(any(target_arch = "x86", target_arch = "x86_64")))]
+        Backend::Avx2 | Backend::Avx512 => w.run::<glam::Vec4>(),
+    }
+}
+
+/// One vector of vertices: influence offsets and weights, positions, normals.
+struct In<L> {
+    g: [GatherIdx; 4],
+    w: [L; 4],
+    p: [L; 3],
+    n: [L; 3],
+}
+
+#[inline(always)]
+fn load_in<L: Lanes, I: JointIndex, W: WeightElem>(
+    c: &Chunk<'_, I, W>,
+    k: usize,
+    rows: usize,
+    stride: usize,
+    nrm: bool,
+    i: usize,
+    end: usize,
+) -> In<L> {
+    let full = end - i == L::N;
+    let ld = |s: &[f32]| {
+        if full {
+            L::load(&s[i..end])
+        } else {
+            L::load_partial(&s[i..end])
+        }
+    };
+    let mut v = In {
+        g: [GatherIdx::new::<u8>(&[], rows, stride); 4],
+        w: [L::zero(); 4],
+        p: [ld(c.pos[0]), ld(c.pos[1]), ld(c.pos[2])],
+        n: [L::zero(); 3],
+    };
+    if nrm {
+        if let Some(n) = c.nrm {
+            v.n = [ld(n[0]), ld(n[1]), ld(n[2])];
+        }
+    }
+    for s in 0..k {
+        v.g[s] = GatherIdx::new(&c.idx[s][i..end], rows, stride);
+        // Padding lanes: weight 1 on slot 0 (joint 0), 0 elsewhere: a valid vertex.
+        v.w[s] = W::load(&c.w[s][i..end], if s == 0 { 1.0 } else { 0.0 });
+    }
+    v
+}
+
+#[inline(always)]
+fn store_out<L: Lanes>(o: &mut [&mut [f32]; 3], v: [L; 3], i: usize, end: usize) {
+    for c in 0..3 {
+        if end - i == L::N {
+            v[c].store(&mut o[c][i..end]);
+        } else {
+            v[c].store_partial(&mut o[c][i..end]);
+        }
+    }
+}
+
+/// Walks the chunk a vector at a time (the last one masked).
+#[inline(always)]
+fn drive<L: Lanes, I: JointIndex, W: WeightElem>(pal: Pal<'_>, k: usize, mut c: Chunk<'_, I, W>) {
+    let n = c.out_pos[0].len();
+    if n == 0 {
+        return;
+    }
+    let nrm = c.out_nrm.is_some() && c.nrm.is_some();
+    let (table, rows, stride) = match pal {
+        Pal::Lbs(p) => (&p.table[..], p.len(), LBS_STRIDE),
+        Pal::Dqs(p) => (&p.table[..], p.len(), DQS_STRIDE),
+    };
+    // Every column at least `n` long (the engine checked; this makes the loop's bounds
+    // checks provably redundant).
+    for s in c.pos.iter().chain(c.nrm.iter().flatten()) {
+        assert!(s.len() >= n);
+    }
+    for s in 0..k {
+        assert!(c.idx[s].len() >= n && c.w[s].len() >= n);
+    }
+    let mut i = 0;
+    while i < n {
+        let end = (i + L::N).min(n);
+        let v = load_in::<L, I, W>(&c, k, rows, stride, nrm, i, end);
+        let (p, nv) = match pal {
+            Pal::Lbs(p) => lbs_vector(table, p.rigid, k, &v, nrm),
+            Pal::Dqs(p) => dqs_vector(table, p.unit_scale, k, &v, nrm),
+        };
+        store_out(&mut c.out_pos, p, i, end);
+        if let Some(o) = c.out_nrm.as_mut() {
+            if nrm {
+                store_out(o, nv, i, end);
+            }
+        }
+        i = end;
+    }
+}
+
+/// LBS of one vector: `A = Σ wᵢ Mᵢ` (12 gathers and 12 FMAs an influence), `p' = A p`,
+/// `n' = A n` (rigid palette) or `cof(A) n`.
+#[inline(always)]
+fn lbs_vector<L: Lanes>(
+    table: &[f32],
+    rigid: bool,
+    k: usize,
+    v: &In<L>,
+    nrm: bool,
+) -> ([L; 3], [L; 3]) {
+    let mut a = [L::zero(); LBS_STRIDE];
+    for s in 0..k {
+        for (f, a) in a.iter_mut().enumerate() {
+            *a = L::gather(table, &v.g[s], f).mul_add(v.w[s], *a);
+        }
+    }
+    let [x, y, z] = v.p;
+    let mut p = [L::zero(); 3];
+    for (r, o) in p.iter_mut().enumerate() {
+        *o = z.mul_add(
+            a[4 * r + 2],
+            y.mul_add(a[4 * r + 1], x.mul_add(a[4 * r], a[4 * r + 3])),
+        );
+    }
+    let mut n = [L::zero(); 3];
+    if nrm {
+        let [nx, ny, nz] = v.n;
+        if rigid {
+            for (r, o) in n.iter_mut().enumerate() {
+                *o = nz.mul_add(a[4 * r + 2], ny.mul_add(a[4 * r + 1], nx.mul(a[4 * r])));
+            }
+        } else {
+            // Columns of A: c_j = (a[j], a[4 + j], a[8 + j]); cof(A) = [c1×c2, c2×c0, c0×c1].
+            let col = |j: usize| [a[j], a[4 + j], a[8 + j]];
+            let (c0, c1, c2) = (col(0), col(1), col(2));
+            let (k0, k1, k2) = (cross(c1, c2), cross(c2, c0), cross(c0, c1));
+            for (r, o) in n.iter_mut().enumerate() {
+                *o = nz.mul_add(k2[r], ny.mul_add(k1[r], nx.mul(k0[r])));
+            }
+        }
+    }
+    (p, n)
+}
+
+#[inline(always)]
+fn cross<L: Lanes>(a: [L; 3], b: [L; 3]) -> [L; 3] {
+    [
+        a[1].mul_sub(b[2], a[2].mul(b[1])),
+        a[2].mul_sub(b[0], a[0].mul(b[2])),
+        a[0].mul_sub(b[1], a[1].mul(b[0])),
+    ]
+}
+
+/// DQS of one vector (Kavan's DLB): pivot = first influence with a non-zero weight; each
+/// influence whose real part has a negative dot with the pivot's is added with `-w` (a
+/// select, no branch); `b = Σ ±wᵢ qᵢ`; `c = b / |real(b)|`; `p' = c(s p)` with
+/// `s = Σ wᵢ sᵢ / Σ wᵢ`; `n' = real(c) n`.
+#[inline(always)]
+fn dqs_vector<L: Lanes>(
+    table: &[f32],
+    unit_scale: bool,
+    k: usize,
+    v: &In<L>,
+    nrm: bool,
+) -> ([L; 3], [L; 3]) {
+    let zero = L::zero();
+    let mut q = [[zero; 8]; 4];
+    for s in 0..k {
+        for (f, e) in q[s].iter_mut().enumerate() {
+            *e = L::gather(table, &v.g[s], f);
+        }
+    }
+    // Pivot: walking down, the last slot with w > 0 (weights are >= 0) is the first one.
+    let mut pivot = [q[k - 1][0], q[k - 1][1], q[k - 1][2], q[k - 1][3]];
+    for s in (0..k - 1).rev() {
+        let m = zero.lt(v.w[s]);
+        for c in 0..4 {
+            pivot[c] = L::select(m, q[s][c], pivot[c]);
+        }
+    }
+    let mut b = [zero; 8];
+    let (mut ws, mut ss) = (zero, zero);
+    for s in 0..k {
+        let d = q[s][3].mul_add(
+            pivot[3],
+            q[s][2].mul_add(pivot[2], q[s][1].mul_add(pivot[1], q[s][0].mul(pivot[0]))),
+        );
+        let w = v.w[s];
+        let sw = L::select(d.lt(zero), w.neg(), w);
+        for (e, &qe) in b.iter_mut().zip(q[s].iter()) {
+            *e = qe.mul_add(sw, *e);
+        }
+        if !unit_scale {
+            ws = ws.add(w);
+            ss = L::gather(table, &v.g[s], 8).mul_add(w, ss);
+        }
+    }
+    let n2 = b[3].mul_add(b[3], b[2].mul_add(b[2], b[1].mul_add(b[1], b[0].mul(b[0]))));
+    let inv = n2.rsqrt();
+    let r = [b[0].mul(inv), b[1].mul(inv), b[2].mul(inv), b[3].mul(inv)];
+    let d = [b[4].mul(inv), b[5].mul(inv), b[6].mul(inv), b[7].mul(inv)];
+    let mut p = v.p;
+    if !unit_scale {
+        let sc = ss.div(ws);
+        p = [p[0].mul(sc), p[1].mul(sc), p[2].mul(sc)];
+    }
+    let rv = [r[0], r[1], r[2]];
+    let two = L::splat(2.0);
+    // t = 2 (w_r d_v - w_d r_v + r_v × d_v)
+    let rxd = cross(rv, [d[0], d[1], d[2]]);
+    let mut out = rotate(rv, r[3], p);
+    for c in 0..3 {
+        let t = r[3].mul_add(d[c], d[3].neg().mul_add(rv[c], rxd[c]));
+        out[c] = t.mul_add(two, out[c]);
+    }
+    let n = if nrm { rotate(rv, r[3], v.n) } else { [zero; 3] };
+    (out, n)
+}
+
+/// `r v r*` for a unit quaternion `(rv, w)`: `v + 2 rv × (rv × v + w v)`.
+#[inline(always)]
+fn rotate<L: Lanes>(rv: [L; 3], w: L, v: [L; 3]) -> [L; 3] {
+    let c = cross(rv, v);
+    let u = [
+        v[0].mul_add(w, c[0]),
+        v[1].mul_add(w, c[1]),
+        v[2].mul_add(w, c[2]),
+    ];
+    let c2 = cross(rv, u);
+    let two = L::splat(2.0);
+    [
+        c2[0].mul_add(two, v[0]),
+        c2[1].mul_add(two, v[1]),
+        c2[2].mul_add(two, v[2]),
+    ]
+}

@@ -1,0 +1,26 @@
+//! Skinning: linear-blend (LBS) and dual-quaternion (DQS, Kavan's DLB) skinning of meshes.
+//!
+//! - [`Skin`] (`skin.rs`): bind-pose positions, optional normals, 1 to 4 influences per vertex
+//!   (u8 or u16 joint indices; f32, unorm8 or unorm16 weights) in SoA, validated once.
+//! - [`MatrixPalette`], [`DqPalette`] (`palette.rs`): joint matrices for LBS; unit dual
+//!   quaternions and uniform scales for DQS (from matrices by the polar decomposition).
+//! - [`Engine::skin_lbs`](crate::Engine::skin_lbs), [`Engine::skin_dqs`](crate::Engine::skin_dqs)
+//!   (`engine.rs`) and the interleaved entry points (`interleaved.rs`).
+//! - `kernel.rs`: both kernels written once over the lane trait; `reference.rs`: the oracle.
+//! - [`gltf`] (feature `gltf`): skinned meshes and animations of glTF 2.0 files.
+//! - [`demo`]: the twisted cylinder of the example and the tests.
+
+pub mod demo;
+mod engine;
+#[cfg(feature = "gltf")]
+pub mod gltf;
+pub mod interleaved;
+pub(crate) mod kernel;
+mod palette;
+mod reference;
+mod skin;
+pub mod validate;
+
+pub use interleaved::{IndexFormat, VertexLayout, WeightFormat};
+pub use palette::{DqPalette, MatrixPalette, JOINT_TOLERANCE};
+pub use skin::{JointIndices, Skin, SkinBuilder, Weights};

@@ -1,0 +1,233 @@
+//! Joint palettes: [`MatrixPalette`] (LBS) and [`DqPalette`] (DQS).
+//!
+//! Provides: both palettes with their scalar form (for the reference) and a flat table the
+//! SIMD kernels gather from (one row of [`LBS_STRIDE`] / [`DQS_STRIDE`] floats per joint), the
+//! rigidity test that picks how LBS transforms normals, and the polar decomposition that
+//! turns joint matrices into dual quaternions plus a uniform scale.
+
+use crate::error::Error;
+use crate::DualQuat;
+use glam::{Affine3A, DMat3, DQuat, DVec3, Quat, Vec3};
+
+/// Floats per joint in the LBS table: the 3x4 matrix `[A | t]`, row-major.
+pub(crate) const LBS_STRIDE: usize = 12;
+/// Floats per joint in the DQS table: the dual quaternion (glam order: real xyzw, dual
+/// xyzw) and the joint's uniform scale.
+pub(crate) const DQS_STRIDE: usize = 9;
+
+/// Tolerance of the rigidity and uniform-scale tests, relative to the joint's scale.
+pub const JOINT_TOLERANCE: f64 = 1e-3;
+
+/// Joint matrices for linear-blend skinning: `M_j` as [`Affine3A`], plus a row-major 3x4
+/// table for the SIMD kernels.
+///
+/// [`is_rigid`](Self::is_rigid) (every 3x3 part orthonormal with determinant +1 within
+/// [`JOINT_TOLERANCE`]) decides how LBS transforms normals: with the blended matrix `A` itself
+/// when the palette is rigid, with its cofactor matrix `det(A) A⁻ᵀ` (the inverse transpose,
+/// scaled by the determinant: the same directions, no division) when it is not. Skinned
+/// normals are not renormalised.
+#[derive(Clone, Debug)]
+pub struct MatrixPalette {
+    pub(crate) mats: Vec<Affine3A>,
+    pub(crate) table: Vec<f32>,
+    pub(crate) rigid: bool,
+}
+
+impl MatrixPalette {
+    /// The palette of these joint matrices.
+    #[must_use]
+    pub fn from_affines(mats: &[Affine3A]) -> Self {
+        let mut table = Vec::with_capacity(mats.len() * LBS_STRIDE);
+        let mut rigid = true;
+        for m in mats {
+            let (c, t) = (m.matrix3, m.translation);
+            for r in 0..3 {
+                table.extend_from_slice(&[c.x_axis[r], c.y_axis[r], c.z_axis[r], t[r]]);
+            }
+            rigid &= is_rotation(m);
+        }
+        Self {
+            mats: mats.to_vec(),
+            table,
+            rigid,
+        }
+    }
+
+    /// Joints.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.mats.len()
+    }
+
+    /// `true` when the palette has no joints.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.mats.is_empty()
+    }
+
+    /// `true` when every joint is a rotation plus translation: LBS then transforms normals by
+    /// the blended matrix, else by its cofactor (inverse-transpose) matrix.
+    #[must_use]
+    pub fn is_rigid(&self) -> bool {
+        self.rigid
+    }
+
+    /// The joint matrices.
+    #[must_use]
+    pub fn matrices(&self) -> &[Affine3A] {
+        &self.mats
+    }
+}
+
+impl From<&[Affine3A]> for MatrixPalette {
+    fn from(m: &[Affine3A]) -> Self {
+        Self::from_affines(m)
+    }
+}
+
+fn is_rotation(m: &Affine3A) -> bool {
+    let a = DMat3::from_cols(
+        m.matrix3.x_axis.as_dvec3(),
+        m.matrix3.y_axis.as_dvec3(),
+        m.matrix3.z_axis.as_dvec3(),
+    );
+    let e = a.transpose() * a - DMat3::IDENTITY;
+    let err = e.x_axis.abs().max_element()
+        + e.y_axis.abs().max_element()
+        + e.z_axis.abs().max_element();
+    err <= JOINT_TOLERANCE && a.determinant() > 0.0
+}
+
+/// Joints for dual-quaternion skinning: a unit dual quaternion and a uniform scale `s_j` per
+/// joint (`M_j v = q_j(s_j v)`: the scale is applied before the rotation), plus a table for
+/// the SIMD kernels.
+#[derive(Clone, Debug)]
+pub struct DqPalette {
+    pub(crate) dqs: Vec<DualQuat>,
+    pub(crate) scales: Vec<f32>,
+    pub(crate) table: Vec<f32>,
+    pub(crate) unit_scale: bool,
+}
+
+impl DqPalette {
+    /// The palette of these rigid motions (scale 1). Each is normalised (the dual-number
+    /// norm) so the kernels see unit dual quaternions; a zero or non-finite one is
+    /// [`Error::UnsupportedJoint`].
+    pub fn from_dual_quats(q: &[DualQuat]) -> Result<Self, Error> {
+        let mut out = Vec::with_capacity(q.len());
+        for (j, d) in q.iter().enumerate() {
+            let n = d.try_normalize().ok_or(Error::UnsupportedJoint {
+                joint: j,
+                reason: "zero or non-finite dual quaternion",
+            })?;
+            out.push(n);
+        }
+        Ok(Self::build(out, vec![1.0; q.len()]))
+    }
+
+    /// The palette of these joint matrices: each 3x3 part is split by the polar decomposition
+    /// `A = R S` (R the nearest rotation); `S` must be `s I` (a uniform scale) within
+    /// [`JOINT_TOLERANCE`], `s` being the mean singular value.
+    ///
+    /// Errors, naming the joint ([`Error::UnsupportedJoint`]): a reflection (`det A < 0`), a
+    /// singular or non-finite matrix, a non-uniform scale or shear.
+    pub fn from_affines(mats: &[Affine3A]) -> Result<Self, Error> {
+        let mut dqs = Vec::with_capacity(mats.len());
+        let mut scales = Vec::with_capacity(mats.len());
+        for (j, m) in mats.iter().enumerate() {
+            let (r, s) = polar_rotation_scale(m).map_err(|reason| Error::UnsupportedJoint {
+                joint: j,
+                reason,
+            })?;
+            dqs.push(DualQuat::from_rotation_translation(
+                r,
+                Vec3::from(m.translation),
+            ));
+            scales.push(s);
+        }
+        Ok(Self::build(dqs, scales))
+    }
+
+    fn build(dqs: Vec<DualQuat>, scales: Vec<f32>) -> Self {
+        let mut table = Vec::with_capacity(dqs.len() * DQS_STRIDE);
+        for (q, s) in dqs.iter().zip(&scales) {
+            table.extend_from_slice(&q.real.to_array());
+            table.extend_from_slice(&q.dual.to_array());
+            table.push(*s);
+        }
+        let unit_scale = scales.iter().all(|&s| s == 1.0);
+        Self {
+            dqs,
+            scales,
+            table,
+            unit_scale,
+        }
+    }
+
+    /// Joints.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.dqs.len()
+    }
+
+    /// `true` when the palette has no joints.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.dqs.is_empty()
+    }
+
+    /// The joints' unit dual quaternions.
+    #[must_use]
+    pub fn dual_quats(&self) -> &[DualQuat] {
+        &self.dqs
+    }
+
+    /// The joints' uniform scales.
+    #[must_use]
+    pub fn scales(&self) -> &[f32] {
+        &self.scales
+    }
+}
+
+/// The nearest rotation of `m`'s 3x3 part and its uniform scale (the mean singular value),
+/// computed in f64 by Higham's iteration `X ← (X + X⁻ᵀ) / 2`, or why there is none.
+pub(crate) fn polar_rotation_scale(m: &Affine3A) -> Result<(Quat, f32), &'static str> {
+    let a = DMat3::from_cols(
+        m.matrix3.x_axis.as_dvec3(),
+        m.matrix3.y_axis.as_dvec3(),
+        m.matrix3.z_axis.as_dvec3(),
+    );
+    if !a.is_finite() || !DVec3::from(m.translation.as_dvec3()).is_finite() {
+        return Err("non-finite matrix");
+    }
+    let det = a.determinant();
+    let size = a.x_axis.length() + a.y_axis.length() + a.z_axis.length();
+    if det.abs() <= 1e-12 * size * size * size || size == 0.0 {
+        return Err("singular matrix");
+    }
+    if det < 0.0 {
+        return Err("reflection (negative determinant)");
+    }
+    let mut x = a;
+    for _ in 0..64 {
+        let next = (x + x.inverse().transpose()) * 0.5;
+        let d = next - x;
+        x = next;
+        if d.x_axis.length_squared() + d.y_axis.length_squared() + d.z_axis.length_squared()
+            < 1e-30
+        {
+            break;
+        }
+    }
+    let s_mat = x.transpose() * a; // symmetric, positive definite: the stretch
+    let s = (s_mat.x_axis.x + s_mat.y_axis.y + s_mat.z_axis.z) / 3.0;
+    let e = s_mat - DMat3::from_diagonal(DVec3::splat(s));
+    let off = e.x_axis.abs().max_element()
+        + e.y_axis.abs().max_element()
+        + e.z_axis.abs().max_element();
+    if off > JOINT_TOLERANCE * s {
+        return Err("non-uniform scale or shear");
+    }
+    let q = DQuat::from_mat3(&x).normalize();
+    Ok((q.as_quat(), s as f32))
+}
