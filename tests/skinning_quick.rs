@@ -1,14 +1,11 @@
-use dualquat::skinning::{demo, validate, DqPalette, MatrixPalette};
-use dualquat::Backend;
+use dualquat::skinning::gltf::Model;
 #[test]
 fn quick() {
-    let c = demo::cylinder(33, 24);
-    let skin = c.skin().unwrap();
-    let pose = demo::cylinder_pose(150.0, 40.0);
-    for b in Backend::available() {
-        let r = validate::skin_lbs(b, &skin, &MatrixPalette::from_affines(&pose)).unwrap();
-        println!("lbs {r}");
-        let r = validate::skin_dqs(b, &skin, &DqPalette::from_affines(&pose).unwrap()).unwrap();
-        println!("dqs {r}");
+    for f in ["tests/data/simple_skin_assimp.gltf", "tests/data/Fox.glb"] {
+        let m = Model::load(f).unwrap();
+        println!("{f}: {} verts, {} joints, {} tris, normals {}, anims {:?}", m.skin().len(), m.joint_count(), m.triangles().len(), m.skin().normals().is_some(),
+          m.animations().iter().map(|a| (a.name.clone(), a.time_range())).collect::<Vec<_>>());
+        let pal = m.joint_matrices(None, 0.0);
+        println!("{:?}", &pal[..2]);
     }
 }

@@ -1,0 +1,651 @@
+//! Skinned meshes and animations of glTF 2.0 files (feature `gltf`).
+//!
+//! Provides [`Model`]: the skinned mesh of the first node, in `nodes` order, that has both a
+//! `mesh` and a `skin` (every primitive, concatenated in primitive order), its joints and
+//! inverse bind matrices, the node hierarchy, and the animations, sampled by the glTF 2.0
+//! rules: LINEAR (rotations by shortest-path slerp), STEP and CUBICSPLINE, with `t` clamped
+//! to each channel's own time range. [`Model::joint_matrices`] gives `M_j = G_j · IBM_j`, with
+//! `G_j` joint `j`'s global transform from the scene root (non-joint ancestors included);
+//! the skinned mesh node's own transform is ignored, as glTF 2.0 says.
+//!
+//! Refused with [`Error::Gltf`], never a panic: malformed or truncated files, buffers shorter
+//! than declared, accessors outside their buffers, sparse accessors, morph targets, a vertex
+//! with more than 4 non-zero influences, node cycles.
+
+use super::Skin;
+use crate::error::Error;
+use glam::{Affine3A, Mat4, Quat, Vec3};
+use gltf::animation::util::ReadOutputs;
+use gltf::animation::{Interpolation, Property};
+use std::path::Path;
+
+fn err(m: impl Into<String>) -> Error {
+    Error::Gltf(m.into())
+}
+
+/// One primitive's range of the model's vertices and its triangles.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Primitive {
+    /// The first vertex of the primitive in [`Model::skin`].
+    pub first_vertex: usize,
+    /// Its vertices.
+    pub vertex_count: usize,
+}
+
+/// A node's local transform (translation, rotation, scale).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Trs {
+    t: Vec3,
+    r: Quat,
+    s: Vec3,
+}
+
+impl Trs {
+    fn affine(&self) -> Affine3A {
+        Affine3A::from_scale_rotation_translation(self.s, self.r, self.t)
+    }
+}
+
+#[derive(Clone, Debug)]
+enum Values {
+    Vec3(Vec<Vec3>),
+    Quat(Vec<Quat>),
+}
+
+#[derive(Clone, Debug)]
+struct Channel {
+    node: usize,
+    path: Property,
+    interpolation: Interpolation,
+    times: Vec<f32>,
+    values: Values,
+}
+
+/// An animation of the model: its name and channels.
+#[derive(Clone, Debug)]
+pub struct Animation {
+    /// The animation's name, if the file gives one.
+    pub name: Option<String>,
+    channels: Vec<Channel>,
+}
+
+impl Animation {
+    /// The earliest and latest key time over all channels (`(0, 0)` without channels).
+    #[must_use]
+    pub fn time_range(&self) -> (f32, f32) {
+        let mut r = (f32::INFINITY, f32::NEG_INFINITY);
+        for c in &self.channels {
+            if let (Some(a), Some(b)) = (c.times.first(), c.times.last()) {
+                r = (r.0.min(*a), r.1.max(*b));
+            }
+        }
+        if r.0 > r.1 {
+            (0.0, 0.0)
+        } else {
+            r
+        }
+    }
+}
+
+/// The skinned mesh of a glTF file with its skeleton and animations.
+#[derive(Clone, Debug)]
+pub struct Model {
+    skin: Skin,
+    primitives: Vec<Primitive>,
+    triangles: Vec<[u32; 3]>,
+    parents: Vec<Option<usize>>,
+    rest: Vec<Trs>,
+    joints: Vec<usize>,
+    ibms: Vec<Affine3A>,
+    animations: Vec<Animation>,
+    mesh_node: usize,
+}
+
+impl Model {
+    /// Loads a `.gltf` (buffers as data URIs or files beside it) or `.glb` file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Model, Error> {
+        let path = path.as_ref();
+        let bytes =
+            std::fs::read(path).map_err(|e| err(format!("cannot read {}: {e}", path.display())))?;
+        Self::from_slice(&bytes, path.parent())
+    }
+
+    /// Loads a glTF or GLB file held in memory; `base` is where external buffer files are
+    /// looked for (`None`: external buffers are an error).
+    pub fn from_slice(bytes: &[u8], base: Option<&Path>) -> Result<Model, Error> {
+        let g = gltf::Gltf::from_slice(bytes).map_err(|e| err(format!("malformed file: {e}")))?;
+        let doc = &g.document;
+        if doc.accessors().any(|a| a.sparse().is_some()) {
+            return Err(err("sparse accessors are not supported"));
+        }
+        check_accessors(doc)?;
+        // Buffers, each at least as long as declared.
+        let mut buffers: Vec<Vec<u8>> = Vec::new();
+        for b in doc.buffers() {
+            let data = match b.source() {
+                gltf::buffer::Source::Bin => g
+                    .blob
+                    .clone()
+                    .ok_or_else(|| err(format!("buffer {} needs the GLB BIN chunk, which is missing", b.index())))?,
+                gltf::buffer::Source::Uri(uri) => read_uri(uri, base)?,
+            };
+            if data.len() < b.length() {
+                return Err(err(format!(
+                    "buffer {} is truncated: {} bytes, {} declared",
+                    b.index(),
+                    data.len(),
+                    b.length()
+                )));
+            }
+            buffers.push(data);
+        }
+        let get = |b: gltf::Buffer<'_>| buffers.get(b.index()).map(Vec::as_slice);
+
+        // Node hierarchy.
+        let n_nodes = doc.nodes().len();
+        let mut parents = vec![None; n_nodes];
+        for node in doc.nodes() {
+            for c in node.children() {
+                if parents[c.index()].is_some() {
+                    return Err(err(format!("node {} has two parents", c.index())));
+                }
+                parents[c.index()] = Some(node.index());
+            }
+        }
+        for start in 0..n_nodes {
+            let (mut k, mut steps) = (start, 0);
+            while let Some(p) = parents[k] {
+                k = p;
+                steps += 1;
+                if steps > n_nodes {
+                    return Err(err("the node hierarchy has a cycle"));
+                }
+            }
+        }
+        let rest: Vec<Trs> = doc
+            .nodes()
+            .map(|n| {
+                let (t, r, s) = n.transform().decomposed();
+                Trs {
+                    t: Vec3::from(t),
+                    r: Quat::from_array(r),
+                    s: Vec3::from(s),
+                }
+            })
+            .collect();
+
+        // The skinned mesh node.
+        let node = doc
+            .nodes()
+            .find(|n| n.mesh().is_some() && n.skin().is_some())
+            .ok_or_else(|| err("no node has both a mesh and a skin"))?;
+        let (mesh, gskin) = (node.mesh().expect("checked"), node.skin().expect("checked"));
+        let joints: Vec<usize> = gskin.joints().map(|j| j.index()).collect();
+        if joints.is_empty() {
+            return Err(err("the skin has no joints"));
+        }
+        let ibms: Vec<Affine3A> = match gskin.inverse_bind_matrices() {
+            None => vec![Affine3A::IDENTITY; joints.len()],
+            Some(_) => {
+                let it = gskin
+                    .reader(get)
+                    .read_inverse_bind_matrices()
+                    .ok_or_else(|| err("inverse bind matrices lie outside their buffer"))?;
+                let m: Vec<Affine3A> = it
+                    .map(|m| Affine3A::from_mat4(Mat4::from_cols_array_2d(&m)))
+                    .collect();
+                if m.len() != joints.len() {
+                    return Err(err(format!(
+                        "{} inverse bind matrices for {} joints",
+                        m.len(),
+                        joints.len()
+                    )));
+                }
+                m
+            }
+        };
+
+        // Primitives, concatenated.
+        let mut pos = Vec::new();
+        let mut nrm: Vec<Vec3> = Vec::new();
+        let mut all_normals = true;
+        let mut ji: Vec<[u16; 4]> = Vec::new();
+        let mut wf: Vec<[f32; 4]> = Vec::new();
+        let mut wu8: Vec<[u8; 4]> = Vec::new();
+        let mut wu16: Vec<[u16; 4]> = Vec::new();
+        let mut wkind: Option<u8> = None; // 0 f32, 1 unorm8, 2 unorm16, 3 mixed
+        let mut u16_indices = false;
+        let mut prims = Vec::new();
+        let mut tris = Vec::new();
+        for (pi, p) in mesh.primitives().enumerate() {
+            if p.morph_targets().len() > 0 {
+                return Err(err(format!("primitive {pi} has morph targets (not supported)")));
+            }
+            let r = p.reader(get);
+            let ppos: Vec<Vec3> = r
+                .read_positions()
+                .ok_or_else(|| err(format!("primitive {pi}: no POSITION (or outside its buffer)")))?
+                .map(Vec3::from)
+                .collect();
+            let n = ppos.len();
+            let first = pos.len();
+            match r.read_normals() {
+                Some(it) if all_normals => {
+                    let v: Vec<Vec3> = it.map(Vec3::from).collect();
+                    if v.len() != n {
+                        return Err(err(format!("primitive {pi}: {} normals for {n} positions", v.len())));
+                    }
+                    nrm.extend(v);
+                }
+                _ => all_normals = false,
+            }
+            // Influences of every JOINTS_n / WEIGHTS_n set, compacted to the non-zero ones.
+            let mut inf: Vec<Vec<(u16, f32, u16, u8)>> = vec![Vec::new(); n];
+            let mut set = 0;
+            while let Some(jr) = r.read_joints(set) {
+                if jr_is_u16(&p, set) {
+                    u16_indices = true;
+                }
+                let jv: Vec<[u16; 4]> = jr.into_u16().collect();
+                let kind = weight_kind(&p, set)
+                    .ok_or_else(|| err(format!("primitive {pi}: JOINTS_{set} without WEIGHTS_{set}")))?;
+                wkind = Some(match wkind {
+                    None => kind,
+                    Some(k) if k == kind => k,
+                    Some(_) => 3,
+                });
+                let wr = r
+                    .read_weights(set)
+                    .ok_or_else(|| err(format!("primitive {pi}: WEIGHTS_{set} outside its buffer")))?;
+                let (wv, raw): (Vec<[f32; 4]>, Vec<[u16; 4]>) = match wr {
+                    gltf::mesh::util::ReadWeights::U8(it) => it
+                        .map(|w| (w.map(|c| f32::from(c) / 255.0), w.map(u16::from)))
+                        .unzip(),
+                    gltf::mesh::util::ReadWeights::U16(it) => it
+                        .map(|w| (w.map(|c| f32::from(c) / 65535.0), w))
+                        .unzip(),
+                    gltf::mesh::util::ReadWeights::F32(it) => it.map(|w| (w, [0; 4])).unzip(),
+                };
+                if jv.len() != n || wv.len() != n {
+                    return Err(err(format!(
+                        "primitive {pi}: {} joints and {} weights for {n} positions (set {set})",
+                        jv.len(),
+                        wv.len()
+                    )));
+                }
+                for i in 0..n {
+                    for s in 0..4 {
+                        if wv[i][s] != 0.0 || set == 0 {
+                            inf[i].push((jv[i][s], wv[i][s], raw[i][s], s as u8));
+                        }
+                    }
+                }
+                set += 1;
+            }
+            if set == 0 {
+                return Err(err(format!("primitive {pi}: no JOINTS_0 / WEIGHTS_0")));
+            }
+            for (i, v) in inf.iter_mut().enumerate() {
+                if set > 1 {
+                    v.retain(|e| e.1 != 0.0);
+                }
+                if v.len() > 4 {
+                    return Err(err(format!(
+                        "vertex {} has {} non-zero influences (at most 4 supported)",
+                        first + i,
+                        v.len()
+                    )));
+                }
+                let mut j = [0u16; 4];
+                let mut w = [0f32; 4];
+                let mut r16 = [0u16; 4];
+                for (s, e) in v.iter().enumerate() {
+                    j[s] = e.0;
+                    w[s] = e.1;
+                    r16[s] = e.2;
+                }
+                ji.push(j);
+                wf.push(w);
+                wu8.push(r16.map(|c| c.min(255) as u8));
+                wu16.push(r16);
+            }
+            // Triangles (mode TRIANGLES only), as model-wide vertex indices.
+            if p.mode() == gltf::mesh::Mode::Triangles {
+                let idx: Vec<u32> = match r.read_indices() {
+                    Some(it) => it.into_u32().collect(),
+                    None => (0..n as u32).collect(),
+                };
+                for t in idx.chunks_exact(3) {
+                    if t.iter().all(|&k| (k as usize) < n) {
+                        tris.push([t[0], t[1], t[2]].map(|k| k + first as u32));
+                    } else {
+                        return Err(err(format!("primitive {pi}: a vertex index is out of range")));
+                    }
+                }
+            }
+            pos.extend(ppos);
+            prims.push(Primitive {
+                first_vertex: first,
+                vertex_count: n,
+            });
+        }
+        let mut b = Skin::builder(&pos);
+        if all_normals && nrm.len() == pos.len() {
+            b = b.normals(&nrm);
+        }
+        b = if u16_indices || joints.len() > 256 {
+            b.joints_u16(&ji)
+        } else {
+            b.joints_u8(&ji.iter().map(|j| j.map(|c| c as u8)).collect::<Vec<_>>())
+        };
+        b = match wkind {
+            Some(1) => b.weights_unorm8(&wu8),
+            Some(2) => b.weights_unorm16(&wu16),
+            _ => b.weights_f32(&wf),
+        };
+        let skin = b.influences(4).build(joints.len())?;
+
+        // Animations.
+        let mut animations = Vec::new();
+        for a in doc.animations() {
+            let mut channels = Vec::new();
+            for (ci, c) in a.channels().enumerate() {
+                let path = c.target().property();
+                if path == Property::MorphTargetWeights {
+                    continue;
+                }
+                let r = c.reader(get);
+                let times: Vec<f32> = r
+                    .read_inputs()
+                    .ok_or_else(|| err(format!("animation {} channel {ci}: no key times", a.index())))?
+                    .collect();
+                let values = match r
+                    .read_outputs()
+                    .ok_or_else(|| err(format!("animation {} channel {ci}: no values", a.index())))?
+                {
+                    ReadOutputs::Translations(it) => Values::Vec3(it.map(Vec3::from).collect()),
+                    ReadOutputs::Scales(it) => Values::Vec3(it.map(Vec3::from).collect()),
+                    ReadOutputs::Rotations(it) => {
+                        Values::Quat(it.into_f32().map(Quat::from_array).collect())
+                    }
+                    ReadOutputs::MorphTargetWeights(_) => continue,
+                };
+                let interpolation = c.sampler().interpolation();
+                let per = if interpolation == Interpolation::CubicSpline { 3 } else { 1 };
+                let nv = match &values {
+                    Values::Vec3(v) => v.len(),
+                    Values::Quat(v) => v.len(),
+                };
+                if times.is_empty() || nv != per * times.len() {
+                    return Err(err(format!(
+                        "animation {} channel {ci}: {nv} values for {} key times",
+                        a.index(),
+                        times.len()
+                    )));
+                }
+                channels.push(Channel {
+                    node: c.target().node().index(),
+                    path,
+                    interpolation,
+                    times,
+                    values,
+                });
+            }
+            animations.push(Animation {
+                name: a.name().map(str::to_string),
+                channels,
+            });
+        }
+        Ok(Model {
+            skin,
+            primitives: prims,
+            triangles: tris,
+            parents,
+            rest,
+            joints,
+            ibms,
+            animations,
+            mesh_node: node.index(),
+        })
+    }
+
+    /// The skin: every primitive's vertices, in primitive order, with 4 influence slots.
+    #[must_use]
+    pub fn skin(&self) -> &Skin {
+        &self.skin
+    }
+
+    /// The primitives' vertex ranges.
+    #[must_use]
+    pub fn primitives(&self) -> &[Primitive] {
+        &self.primitives
+    }
+
+    /// The triangles of the TRIANGLES primitives, as indices into the skin's vertices.
+    #[must_use]
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.triangles
+    }
+
+    /// Joints of the skin (the palette length).
+    #[must_use]
+    pub fn joint_count(&self) -> usize {
+        self.joints.len()
+    }
+
+    /// The index in `nodes` of the skinned mesh node.
+    #[must_use]
+    pub fn mesh_node(&self) -> usize {
+        self.mesh_node
+    }
+
+    /// The animations, in file order.
+    #[must_use]
+    pub fn animations(&self) -> &[Animation] {
+        &self.animations
+    }
+
+    /// The animation named exactly `key`, else the one whose index `key` spells in decimal.
+    #[must_use]
+    pub fn find_animation(&self, key: &str) -> Option<usize> {
+        self.animations
+            .iter()
+            .position(|a| a.name.as_deref() == Some(key))
+            .or_else(|| key.parse::<usize>().ok().filter(|&i| i < self.animations.len()))
+    }
+
+    /// The joint matrices `M_j = G_j · IBM_j` with the nodes at rest (their own TRS) or, with
+    /// `animation`, sampled at `time` (clamped to each channel's range). An out-of-range
+    /// animation index samples the rest pose.
+    #[must_use]
+    pub fn joint_matrices(&self, animation: Option<usize>, time: f32) -> Vec<Affine3A> {
+        let mut local = self.rest.clone();
+        if let Some(a) = animation.and_then(|i| self.animations.get(i)) {
+            for c in &a.channels {
+                if let Some(trs) = local.get_mut(c.node) {
+                    sample(c, time, trs);
+                }
+            }
+        }
+        let mut global: Vec<Option<Affine3A>> = vec![None; local.len()];
+        self.joints
+            .iter()
+            .zip(&self.ibms)
+            .map(|(&j, ibm)| global_of(j, &self.parents, &local, &mut global) * *ibm)
+            .collect()
+    }
+}
+
+fn global_of(
+    n: usize,
+    parents: &[Option<usize>],
+    local: &[Trs],
+    memo: &mut [Option<Affine3A>],
+) -> Affine3A {
+    // The hierarchy has no cycles (checked at load): walk up, then compose down.
+    let mut chain = vec![n];
+    let mut k = n;
+    while let Some(p) = parents[k] {
+        if memo[k].is_some() {
+            break;
+        }
+        chain.push(p);
+        k = p;
+    }
+    let mut acc = Affine3A::IDENTITY;
+    for &c in chain.iter().rev() {
+        acc = match memo[c] {
+            Some(g) => g,
+            None => {
+                let g = acc * local[c].affine();
+                memo[c] = Some(g);
+                g
+            }
+        };
+    }
+    acc
+}
+
+/// Samples channel `c` at `time` into `trs` (glTF 2.0 Appendix C).
+fn sample(c: &Channel, time: f32, trs: &mut Trs) {
+    let times = &c.times;
+    let last = times.len() - 1;
+    let t = time.clamp(times[0], times[last]);
+    // k: the last key at or before t (0 when t is at the start).
+    let k = times.partition_point(|&x| x <= t).saturating_sub(1).min(last);
+    let (k1, u, dt) = if k == last || c.interpolation == Interpolation::Step {
+        (k, 0.0, 0.0)
+    } else {
+        let dt = times[k + 1] - times[k];
+        let u = if dt > 0.0 { ((t - times[k]) / dt).clamp(0.0, 1.0) } else { 0.0 };
+        (k + 1, u, dt)
+    };
+    match &c.values {
+        Values::Vec3(v) => {
+            let val = match c.interpolation {
+                Interpolation::CubicSpline => {
+                    hermite(v[3 * k + 1], v[3 * k + 2] * dt, v[3 * k1 + 1], v[3 * k1] * dt, u)
+                }
+                _ => v[k].lerp(v[k1], u),
+            };
+            if c.path == Property::Translation {
+                trs.t = val;
+            } else {
+                trs.s = val;
+            }
+        }
+        Values::Quat(v) => {
+            let q = match c.interpolation {
+                Interpolation::CubicSpline => {
+                    let h = |i: usize| glam::Vec4::from(v[i]);
+                    let r = hermite4(h(3 * k + 1), h(3 * k + 2) * dt, h(3 * k1 + 1), h(3 * k1) * dt, u);
+                    Quat::from_vec4(r).normalize()
+                }
+                Interpolation::Step => v[k].normalize(),
+                Interpolation::Linear => slerp_shortest(v[k].normalize(), v[k1].normalize(), u),
+            };
+            trs.r = q;
+        }
+    }
+}
+
+fn hermite(p0: Vec3, m0: Vec3, p1: Vec3, m1: Vec3, s: f32) -> Vec3 {
+    let (s2, s3) = (s * s, s * s * s);
+    p0 * (2.0 * s3 - 3.0 * s2 + 1.0) + m0 * (s3 - 2.0 * s2 + s) + p1 * (-2.0 * s3 + 3.0 * s2)
+        + m1 * (s3 - s2)
+}
+
+fn hermite4(p0: glam::Vec4, m0: glam::Vec4, p1: glam::Vec4, m1: glam::Vec4, s: f32) -> glam::Vec4 {
+    let (s2, s3) = (s * s, s * s * s);
+    p0 * (2.0 * s3 - 3.0 * s2 + 1.0) + m0 * (s3 - 2.0 * s2 + s) + p1 * (-2.0 * s3 + 3.0 * s2)
+        + m1 * (s3 - s2)
+}
+
+/// Slerp along the shorter arc (`b` negated when `a · b < 0`).
+fn slerp_shortest(a: Quat, b: Quat, u: f32) -> Quat {
+    let b = if a.dot(b) < 0.0 { -b } else { b };
+    let d = a.dot(b).min(1.0);
+    if d > 0.9995 {
+        return a.lerp(b, u).normalize();
+    }
+    let th = d.acos();
+    let s = th.sin();
+    let (wa, wb) = (((1.0 - u) * th).sin() / s, (u * th).sin() / s);
+    Quat::from_vec4(glam::Vec4::from(a) * wa + glam::Vec4::from(b) * wb).normalize()
+}
+
+fn jr_is_u16(p: &gltf::Primitive<'_>, set: u32) -> bool {
+    p.get(&gltf::Semantic::Joints(set))
+        .is_some_and(|a| a.data_type() == gltf::accessor::DataType::U16)
+}
+
+/// 0 f32, 1 unorm8, 2 unorm16.
+fn weight_kind(p: &gltf::Primitive<'_>, set: u32) -> Option<u8> {
+    p.get(&gltf::Semantic::Weights(set)).map(|a| match a.data_type() {
+        gltf::accessor::DataType::U8 => 1,
+        gltf::accessor::DataType::U16 => 2,
+        _ => 0,
+    })
+}
+
+fn read_uri(uri: &str, base: Option<&Path>) -> Result<Vec<u8>, Error> {
+    if let Some(rest) = uri.strip_prefix("data:") {
+        let (_, data) = rest
+            .split_once(";base64,")
+            .ok_or_else(|| err("a data URI that is not base64"))?;
+        use base64::Engine as _;
+        return base64::engine::general_purpose::STANDARD
+            .decode(data.trim())
+            .map_err(|e| err(format!("bad base64 in a data URI: {e}")));
+    }
+    let base = base.ok_or_else(|| err(format!("external buffer `{uri}` with no base directory")))?;
+    let path = base.join(percent_decode(uri));
+    std::fs::read(&path).map_err(|e| err(format!("cannot read buffer {}: {e}", path.display())))
+}
+
+fn percent_decode(s: &str) -> String {
+    let hex = |c: u8| (c as char).to_digit(16).map(|d| d as u8);
+    let b = s.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'%' && i + 2 < b.len() {
+            if let (Some(h), Some(l)) = (hex(b[i + 1]), hex(b[i + 2])) {
+                out.push(h * 16 + l);
+                i += 3;
+                continue;
+            }
+        }
+        out.push(b[i]);
+        i += 1;
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+/// Every accessor inside its buffer view and every view inside its buffer (checked
+/// arithmetic), so the gltf readers never index out of range or overflow.
+fn check_accessors(doc: &gltf::Document) -> Result<(), Error> {
+    for v in doc.views() {
+        let end = v.offset().checked_add(v.length());
+        if end.is_none_or(|e| e > v.buffer().length()) {
+            return Err(err(format!("buffer view {} runs past its buffer", v.index())));
+        }
+    }
+    for a in doc.accessors() {
+        if a.count() == 0 {
+            return Err(err(format!("accessor {} has no elements", a.index())));
+        }
+        if let Some(v) = a.view() {
+            let size = a.size();
+            let stride = v.stride().unwrap_or(size);
+            let end = stride
+                .checked_mul(a.count() - 1)
+                .and_then(|x| x.checked_add(size))
+                .and_then(|x| x.checked_add(a.offset()));
+            if end.is_none_or(|e| e > v.length()) {
+                return Err(err(format!("accessor {} runs past its buffer view", a.index())));
+            }
+        }
+    }
+    Ok(())
+}
