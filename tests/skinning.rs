@@ -766,3 +766,95 @@ fn non_uniformly_scaled_joint_under_dqs_is_an_error() {
     let p = MatrixPalette::from_affines(&mats);
     assert!(!p.is_rigid());
 }
+
+fn base64(data: &[u8]) -> String {
+    const T: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut s = String::new();
+    for c in data.chunks(3) {
+        let b = [c[0], *c.get(1).unwrap_or(&0), *c.get(2).unwrap_or(&0)];
+        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
+        for k in 0..4 {
+            if k <= c.len() {
+                s.push(T[(n >> (18 - 6 * k) & 63) as usize] as char);
+            } else {
+                s.push('=');
+            }
+        }
+    }
+    s
+}
+
+/// A one-vertex glTF whose joint's translation is animated with CUBICSPLINE (animation 0) and
+/// STEP (animation 1) samplers, keys at t = 0 and 1.
+fn spline_model(a0: Vec3, v0: Vec3, b0: Vec3, a1: Vec3, v1: Vec3, b1: Vec3) -> Model {
+    let mut bin = Vec::new();
+    for f in [0.0f32, 1.0] {
+        bin.extend_from_slice(&f.to_le_bytes());
+    }
+    for v in [a0, v0, b0, a1, v1, b1] {
+        for c in v.to_array() {
+            bin.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    for c in [0.0f32; 3] {
+        bin.extend_from_slice(&c.to_le_bytes());
+    }
+    bin.extend_from_slice(&[0, 0, 0, 0]);
+    for c in [1.0f32, 0.0, 0.0, 0.0] {
+        bin.extend_from_slice(&c.to_le_bytes());
+    }
+    assert_eq!(bin.len(), 112);
+    let json = format!(
+        r#"{{"asset":{{"version":"2.0"}},"scenes":[{{"nodes":[0,1]}}],
+        "nodes":[{{"mesh":0,"skin":0}},{{}}],
+        "skins":[{{"joints":[1]}}],
+        "meshes":[{{"primitives":[{{"attributes":{{"POSITION":2,"JOINTS_0":3,"WEIGHTS_0":4}}}}]}}],
+        "animations":[
+          {{"channels":[{{"sampler":0,"target":{{"node":1,"path":"translation"}}}}],
+            "samplers":[{{"input":0,"output":1,"interpolation":"CUBICSPLINE"}}]}},
+          {{"channels":[{{"sampler":0,"target":{{"node":1,"path":"translation"}}}}],
+            "samplers":[{{"input":0,"output":5,"interpolation":"STEP"}}]}}],
+        "buffers":[{{"byteLength":112,"uri":"data:application/octet-stream;base64,{}"}}],
+        "bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":8}},{{"buffer":0,"byteOffset":8,"byteLength":72}},
+          {{"buffer":0,"byteOffset":80,"byteLength":12}},{{"buffer":0,"byteOffset":92,"byteLength":4}},
+          {{"buffer":0,"byteOffset":96,"byteLength":16}}],
+        "accessors":[
+          {{"bufferView":0,"componentType":5126,"count":2,"type":"SCALAR","min":[0],"max":[1]}},
+          {{"bufferView":1,"componentType":5126,"count":6,"type":"VEC3"}},
+          {{"bufferView":2,"componentType":5126,"count":1,"type":"VEC3","min":[0,0,0],"max":[0,0,0]}},
+          {{"bufferView":3,"componentType":5121,"count":1,"type":"VEC4"}},
+          {{"bufferView":4,"componentType":5126,"count":1,"type":"VEC4"}},
+          {{"bufferView":1,"componentType":5126,"count":2,"type":"VEC3"}}]}}"#,
+        base64(&bin)
+    );
+    Model::from_slice(json.as_bytes(), None).unwrap()
+}
+
+#[test]
+fn cubic_spline_and_step_sampling_follow_gltf() {
+    let (a0, v0, b0) = (Vec3::new(9.0, 9.0, 9.0), Vec3::new(0.0, 0.0, 0.0), Vec3::new(3.0, 0.0, -1.0));
+    let (a1, v1, b1) = (Vec3::new(0.0, 6.0, 2.0), Vec3::new(1.0, 2.0, 3.0), Vec3::new(7.0, 7.0, 7.0));
+    let m = spline_model(a0, v0, b0, a1, v1, b1);
+    let at = |anim: usize, t: f32| {
+        let mut out = Points::zeros(1);
+        let pal = MatrixPalette::from_affines(&m.joint_matrices(Some(anim), t));
+        Engine::new().skin_lbs(m.skin(), &pal, &mut out, None).unwrap();
+        out.get(0).unwrap()
+    };
+    // Hermite with tangents scaled by the key interval (1 s), written out in f64.
+    for s in [0.0f64, 0.25, 0.5, 0.9, 1.0] {
+        let (s2, s3) = (s * s, s * s * s);
+        let want = v0.as_dvec3() * (2.0 * s3 - 3.0 * s2 + 1.0)
+            + b0.as_dvec3() * (s3 - 2.0 * s2 + s)
+            + v1.as_dvec3() * (-2.0 * s3 + 3.0 * s2)
+            + a1.as_dvec3() * (s3 - s2);
+        check_close("cubic", at(0, s as f32), want, 4.0, 1e-6);
+    }
+    // Clamped: before the start and after the end, the end values (not the tangents).
+    check_close("cubic t<0", at(0, -1.0), v0.as_dvec3(), 4.0, 1e-6);
+    check_close("cubic t>1", at(0, 5.0), v1.as_dvec3(), 4.0, 1e-6);
+    // STEP over the values (a0, v0) at t = 0, 1.
+    check_close("step 0.5", at(1, 0.5), a0.as_dvec3(), 10.0, 1e-6);
+    check_close("step 0.99", at(1, 0.99), a0.as_dvec3(), 10.0, 1e-6);
+    check_close("step 1", at(1, 1.0), v0.as_dvec3(), 10.0, 1e-6);
+}
