@@ -144,69 +144,66 @@ pub(crate) trait Lanes: Copy {
     }
 
     // ---- BEGIN skinning (issue 7): lane methods of the LBS/DQS kernels (src/skinning) ----
-    /// Lanes `table[g.offset(l) + field]` for `l < N`: one field of the palette rows the
-    /// lanes' joint indices pick. Panics when `field >= g.stride()` or `table` is shorter
-    /// than the rows `g` was built for; `g`'s offsets are clamped to those rows when it is
-    /// built, so no lane ever reads outside `table`.
+    /// One lane's blended palette row: `out = Σ_{s<k} w[s] · table[off[s]..off[s] + ROW]`
+    /// ([`ROW`] floats a row), in `ROW / N` vectors of this width (`mul_add`, slot order).
+    /// Panics when a row runs past `table` (slices: never an out-of-bounds read).
     #[inline(always)]
-    fn gather(table: &[f32], g: &GatherIdx, field: usize) -> Self {
-        assert!(field < g.stride && g.table_len <= table.len());
-        let mut buf = [0.0f32; MAX_LANES];
-        for (b, &o) in buf.iter_mut().zip(g.off.iter()).take(Self::N) {
-            *b = table[o as usize + field];
+    fn blend_row(table: &[f32], off: &[usize; 4], w: &[f32; 4], k: usize, out: &mut [f32; ROW]) {
+        let mut acc = [Self::zero(); ROW];
+        let v = ROW / Self::N;
+        for s in 0..k {
+            let row = &table[off[s]..off[s] + ROW];
+            let ws = Self::splat(w[s]);
+            for c in 0..v {
+                acc[c] = Self::load(&row[c * Self::N..]).mul_add(ws, acc[c]);
+            }
         }
-        Self::load(&buf)
+        for c in 0..v {
+            acc[c].store(&mut out[c * Self::N..]);
+        }
+    }
+    /// [`blend_row`](Self::blend_row) for dual-quaternion rows (real xyzw, dual xyzw, scale):
+    /// each weight takes the sign of the dot of its real part with the pivot's (the first slot
+    /// with `w > 0`; chosen by selects, the sign applied to the weight's bits: no branch);
+    /// then `out[8] = Σ w s` and `out[9] = Σ w` with the unsigned weights.
+    #[inline(always)]
+    fn blend_row_dq(table: &[f32], off: &[usize; 4], w: &[f32; 4], k: usize, out: &mut [f32; ROW]) {
+        let mut p = off[k - 1];
+        for s in (0..k - 1).rev() {
+            p = if w[s] > 0.0 { off[s] } else { p };
+        }
+        let pr = &table[p..p + 4];
+        let mut sw = [0.0f32; 4];
+        let (mut ss, mut ws) = (0.0f32, 0.0f32);
+        for s in 0..k {
+            let r = &table[off[s]..off[s] + ROW];
+            let d = r[3].mul_add(pr[3], r[2].mul_add(pr[2], r[1].mul_add(pr[1], r[0] * pr[0])));
+            sw[s] = f32::from_bits(w[s].to_bits() ^ (u32::from(d < 0.0) << 31));
+            ss += w[s] * r[8];
+            ws += w[s];
+        }
+        Self::blend_row(table, off, &sw, k, out);
+        out[8] = ss;
+        out[9] = ws;
+    }
+    /// `N` rows (lanes) to [`ROW`] vectors: vector `f` holds field `f` of every lane.
+    #[inline(always)]
+    fn transpose_rows(rows: &[[f32; ROW]; MAX_LANES]) -> [Self; ROW] {
+        core::array::from_fn(|f| {
+            let mut b = [0.0f32; MAX_LANES];
+            for (l, x) in b.iter_mut().enumerate().take(Self::N) {
+                *x = rows[l][f];
+            }
+            Self::load(&b)
+        })
     }
     // ---- END skinning ----
 }
 
-// ---- BEGIN skinning (issue 7): gather offsets for `Lanes::gather` ----
-/// Per lane, the offset of a palette row in a table of `rows` rows of `stride` floats. Built
-/// only by [`GatherIdx::new`], which clamps every index to the last row: whatever the indices,
-/// `offset + field < rows * stride` for every `field < stride`.
-#[derive(Clone, Copy)]
-#[repr(C, align(64))]
-pub(crate) struct GatherIdx {
-    off: [i32; MAX_LANES],
-    stride: usize,
-    table_len: usize,
-}
-
-impl GatherIdx {
-    /// The offsets of rows `idx[l]` (clamped to `rows - 1`); lanes past `idx.len()` get row 0.
-    /// Panics when `rows == 0`, `idx.len() > MAX_LANES` or `rows * stride > i32::MAX`.
-    #[inline(always)]
-    pub(crate) fn new<I: Copy + Into<u32>>(idx: &[I], rows: usize, stride: usize) -> Self {
-        assert!(rows > 0 && idx.len() <= MAX_LANES);
-        let table_len = rows.checked_mul(stride).expect("palette size");
-        assert!(i32::try_from(table_len).is_ok());
-        let last = (rows - 1) as u32;
-        let mut off = [0i32; MAX_LANES];
-        for (o, &j) in off.iter_mut().zip(idx) {
-            *o = (j.into().min(last) * stride as u32) as i32;
-        }
-        Self {
-            off,
-            stride,
-            table_len,
-        }
-    }
-
-    /// The offsets (lanes past the vector's width are 0).
-    #[inline(always)]
-    #[allow(dead_code, reason = "read by the x86 gathers")]
-    pub(crate) fn offsets(&self) -> &[i32; MAX_LANES] {
-        &self.off
-    }
-
-    /// `true` when `field` is inside a row and `table` holds every row: what a hardware
-    /// gather checks before it reads.
-    #[inline(always)]
-    #[allow(dead_code, reason = "read by the x86 gathers")]
-    pub(crate) fn fits(&self, table: &[f32], field: usize) -> bool {
-        field < self.stride && self.table_len <= table.len()
-    }
-}
+// ---- BEGIN skinning (issue 7) ----
+/// Floats in a palette row of the skinning kernels (a 3x4 matrix, or a dual quaternion and a
+/// scale, padded): one AVX-512 vector.
+pub(crate) const ROW: usize = 16;
 // ---- END skinning ----
 
 /// One vector's worth of a workload: `I` input columns to `O` output columns.

@@ -262,8 +262,8 @@ impl Lanes for F32x8 {
     }
     // ---- skinning (issue 7) ----
     #[inline(always)]
-    fn gather(table: &[f32], g: &lanes::GatherIdx, field: usize) -> Self {
-        Self::gather_hw(table, g, field)
+    fn transpose_rows(rows: &[[f32; 16]; lanes::MAX_LANES]) -> [Self; 16] {
+        Self::transpose16(rows)
     }
 }
 
@@ -484,8 +484,8 @@ impl Lanes for F32x16 {
     }
     // ---- skinning (issue 7) ----
     #[inline(always)]
-    fn gather(table: &[f32], g: &lanes::GatherIdx, field: usize) -> Self {
-        Self::gather_hw(table, g, field)
+    fn transpose_rows(rows: &[[f32; 16]; lanes::MAX_LANES]) -> [Self; 16] {
+        Self::transpose16(rows)
     }
 }
 
@@ -545,32 +545,76 @@ macro_rules! entry_points {
 entry_points!(avx2, F32x8, "avx2,fma", has_avx2);
 entry_points!(avx512, F32x16, "avx512f,avx2,fma", has_avx512);
 
-// ---- BEGIN skinning (issue 7): gathers and entry points of the LBS/DQS workloads ----
-/// `Lanes::gather` for the x86 widths: one hardware gather, after the cheap check that the
-/// table holds every row the offsets can name (they are clamped when built).
-impl F32x8 {
+// ---- BEGIN skinning (issue 7): row transposes and entry points of the LBS/DQS workloads ----
+impl F32x16 {
+    /// 16 rows of 16 floats to 16 vectors of one field each: the classic 4-stage in-register
+    /// transpose (unpack, shuffle within 128-bit lanes, then two 128-bit lane shuffles).
     #[inline(always)]
-    fn gather_hw(table: &[f32], g: &lanes::GatherIdx, field: usize) -> Self {
-        assert!(g.fits(table, field));
-        // SAFETY: AVX2 present (module docs); every offset is at most `table_len - stride`
-        // (clamped in `GatherIdx::new`) and `field < stride`, and `table_len <= table.len()`
-        // (checked): every lane reads inside `table`.
+    fn transpose16(rows: &[[f32; 16]; lanes::MAX_LANES]) -> [Self; 16] {
+        let r: [__m512; 16] = core::array::from_fn(|i| Self::load(&rows[i]).0);
+        // SAFETY: AVX-512F present (module docs); pure register shuffles.
         unsafe {
-            let v = _mm256_loadu_si256(g.offsets().as_ptr().cast());
-            Self(_mm256_i32gather_ps::<4>(table.as_ptr().add(field), v))
+            let mut t = [r[0]; 16];
+            for i in 0..8 {
+                t[2 * i] = _mm512_unpacklo_ps(r[2 * i], r[2 * i + 1]);
+                t[2 * i + 1] = _mm512_unpackhi_ps(r[2 * i], r[2 * i + 1]);
+            }
+            let mut u = [r[0]; 16];
+            for g in 0..4 {
+                let b = 4 * g;
+                u[b] = _mm512_shuffle_ps::<0x44>(t[b], t[b + 2]);
+                u[b + 1] = _mm512_shuffle_ps::<0xEE>(t[b], t[b + 2]);
+                u[b + 2] = _mm512_shuffle_ps::<0x44>(t[b + 1], t[b + 3]);
+                u[b + 3] = _mm512_shuffle_ps::<0xEE>(t[b + 1], t[b + 3]);
+            }
+            let mut v = [r[0]; 16];
+            for c in 0..4 {
+                v[c] = _mm512_shuffle_f32x4::<0x88>(u[c], u[c + 4]);
+                v[c + 4] = _mm512_shuffle_f32x4::<0xDD>(u[c], u[c + 4]);
+                v[c + 8] = _mm512_shuffle_f32x4::<0x88>(u[c + 8], u[c + 12]);
+                v[c + 12] = _mm512_shuffle_f32x4::<0xDD>(u[c + 8], u[c + 12]);
+            }
+            core::array::from_fn(|f| {
+                if f < 8 {
+                    Self(_mm512_shuffle_f32x4::<0x88>(v[f], v[f + 8]))
+                } else {
+                    Self(_mm512_shuffle_f32x4::<0xDD>(v[f - 8], v[f]))
+                }
+            })
         }
     }
 }
 
-impl F32x16 {
+impl F32x8 {
+    /// 8 rows of 16 floats to 16 vectors of 8 lanes: two 8x8 in-register transposes.
     #[inline(always)]
-    fn gather_hw(table: &[f32], g: &lanes::GatherIdx, field: usize) -> Self {
-        assert!(g.fits(table, field));
-        // SAFETY: as for `F32x8::gather_hw`, with AVX-512F present.
-        unsafe {
-            let v = _mm512_loadu_si512(g.offsets().as_ptr().cast());
-            Self(_mm512_i32gather_ps::<4>(v, table.as_ptr().add(field)))
+    fn transpose16(rows: &[[f32; 16]; lanes::MAX_LANES]) -> [Self; 16] {
+        let mut out = [Self::splat(0.0); 16];
+        for h in 0..2 {
+            let r: [__m256; 8] = core::array::from_fn(|i| Self::load(&rows[i][8 * h..]).0);
+            // SAFETY: AVX present (module docs); pure register shuffles.
+            unsafe {
+                let mut t = [r[0]; 8];
+                for i in 0..4 {
+                    t[2 * i] = _mm256_unpacklo_ps(r[2 * i], r[2 * i + 1]);
+                    t[2 * i + 1] = _mm256_unpackhi_ps(r[2 * i], r[2 * i + 1]);
+                }
+                let mut u = [r[0]; 8];
+                for g in 0..2 {
+                    let b = 4 * g;
+                    u[b] = _mm256_shuffle_ps::<0x44>(t[b], t[b + 2]);
+                    u[b + 1] = _mm256_shuffle_ps::<0xEE>(t[b], t[b + 2]);
+                    u[b + 2] = _mm256_shuffle_ps::<0x44>(t[b + 1], t[b + 3]);
+                    u[b + 3] = _mm256_shuffle_ps::<0xEE>(t[b + 1], t[b + 3]);
+                }
+                // u[4g + c], 128-bit lane j: rows 4g..4g+4 of column 4j + c.
+                for c in 0..4 {
+                    out[8 * h + c] = Self(_mm256_permute2f128_ps::<0x20>(u[c], u[c + 4]));
+                    out[8 * h + c + 4] = Self(_mm256_permute2f128_ps::<0x31>(u[c], u[c + 4]));
+                }
+            }
         }
+        out
     }
 }
 

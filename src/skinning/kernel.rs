@@ -10,9 +10,9 @@
 //! Every vertex goes through the same operations wherever it lands (full vector, tail, any
 //! chunk), so parallel output is bit-identical to serial output.
 
-use super::palette::{DqPalette, MatrixPalette, DQS_STRIDE, LBS_STRIDE};
+use super::palette::{DqPalette, MatrixPalette, STRIDE};
 use super::reference::{self, Influences};
-use crate::kernel::lanes::{GatherIdx, Lanes, MAX_LANES};
+use crate::kernel::lanes::{Lanes, MAX_LANES, ROW};
 use crate::kernel::Backend;
 use crate::par::Split;
 use glam::Vec3;
@@ -26,30 +26,11 @@ impl JointIndex for u16 {}
 pub(crate) trait WeightElem: Copy + Send + Sync {
     /// The weight as `f32` (`c / 255`, `c / 65535` for the unorm types).
     fn to_f32(self) -> f32;
-    /// `s.len() <= N` weights as lanes, the rest `pad`.
-    #[inline(always)]
-    fn load<L: Lanes>(s: &[Self], pad: f32) -> L {
-        let mut b = [pad; MAX_LANES];
-        for (d, &w) in b.iter_mut().zip(s) {
-            *d = w.to_f32();
-        }
-        L::load(&b)
-    }
 }
 impl WeightElem for f32 {
     #[inline(always)]
     fn to_f32(self) -> f32 {
         self
-    }
-    #[inline(always)]
-    fn load<L: Lanes>(s: &[f32], pad: f32) -> L {
-        if s.len() >= L::N {
-            L::load(s)
-        } else {
-            let mut b = [pad; MAX_LANES];
-            b[..s.len()].copy_from_slice(s);
-            L::load(&b)
-        }
     }
 }
 impl WeightElem for u8 {
@@ -207,49 +188,80 @@ pub(crate) fn dispatch<I: JointIndex, W: WeightElem>(b: Backend, w: Work<'_, I, 
     }
 }
 
-/// One vector of vertices: influence offsets and weights, positions, normals.
-struct In<L> {
-    g: [GatherIdx; 4],
-    w: [L; 4],
-    p: [L; 3],
-    n: [L; 3],
-}
-
+/// Walks the chunk a vector at a time (the last one partial): per lane, the blended palette
+/// row of its influences ([`Lanes::blend_row`] / [`Lanes::blend_row_dq`], padding lanes
+/// joint 0 with weight 1), the rows transposed to one vector a field, then the SoA math.
 #[inline(always)]
-fn load_in<L: Lanes, I: JointIndex, W: WeightElem>(
-    c: &Chunk<'_, I, W>,
-    k: usize,
-    rows: usize,
-    stride: usize,
-    nrm: bool,
-    i: usize,
-    end: usize,
-) -> In<L> {
-    let full = end - i == L::N;
-    let ld = |s: &[f32]| {
-        if full {
-            L::load(&s[i..end])
-        } else {
-            L::load_partial(&s[i..end])
-        }
+fn drive<L: Lanes, I: JointIndex, W: WeightElem>(pal: Pal<'_>, k: usize, mut c: Chunk<'_, I, W>) {
+    let n = c.out_pos[0].len();
+    if n == 0 {
+        return;
+    }
+    let nrm = c.out_nrm.is_some() && c.nrm.is_some();
+    let (table, joints) = match pal {
+        Pal::Lbs(p) => (&p.table[..], p.len()),
+        Pal::Dqs(p) => (&p.table[..], p.len()),
     };
-    let mut v = In {
-        g: [GatherIdx::new::<u8>(&[], rows, stride); 4],
-        w: [L::zero(); 4],
-        p: [ld(c.pos[0]), ld(c.pos[1]), ld(c.pos[2])],
-        n: [L::zero(); 3],
-    };
-    if nrm {
-        if let Some(n) = c.nrm {
-            v.n = [ld(n[0]), ld(n[1]), ld(n[2])];
-        }
+    // The engine checked the palette covers the skin; clamping keeps every row inside the
+    // table whatever the indices, and the table has a row per joint.
+    assert!(joints > 0 && table.len() >= joints * STRIDE);
+    let last = joints - 1;
+    for s in c.pos.iter().chain(c.nrm.iter().flatten()) {
+        assert!(s.len() >= n);
     }
     for s in 0..k {
-        v.g[s] = GatherIdx::new(&c.idx[s][i..end], rows, stride);
-        // Padding lanes: weight 1 on slot 0 (joint 0), 0 elsewhere: a valid vertex.
-        v.w[s] = W::load(&c.w[s][i..end], if s == 0 { 1.0 } else { 0.0 });
+        assert!(c.idx[s].len() >= n && c.w[s].len() >= n);
     }
-    v
+    let dq = matches!(pal, Pal::Dqs(_));
+    let mut rows = [[0.0f32; ROW]; MAX_LANES];
+    let mut i = 0;
+    while i < n {
+        let end = (i + L::N).min(n);
+        for (l, row) in rows.iter_mut().enumerate().take(L::N) {
+            let mut off = [0usize; 4];
+            let mut w = [1.0f32, 0.0, 0.0, 0.0];
+            let kk = if i + l < end {
+                for s in 0..k {
+                    let j: u32 = c.idx[s][i + l].into();
+                    off[s] = (j as usize).min(last) * STRIDE;
+                    w[s] = c.w[s][i + l].to_f32();
+                }
+                k
+            } else {
+                1
+            };
+            if dq {
+                L::blend_row_dq(table, &off, &w, kk, row);
+            } else {
+                L::blend_row(table, &off, &w, kk, row);
+            }
+        }
+        let f = L::transpose_rows(&rows);
+        let full = end - i == L::N;
+        let ld = |s: &[f32]| {
+            if full {
+                L::load(&s[i..end])
+            } else {
+                L::load_partial(&s[i..end])
+            }
+        };
+        let p = [ld(c.pos[0]), ld(c.pos[1]), ld(c.pos[2])];
+        let nv = match (nrm, c.nrm) {
+            (true, Some(s)) => [ld(s[0]), ld(s[1]), ld(s[2])],
+            _ => [L::zero(); 3],
+        };
+        let (p, nv) = match pal {
+            Pal::Lbs(pl) => lbs_vector(&f, pl.rigid, p, nv, nrm),
+            Pal::Dqs(pl) => dqs_vector(&f, pl.unit_scale, p, nv, nrm),
+        };
+        store_out(&mut c.out_pos, p, i, end);
+        if let Some(o) = c.out_nrm.as_mut() {
+            if nrm {
+                store_out(o, nv, i, end);
+            }
+        }
+        i = end;
+    }
 }
 
 #[inline(always)]
@@ -263,61 +275,11 @@ fn store_out<L: Lanes>(o: &mut [&mut [f32]; 3], v: [L; 3], i: usize, end: usize)
     }
 }
 
-/// Walks the chunk a vector at a time (the last one masked).
-#[inline(always)]
-fn drive<L: Lanes, I: JointIndex, W: WeightElem>(pal: Pal<'_>, k: usize, mut c: Chunk<'_, I, W>) {
-    let n = c.out_pos[0].len();
-    if n == 0 {
-        return;
-    }
-    let nrm = c.out_nrm.is_some() && c.nrm.is_some();
-    let (table, rows, stride) = match pal {
-        Pal::Lbs(p) => (&p.table[..], p.len(), LBS_STRIDE),
-        Pal::Dqs(p) => (&p.table[..], p.len(), DQS_STRIDE),
-    };
-    // Every column at least `n` long (the engine checked; this makes the loop's bounds
-    // checks provably redundant).
-    for s in c.pos.iter().chain(c.nrm.iter().flatten()) {
-        assert!(s.len() >= n);
-    }
-    for s in 0..k {
-        assert!(c.idx[s].len() >= n && c.w[s].len() >= n);
-    }
-    let mut i = 0;
-    while i < n {
-        let end = (i + L::N).min(n);
-        let v = load_in::<L, I, W>(&c, k, rows, stride, nrm, i, end);
-        let (p, nv) = match pal {
-            Pal::Lbs(p) => lbs_vector(table, p.rigid, k, &v, nrm),
-            Pal::Dqs(p) => dqs_vector(table, p.unit_scale, k, &v, nrm),
-        };
-        store_out(&mut c.out_pos, p, i, end);
-        if let Some(o) = c.out_nrm.as_mut() {
-            if nrm {
-                store_out(o, nv, i, end);
-            }
-        }
-        i = end;
-    }
-}
-
-/// LBS of one vector: `A = Σ wᵢ Mᵢ` (12 gathers and 12 FMAs an influence), `p' = A p`,
+/// LBS of one vector from the blended rows `a` (`A = Σ wᵢ Mᵢ`, row-major 3x4): `p' = A p`,
 /// `n' = A n` (rigid palette) or `cof(A) n`.
 #[inline(always)]
-fn lbs_vector<L: Lanes>(
-    table: &[f32],
-    rigid: bool,
-    k: usize,
-    v: &In<L>,
-    nrm: bool,
-) -> ([L; 3], [L; 3]) {
-    let mut a = [L::zero(); LBS_STRIDE];
-    for s in 0..k {
-        for (f, a) in a.iter_mut().enumerate() {
-            *a = L::gather(table, &v.g[s], f).mul_add(v.w[s], *a);
-        }
-    }
-    let [x, y, z] = v.p;
+fn lbs_vector<L: Lanes>(a: &[L; ROW], rigid: bool, v: [L; 3], vn: [L; 3], nrm: bool) -> ([L; 3], [L; 3]) {
+    let [x, y, z] = v;
     let mut p = [L::zero(); 3];
     for (r, o) in p.iter_mut().enumerate() {
         *o = z.mul_add(
@@ -327,7 +289,7 @@ fn lbs_vector<L: Lanes>(
     }
     let mut n = [L::zero(); 3];
     if nrm {
-        let [nx, ny, nz] = v.n;
+        let [nx, ny, nz] = vn;
         if rigid {
             for (r, o) in n.iter_mut().enumerate() {
                 *o = nz.mul_add(a[4 * r + 2], ny.mul_add(a[4 * r + 1], nx.mul(a[4 * r])));
@@ -354,57 +316,18 @@ fn cross<L: Lanes>(a: [L; 3], b: [L; 3]) -> [L; 3] {
     ]
 }
 
-/// DQS of one vector (Kavan's DLB): pivot = first influence with a non-zero weight; each
-/// influence whose real part has a negative dot with the pivot's is added with `-w` (a
-/// select, no branch); `b = Σ ±wᵢ qᵢ`; `c = b / |real(b)|`; `p' = c(s p)` with
-/// `s = Σ wᵢ sᵢ / Σ wᵢ`; `n' = real(c) n`.
+/// DQS of one vector from the blended rows `b` (`b = Σ ±wᵢ qᵢ` with the signs aligned to the
+/// pivot, `b[8] = Σ wᵢ sᵢ`, `b[9] = Σ wᵢ`): `c = b / |real(b)|`, `p' = c(s p)` with
+/// `s = b[8] / b[9]`, `n' = real(c) n`.
 #[inline(always)]
-fn dqs_vector<L: Lanes>(
-    table: &[f32],
-    unit_scale: bool,
-    k: usize,
-    v: &In<L>,
-    nrm: bool,
-) -> ([L; 3], [L; 3]) {
-    let zero = L::zero();
-    let mut q = [[zero; 8]; 4];
-    for s in 0..k {
-        for (f, e) in q[s].iter_mut().enumerate() {
-            *e = L::gather(table, &v.g[s], f);
-        }
-    }
-    // Pivot: walking down, the last slot with w > 0 (weights are >= 0) is the first one.
-    let mut pivot = [q[k - 1][0], q[k - 1][1], q[k - 1][2], q[k - 1][3]];
-    for s in (0..k - 1).rev() {
-        let m = zero.lt(v.w[s]);
-        for c in 0..4 {
-            pivot[c] = L::select(m, q[s][c], pivot[c]);
-        }
-    }
-    let mut b = [zero; 8];
-    let (mut ws, mut ss) = (zero, zero);
-    for s in 0..k {
-        let d = q[s][3].mul_add(
-            pivot[3],
-            q[s][2].mul_add(pivot[2], q[s][1].mul_add(pivot[1], q[s][0].mul(pivot[0]))),
-        );
-        let w = v.w[s];
-        let sw = L::select(d.lt(zero), w.neg(), w);
-        for (e, &qe) in b.iter_mut().zip(q[s].iter()) {
-            *e = qe.mul_add(sw, *e);
-        }
-        if !unit_scale {
-            ws = ws.add(w);
-            ss = L::gather(table, &v.g[s], 8).mul_add(w, ss);
-        }
-    }
+fn dqs_vector<L: Lanes>(b: &[L; ROW], unit_scale: bool, v: [L; 3], vn: [L; 3], nrm: bool) -> ([L; 3], [L; 3]) {
     let n2 = b[3].mul_add(b[3], b[2].mul_add(b[2], b[1].mul_add(b[1], b[0].mul(b[0]))));
     let inv = n2.rsqrt();
     let r = [b[0].mul(inv), b[1].mul(inv), b[2].mul(inv), b[3].mul(inv)];
     let d = [b[4].mul(inv), b[5].mul(inv), b[6].mul(inv), b[7].mul(inv)];
-    let mut p = v.p;
+    let mut p = v;
     if !unit_scale {
-        let sc = ss.div(ws);
+        let sc = b[8].div(b[9]);
         p = [p[0].mul(sc), p[1].mul(sc), p[2].mul(sc)];
     }
     let rv = [r[0], r[1], r[2]];
@@ -416,7 +339,7 @@ fn dqs_vector<L: Lanes>(
         let t = r[3].mul_add(d[c], d[3].neg().mul_add(rv[c], rxd[c]));
         out[c] = t.mul_add(two, out[c]);
     }
-    let n = if nrm { rotate(rv, r[3], v.n) } else { [zero; 3] };
+    let n = if nrm { rotate(rv, r[3], vn) } else { [L::zero(); 3] };
     (out, n)
 }
 

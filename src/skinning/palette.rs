@@ -9,11 +9,10 @@ use crate::error::Error;
 use crate::DualQuat;
 use glam::{Affine3A, DMat3, DQuat, DVec3, Quat, Vec3};
 
-/// Floats per joint in the LBS table: the 3x4 matrix `[A | t]`, row-major.
-pub(crate) const LBS_STRIDE: usize = 12;
-/// Floats per joint in the DQS table: the dual quaternion (glam order: real xyzw, dual
-/// xyzw) and the joint's uniform scale.
-pub(crate) const DQS_STRIDE: usize = 9;
+/// Floats per joint in the SIMD tables (one AVX-512 vector): LBS rows hold the 3x4 matrix
+/// `[A | t]` row-major, then zeros; DQS rows the dual quaternion (glam order: real xyzw, dual
+/// xyzw), the joint's uniform scale, then zeros.
+pub(crate) const STRIDE: usize = crate::kernel::lanes::ROW;
 
 /// Tolerance of the rigidity and uniform-scale tests, relative to the joint's scale.
 pub const JOINT_TOLERANCE: f64 = 1e-3;
@@ -37,13 +36,14 @@ impl MatrixPalette {
     /// The palette of these joint matrices.
     #[must_use]
     pub fn from_affines(mats: &[Affine3A]) -> Self {
-        let mut table = Vec::with_capacity(mats.len() * LBS_STRIDE);
+        let mut table = Vec::with_capacity(mats.len() * STRIDE);
         let mut rigid = true;
         for m in mats {
             let (c, t) = (m.matrix3, m.translation);
             for r in 0..3 {
                 table.extend_from_slice(&[c.x_axis[r], c.y_axis[r], c.z_axis[r], t[r]]);
             }
+            table.extend_from_slice(&[0.0; STRIDE - 12]);
             rigid &= is_rotation(m);
         }
         Self {
@@ -149,11 +149,12 @@ impl DqPalette {
     }
 
     fn build(dqs: Vec<DualQuat>, scales: Vec<f32>) -> Self {
-        let mut table = Vec::with_capacity(dqs.len() * DQS_STRIDE);
+        let mut table = Vec::with_capacity(dqs.len() * STRIDE);
         for (q, s) in dqs.iter().zip(&scales) {
             table.extend_from_slice(&q.real.to_array());
             table.extend_from_slice(&q.dual.to_array());
             table.push(*s);
+            table.extend_from_slice(&[0.0; STRIDE - 9]);
         }
         let unit_scale = scales.iter().all(|&s| s == 1.0);
         Self {
