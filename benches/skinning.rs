@@ -395,7 +395,36 @@ fn ratios() {
     set_ftz_daz(false);
 }
 
+/// `--one METHOD VARIANT N REPS`: one variant only (for `perf stat`), e.g.
+/// `--one lbs avx512-serial 10000 2000` or `--one dqs glam 10000 500`.
+fn one(a: &[String]) {
+    let (method, variant) = (a[0].as_str(), a[1].as_str());
+    let n: usize = a[2].parse().expect("N");
+    let reps: usize = a[3].parse().expect("REPS");
+    let d = data(n, Flips::Random, false);
+    let (mut p, mut nn) = (Points::zeros(n), Points::zeros(n));
+    let mut aos = vec![(Vec3::ZERO, Vec3::ZERO); n];
+    let e = engines().into_iter().find(|(name, _)| name == variant).map(|x| x.1);
+    let t = Instant::now();
+    for _ in 0..reps {
+        match (method, &e) {
+            ("lbs", Some(e)) => e.skin_lbs(&d.skin, &d.lbs, &mut p, Some(&mut nn)).unwrap(),
+            ("dqs", Some(e)) => e.skin_dqs(&d.skin, &d.dqs, &mut p, Some(&mut nn)).unwrap(),
+            ("lbs", None) => glam_lbs(&d.mats, &d.verts, &mut aos),
+            _ => glam_dqs(&d.qq, &d.verts, &mut aos),
+        }
+        black_box((&p, &aos));
+    }
+    let s = t.elapsed().as_secs_f64();
+    println!("{method} {variant} N={n}: {:.1} M vtx/s wall", (n * reps) as f64 / s / 1e6);
+}
+
 fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    if let Some(k) = args.iter().position(|a| a == "--one") {
+        one(&args[k + 1..]);
+        return;
+    }
     if std::env::args().any(|a| a == "--ratios") {
         ratios();
         return;

@@ -144,15 +144,15 @@ pub(crate) trait Lanes: Copy {
     }
 
     // ---- BEGIN skinning (issue 7): lane methods of the LBS/DQS kernels (src/skinning) ----
-    /// One lane's blended palette row: `out = Σ_{s<k} w[s] · table[off[s]..off[s] + ROW]`
-    /// ([`ROW`] floats a row), in `ROW / N` vectors of this width (`mul_add`, slot order).
-    /// Panics when a row runs past `table` (slices: never an out-of-bounds read).
+    /// One lane's blended palette row: `out = Σ_{s<k} w[s] · table[j[s]]` ([`ROW`] floats a
+    /// row), in `ROW / N` vectors of this width (`mul_add`, slot order). Panics when a `j[s]`
+    /// is past the table (indexing: never an out-of-bounds read).
     #[inline(always)]
-    fn blend_row(table: &[f32], off: &[usize; 4], w: &[f32; 4], k: usize, out: &mut [f32; ROW]) {
+    fn blend_row(table: &[[f32; ROW]], off: &[usize; 4], w: &[f32; 4], k: usize, out: &mut [f32; ROW]) {
         let mut acc = [Self::zero(); ROW];
         let v = ROW / Self::N;
         for s in 0..k {
-            let row = &table[off[s]..off[s] + ROW];
+            let row = &table[off[s]];
             let ws = Self::splat(w[s]);
             for c in 0..v {
                 acc[c] = Self::load(&row[c * Self::N..]).mul_add(ws, acc[c]);
@@ -162,29 +162,46 @@ pub(crate) trait Lanes: Copy {
             acc[c].store(&mut out[c * Self::N..]);
         }
     }
-    /// [`blend_row`](Self::blend_row) for dual-quaternion rows (real xyzw, dual xyzw, scale):
-    /// each weight takes the sign of the dot of its real part with the pivot's (the first slot
-    /// with `w > 0`; chosen by selects, the sign applied to the weight's bits: no branch);
-    /// then `out[8] = Σ w s` and `out[9] = Σ w` with the unsigned weights.
+    /// [`blend_row`](Self::blend_row) for dual-quaternion rows (real xyzw, dual xyzw, scale,
+    /// 1, zeros): the weight of fields 0..8 takes the sign of the dot of the row's real part
+    /// with the pivot's (the first slot with `w > 0`; chosen by selects, the sign applied to
+    /// the weight's bits: no branch), fields 8.. the weight as stored, so `out[8] = Σ w s` and
+    /// `out[9] = Σ w`.
     #[inline(always)]
-    fn blend_row_dq(table: &[f32], off: &[usize; 4], w: &[f32; 4], k: usize, out: &mut [f32; ROW]) {
+    fn blend_row_dq(table: &[[f32; ROW]], off: &[usize; 4], w: &[f32; 4], k: usize, out: &mut [f32; ROW]) {
         let mut p = off[k - 1];
         for s in (0..k - 1).rev() {
             p = if w[s] > 0.0 { off[s] } else { p };
         }
-        let pr = &table[p..p + 4];
-        let mut sw = [0.0f32; 4];
-        let (mut ss, mut ws) = (0.0f32, 0.0f32);
-        for s in 0..k {
-            let r = &table[off[s]..off[s] + ROW];
-            let d = r[3].mul_add(pr[3], r[2].mul_add(pr[2], r[1].mul_add(pr[1], r[0] * pr[0])));
-            sw[s] = f32::from_bits(w[s].to_bits() ^ (u32::from(d < 0.0) << 31));
-            ss += w[s] * r[8];
-            ws += w[s];
+        let pr = &table[p];
+        // Lanes whose field (within the first vector) is below 8 take the signed weight.
+        let mut first = [0.0f32; MAX_LANES];
+        for (f, x) in first.iter_mut().enumerate() {
+            *x = f as f32;
         }
-        Self::blend_row(table, off, &sw, k, out);
-        out[8] = ss;
-        out[9] = ws;
+        let low = Self::load(&first).lt(Self::splat(8.0));
+        let mut acc = [Self::zero(); ROW];
+        let v = ROW / Self::N;
+        for s in 0..k {
+            let r = &table[off[s]];
+            // Unfused: `f32::mul_add` is a libm call without the `fma` target feature.
+            let d = r[0] * pr[0] + r[1] * pr[1] + r[2] * pr[2] + r[3] * pr[3];
+            let sw = f32::from_bits(w[s].to_bits() ^ (u32::from(d < 0.0) << 31));
+            let (ws, wu) = (Self::splat(sw), Self::splat(w[s]));
+            for c in 0..v {
+                let wc = if c * Self::N >= 8 {
+                    wu
+                } else if (c + 1) * Self::N <= 8 {
+                    ws
+                } else {
+                    Self::select(low, ws, wu)
+                };
+                acc[c] = Self::load(&r[c * Self::N..]).mul_add(wc, acc[c]);
+            }
+        }
+        for c in 0..v {
+            acc[c].store(&mut out[c * Self::N..]);
+        }
     }
     /// `N` rows (lanes) to [`ROW`] vectors: vector `f` holds field `f` of every lane.
     #[inline(always)]

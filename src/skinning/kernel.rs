@@ -10,7 +10,7 @@
 //! Every vertex goes through the same operations wherever it lands (full vector, tail, any
 //! chunk), so parallel output is bit-identical to serial output.
 
-use super::palette::{DqPalette, MatrixPalette, STRIDE};
+use super::palette::{DqPalette, MatrixPalette};
 use super::reference::{self, Influences};
 use crate::kernel::lanes::{Lanes, MAX_LANES, ROW};
 use crate::kernel::Backend;
@@ -204,7 +204,7 @@ fn drive<L: Lanes, I: JointIndex, W: WeightElem>(pal: Pal<'_>, k: usize, mut c: 
     };
     // The engine checked the palette covers the skin; clamping keeps every row inside the
     // table whatever the indices, and the table has a row per joint.
-    assert!(joints > 0 && table.len() >= joints * STRIDE);
+    assert!(joints > 0 && table.len() == joints);
     let last = joints - 1;
     for s in c.pos.iter().chain(c.nrm.iter().flatten()) {
         assert!(s.len() >= n);
@@ -212,42 +212,101 @@ fn drive<L: Lanes, I: JointIndex, W: WeightElem>(pal: Pal<'_>, k: usize, mut c: 
     for s in 0..k {
         assert!(c.idx[s].len() >= n && c.w[s].len() >= n);
     }
-    let dq = matches!(pal, Pal::Dqs(_));
+    match (k, matches!(pal, Pal::Dqs(_))) {
+        (1, false) => walk::<L, I, W, 1, false>(pal, table, last, nrm, &mut c, n),
+        (2, false) => walk::<L, I, W, 2, false>(pal, table, last, nrm, &mut c, n),
+        (3, false) => walk::<L, I, W, 3, false>(pal, table, last, nrm, &mut c, n),
+        (_, false) => walk::<L, I, W, 4, false>(pal, table, last, nrm, &mut c, n),
+        (1, true) => walk::<L, I, W, 1, true>(pal, table, last, nrm, &mut c, n),
+        (2, true) => walk::<L, I, W, 2, true>(pal, table, last, nrm, &mut c, n),
+        (3, true) => walk::<L, I, W, 3, true>(pal, table, last, nrm, &mut c, n),
+        (_, true) => walk::<L, I, W, 4, true>(pal, table, last, nrm, &mut c, n),
+    }
+}
+
+/// The blended row of vertex `v` (`K` influences) into `row`.
+#[inline(always)]
+fn row_of<L: Lanes, I: JointIndex, W: WeightElem, const K: usize, const DQ: bool>(
+    c: &Chunk<'_, I, W>,
+    table: &[[f32; ROW]],
+    last: usize,
+    v: usize,
+    row: &mut [f32; ROW],
+) {
+    let mut off = [0usize; 4];
+    let mut w = [0.0f32; 4];
+    for s in 0..K {
+        let j: u32 = c.idx[s][v].into();
+        off[s] = (j as usize).min(last);
+        w[s] = c.w[s][v].to_f32();
+    }
+    if DQ {
+        L::blend_row_dq(table, &off, &w, K, row);
+    } else {
+        L::blend_row(table, &off, &w, K, row);
+    }
+}
+
+#[inline(always)]
+fn ld<L: Lanes>(s: &[f32], i: usize, end: usize) -> L {
+    if end - i == L::N {
+        L::load(&s[i..end])
+    } else {
+        L::load_partial(&s[i..end])
+    }
+}
+
+#[inline(always)]
+fn walk<L: Lanes, I: JointIndex, W: WeightElem, const K: usize, const DQ: bool>(
+    pal: Pal<'_>,
+    table: &[[f32; ROW]],
+    last: usize,
+    nrm: bool,
+    c: &mut Chunk<'_, I, W>,
+    n: usize,
+) {
     let mut rows = [[0.0f32; ROW]; MAX_LANES];
     let mut i = 0;
     while i < n {
         let end = (i + L::N).min(n);
-        for (l, row) in rows.iter_mut().enumerate().take(L::N) {
-            let mut off = [0usize; 4];
-            let mut w = [1.0f32, 0.0, 0.0, 0.0];
-            let kk = if i + l < end {
-                for s in 0..k {
-                    let j: u32 = c.idx[s][i + l].into();
-                    off[s] = (j as usize).min(last) * STRIDE;
-                    w[s] = c.w[s][i + l].to_f32();
+        if end - i == L::N {
+            // Offsets and weights of the whole vector first (loops LLVM vectorises: widen,
+            // clamp, shift), then one blended row per lane.
+            let mut offs = [[0usize; MAX_LANES]; 4];
+            let mut ws = [[0.0f32; MAX_LANES]; 4];
+            for s in 0..K {
+                let (ix, wx) = (&c.idx[s][i..i + L::N], &c.w[s][i..i + L::N]);
+                for l in 0..L::N {
+                    let j: u32 = ix[l].into();
+                    offs[s][l] = (j as usize).min(last);
+                    ws[s][l] = wx[l].to_f32();
                 }
-                k
-            } else {
-                1
-            };
-            if dq {
-                L::blend_row_dq(table, &off, &w, kk, row);
-            } else {
-                L::blend_row(table, &off, &w, kk, row);
+            }
+            for (l, row) in rows.iter_mut().enumerate().take(L::N) {
+                let off = [offs[0][l], offs[1][l], offs[2][l], offs[3][l]];
+                let w = [ws[0][l], ws[1][l], ws[2][l], ws[3][l]];
+                if DQ {
+                    L::blend_row_dq(table, &off, &w, K, row);
+                } else {
+                    L::blend_row(table, &off, &w, K, row);
+                }
+            }
+        } else {
+            for (l, row) in rows.iter_mut().enumerate().take(L::N) {
+                if i + l < end {
+                    row_of::<L, I, W, K, DQ>(c, table, last, i + l, row);
+                } else if DQ {
+                    // padding lanes: joint 0, weight 1 (a valid vertex, no denormals)
+                    L::blend_row_dq(table, &[0; 4], &[1.0, 0.0, 0.0, 0.0], 1, row);
+                } else {
+                    L::blend_row(table, &[0; 4], &[1.0, 0.0, 0.0, 0.0], 1, row);
+                }
             }
         }
         let f = L::transpose_rows(&rows);
-        let full = end - i == L::N;
-        let ld = |s: &[f32]| {
-            if full {
-                L::load(&s[i..end])
-            } else {
-                L::load_partial(&s[i..end])
-            }
-        };
-        let p = [ld(c.pos[0]), ld(c.pos[1]), ld(c.pos[2])];
+        let p = [ld(c.pos[0], i, end), ld(c.pos[1], i, end), ld(c.pos[2], i, end)];
         let nv = match (nrm, c.nrm) {
-            (true, Some(s)) => [ld(s[0]), ld(s[1]), ld(s[2])],
+            (true, Some(s)) => [ld(s[0], i, end), ld(s[1], i, end), ld(s[2], i, end)],
             _ => [L::zero(); 3],
         };
         let (p, nv) = match pal {

@@ -11,7 +11,7 @@ use glam::{Affine3A, DMat3, DQuat, DVec3, Quat, Vec3};
 
 /// Floats per joint in the SIMD tables (one AVX-512 vector): LBS rows hold the 3x4 matrix
 /// `[A | t]` row-major, then zeros; DQS rows the dual quaternion (glam order: real xyzw, dual
-/// xyzw), the joint's uniform scale, then zeros.
+/// xyzw), the joint's uniform scale, 1 (the weight sum), then zeros.
 pub(crate) const STRIDE: usize = crate::kernel::lanes::ROW;
 
 /// Tolerance of the rigidity and uniform-scale tests, relative to the joint's scale.
@@ -28,7 +28,7 @@ pub const JOINT_TOLERANCE: f64 = 1e-3;
 #[derive(Clone, Debug)]
 pub struct MatrixPalette {
     pub(crate) mats: Vec<Affine3A>,
-    pub(crate) table: Vec<f32>,
+    pub(crate) table: Vec<[f32; STRIDE]>,
     pub(crate) rigid: bool,
 }
 
@@ -36,14 +36,15 @@ impl MatrixPalette {
     /// The palette of these joint matrices.
     #[must_use]
     pub fn from_affines(mats: &[Affine3A]) -> Self {
-        let mut table = Vec::with_capacity(mats.len() * STRIDE);
+        let mut table = Vec::with_capacity(mats.len());
         let mut rigid = true;
         for m in mats {
             let (c, t) = (m.matrix3, m.translation);
+            let mut row = [0.0f32; STRIDE];
             for r in 0..3 {
-                table.extend_from_slice(&[c.x_axis[r], c.y_axis[r], c.z_axis[r], t[r]]);
+                row[4 * r..4 * r + 4].copy_from_slice(&[c.x_axis[r], c.y_axis[r], c.z_axis[r], t[r]]);
             }
-            table.extend_from_slice(&[0.0; STRIDE - 12]);
+            table.push(row);
             rigid &= is_rotation(m);
         }
         Self {
@@ -105,7 +106,7 @@ fn is_rotation(m: &Affine3A) -> bool {
 pub struct DqPalette {
     pub(crate) dqs: Vec<DualQuat>,
     pub(crate) scales: Vec<f32>,
-    pub(crate) table: Vec<f32>,
+    pub(crate) table: Vec<[f32; STRIDE]>,
     pub(crate) unit_scale: bool,
 }
 
@@ -149,12 +150,14 @@ impl DqPalette {
     }
 
     fn build(dqs: Vec<DualQuat>, scales: Vec<f32>) -> Self {
-        let mut table = Vec::with_capacity(dqs.len() * STRIDE);
+        let mut table = Vec::with_capacity(dqs.len());
         for (q, s) in dqs.iter().zip(&scales) {
-            table.extend_from_slice(&q.real.to_array());
-            table.extend_from_slice(&q.dual.to_array());
-            table.push(*s);
-            table.extend_from_slice(&[0.0; STRIDE - 9]);
+            let mut row = [0.0f32; STRIDE];
+            row[..4].copy_from_slice(&q.real.to_array());
+            row[4..8].copy_from_slice(&q.dual.to_array());
+            row[8] = *s;
+            row[9] = 1.0;
+            table.push(row);
         }
         let unit_scale = scales.iter().all(|&s| s == 1.0);
         Self {
