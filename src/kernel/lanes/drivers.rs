@@ -1,0 +1,197 @@
+//! The drivers: a kernel over whole columns, out of place ([`map`]) or in place
+//! ([`map_in_place`]): an aligning head, full vectors (non-temporal when asked), a masked tail.
+
+use super::{Kernel, Lanes, MAX_LANES};
+
+/// Runs `k` on elements `start..end` (fewer than `N`) through zero-filled stack buffers.
+#[inline(always)]
+fn partial<L: Lanes, K: Kernel<L, I, O>, const I: usize, const O: usize>(
+    k: &K,
+    src: &[&[f32]; I],
+    dst: &mut [&mut [f32]; O],
+    start: usize,
+    end: usize,
+) {
+    let mut x = [L::zero(); I];
+    for c in 0..I {
+        x[c] = L::load_partial(&src[c][start..end]);
+    }
+    let y = k.apply(x);
+    for c in 0..O {
+        y[c].store_partial(&mut dst[c][start..end]);
+    }
+}
+
+/// The outputs of the full vector of elements `i..i + N`.
+#[inline(always)]
+fn compute<L: Lanes, K: Kernel<L, I, O>, const I: usize, const O: usize>(
+    k: &K,
+    src: &[&[f32]; I],
+    i: usize,
+) -> [L; O] {
+    let mut x = [L::zero(); I];
+    for c in 0..I {
+        x[c] = L::load(&src[c][i..i + L::N]);
+    }
+    k.apply(x)
+}
+
+/// Floats in a 64-byte cache line.
+const LINE_FLOATS: usize = 16;
+
+/// Streams two vectors of elements `i..i + 2N` when a vector is half a cache line (AVX2):
+/// each output column's line is then written by two back-to-back non-temporal stores, so it
+/// leaves the write-combining buffer whole. Writing 8 columns one half-line at a time let
+/// lines leave half-filled and cost 2-4x (compose/normalize at 1e7, BENCHMARKS.md).
+#[inline(always)]
+fn full_line_pair<L: Lanes, K: Kernel<L, I, O>, const I: usize, const O: usize>(
+    k: &K,
+    src: &[&[f32]; I],
+    dst: &mut [&mut [f32]; O],
+    i: usize,
+) {
+    let y0 = compute(k, src, i);
+    let y1 = compute(k, src, i + L::N);
+    for c in 0..O {
+        y0[c].store_stream(&mut dst[c][i..i + L::N]);
+        y1[c].store_stream(&mut dst[c][i + L::N..i + 2 * L::N]);
+    }
+}
+
+#[inline(always)]
+fn full<L: Lanes, K: Kernel<L, I, O>, const I: usize, const O: usize, const STREAM: bool>(
+    k: &K,
+    src: &[&[f32]; I],
+    dst: &mut [&mut [f32]; O],
+    i: usize,
+) {
+    let y = compute(k, src, i);
+    for c in 0..O {
+        if STREAM {
+            y[c].store_stream(&mut dst[c][i..i + L::N]);
+        } else {
+            y[c].store(&mut dst[c][i..i + L::N]);
+        }
+    }
+}
+
+/// The elements to process before `cols[0]` reaches `L::ALIGN`, when every column has the
+/// same misalignment (then all of them are aligned after it); else `None`.
+#[inline(always)]
+fn align_head<L: Lanes, const O: usize>(cols: &[&mut [f32]; O]) -> Option<usize> {
+    let a = L::ALIGN;
+    if a == 0 {
+        return None;
+    }
+    let mis = cols[0].as_ptr() as usize % a;
+    if !mis.is_multiple_of(4) || cols.iter().any(|d| d.as_ptr() as usize % a != mis) {
+        return None;
+    }
+    Some((((a - mis) % a) / 4).min(cols[0].len()))
+}
+
+/// Out of place: `dst[..][i] = k(src[..][i])` for `i < dst[0].len()`, with non-temporal
+/// stores when `stream` (and the output columns can be aligned together).
+///
+/// Panics when a column is shorter than `dst[0]`.
+#[inline(always)]
+pub(crate) fn map<L: Lanes, K: Kernel<L, I, O>, const I: usize, const O: usize>(
+    k: &K,
+    mut src: [&[f32]; I],
+    mut dst: [&mut [f32]; O],
+    stream: bool,
+) {
+    assert!(L::N <= MAX_LANES);
+    let n = dst[0].len();
+    // Every column cut to exactly `n` (panics if one is shorter): the loop bound then proves
+    // every access in range, so the body carries no per-column bounds checks.
+    for s in src.iter_mut() {
+        *s = &s[..n];
+    }
+    for d in dst.iter_mut() {
+        let whole = core::mem::take(d);
+        *d = &mut whole[..n];
+    }
+    // Align the stores when the output columns allow it (a 64-byte store that splits two
+    // cache lines costs about twice as much), then stream or store.
+    let head = align_head::<L, O>(&dst);
+    let mut i = head.unwrap_or(0);
+    if i > 0 {
+        partial(k, &src, &mut dst, 0, i);
+    }
+    if stream && head.is_some() {
+        if 2 * L::N == LINE_FLOATS {
+            // Reach a line boundary of the first column (store-allocated columns are all
+            // 64-byte aligned, so then every column is).
+            if !(dst[0][i..].as_ptr() as usize).is_multiple_of(64) && i + L::N <= n {
+                full::<L, K, I, O, true>(k, &src, &mut dst, i);
+                i += L::N;
+            }
+            while i + 2 * L::N <= n {
+                full_line_pair(k, &src, &mut dst, i);
+                i += 2 * L::N;
+            }
+        }
+        while i + L::N <= n {
+            full::<L, K, I, O, true>(k, &src, &mut dst, i);
+            i += L::N;
+        }
+        L::stream_fence();
+    }
+    while i + L::N <= n {
+        full::<L, K, I, O, false>(k, &src, &mut dst, i);
+        i += L::N;
+    }
+    if i < n {
+        partial(k, &src, &mut dst, i, n);
+    }
+}
+
+/// In place: `cols[..][i] = k(cols[..][i])` for `i < cols[0].len()`.
+///
+/// Panics when a column is shorter than the first.
+#[inline(always)]
+pub(crate) fn map_in_place<L: Lanes, K: Kernel<L, O, O>, const O: usize>(
+    k: &K,
+    mut cols: [&mut [f32]; O],
+) {
+    assert!(L::N <= MAX_LANES);
+    let n = cols[0].len();
+    for d in cols.iter_mut() {
+        let whole = core::mem::take(d);
+        *d = &mut whole[..n];
+    }
+    let mut i = align_head::<L, O>(&cols).unwrap_or(0);
+    if i > 0 {
+        let mut x = [L::zero(); O];
+        for c in 0..O {
+            x[c] = L::load_partial(&cols[c][..i]);
+        }
+        let y = k.apply(x);
+        for c in 0..O {
+            y[c].store_partial(&mut cols[c][..i]);
+        }
+    }
+    while i + L::N <= n {
+        let mut x = [L::zero(); O];
+        for c in 0..O {
+            x[c] = L::load(&cols[c][i..i + L::N]);
+        }
+        let y = k.apply(x);
+        for c in 0..O {
+            y[c].store(&mut cols[c][i..i + L::N]);
+        }
+        i += L::N;
+    }
+    if i < n {
+        let mut x = [L::zero(); O];
+        for c in 0..O {
+            x[c] = L::load_partial(&cols[c][i..n]);
+        }
+        let y = k.apply(x);
+        for c in 0..O {
+            y[c].store_partial(&mut cols[c][i..n]);
+        }
+    }
+}
+

@@ -1,0 +1,165 @@
+//! Each workload written once, generic over the [`Lanes`] trait: no arch code here.
+//!
+//! - this file: the [`Lanes`] trait (what a workload needs of a SIMD register) and the
+//!   [`Kernel`] trait (what one vector of lanes computes);
+//! - `drivers.rs`: [`map`] and [`map_in_place`], which walk the columns a whole vector at a
+//!   time and finish the last `len % N` elements with a partial (masked) load and store, so no
+//!   kernel reads or writes past a column's end;
+//! - `kernels.rs`: the kernels (affine, rotation, one DQ per point, compose, normalize,
+//!   inverse, ScLERP) and the generic calls that [`Workload`](super::Workload)s run;
+//! - `math.rs`: quaternions in lanes, `sin_cos`, `atan2`;
+//! - `aos.rs`: the AoS paths and the AoS <-> SoA transposes.
+//!
+//! Everything is `#[inline(always)]`: the `#[target_feature]` functions of `x86.rs`
+//! instantiate these functions and the whole loop compiles with their features.
+//!
+//! Every element goes through the same sequence of operations whatever vector it lands in
+//! (full, head, tail, any chunk of a parallel split), which is why parallel output is
+//! bit-identical to serial output.
+
+mod aos;
+mod drivers;
+mod kernels;
+mod math;
+
+pub(crate) use aos::*;
+pub(crate) use drivers::*;
+pub(crate) use kernels::*;
+
+/// The widest vector any implementation has (AVX-512: 16 lanes): the size of the stack
+/// buffers of the head and tail paths.
+pub(crate) const MAX_LANES: usize = 16;
+
+/// A vector of `N` `f32` lanes: what a workload needs of a SIMD register.
+pub(crate) trait Lanes: Copy {
+    /// Lanes per vector.
+    const N: usize;
+    /// Alignment in bytes at which a vector store covers whole cache lines (and at which
+    /// [`store_stream`](Self::store_stream) streams); 0 when it does not matter.
+    const ALIGN: usize;
+    /// A lane mask, from a comparison.
+    type Mask: Copy;
+
+    /// All lanes `x`.
+    fn splat(x: f32) -> Self;
+    /// Lanes from `s[..N]`. Panics when `s.len() < N`.
+    fn load(s: &[f32]) -> Self;
+    /// Writes the lanes to `s[..N]`. Panics when `s.len() < N`.
+    fn store(self, s: &mut [f32]);
+    /// Lanes from `s` (`s.len() < N`), the rest zero; never reads past `s`.
+    #[inline(always)]
+    fn load_partial(s: &[f32]) -> Self {
+        let mut buf = [0.0f32; MAX_LANES];
+        buf[..s.len()].copy_from_slice(s);
+        Self::load(&buf)
+    }
+    /// Writes the first `s.len()` lanes (`s.len() < N`) to `s`; never writes past it.
+    #[inline(always)]
+    fn store_partial(self, s: &mut [f32]) {
+        let mut buf = [0.0f32; MAX_LANES];
+        self.store(&mut buf);
+        let m = s.len();
+        s.copy_from_slice(&buf[..m]);
+    }
+    /// `true` when [`load_xyz`](Self::load_xyz) / [`store_xyz`](Self::store_xyz) are register
+    /// shuffles; the AoS paths then transpose a vector of points at a time, else an L1 block
+    /// at a time through stack columns.
+    const NATIVE_XYZ: bool = false;
+    /// `N` points from `s[..3 N]` (`x, y, z` triples) as three SoA vectors.
+    #[inline(always)]
+    fn load_xyz(s: &[f32]) -> [Self; 3] {
+        let mut c = [[0.0f32; MAX_LANES]; 3];
+        for i in 0..Self::N {
+            for (k, col) in c.iter_mut().enumerate() {
+                col[i] = s[3 * i + k];
+            }
+        }
+        [Self::load(&c[0]), Self::load(&c[1]), Self::load(&c[2])]
+    }
+    /// Three SoA vectors written as `N` `x, y, z` triples to `d[..3 N]`.
+    #[inline(always)]
+    fn store_xyz(v: [Self; 3], d: &mut [f32]) {
+        let mut c = [[0.0f32; MAX_LANES]; 3];
+        for (col, x) in c.iter_mut().zip(v) {
+            x.store(col);
+        }
+        for i in 0..Self::N {
+            for (k, col) in c.iter().enumerate() {
+                d[3 * i + k] = col[i];
+            }
+        }
+    }
+    /// A non-temporal store to `s[..N]` when `s` is [`ALIGN`](Self::ALIGN)
+    /// aligned (a plain store otherwise). Panics when `s.len() < N`.
+    #[inline(always)]
+    fn store_stream(self, s: &mut [f32]) {
+        self.store(s);
+    }
+    /// Orders earlier non-temporal stores before later stores.
+    #[inline(always)]
+    fn stream_fence() {}
+    /// `self + o`.
+    fn add(self, o: Self) -> Self;
+    /// `self - o`.
+    #[allow(
+        dead_code,
+        reason = "part of the lane contract; the skinning workloads use it"
+    )]
+    fn sub(self, o: Self) -> Self;
+    /// `self * o`.
+    fn mul(self, o: Self) -> Self;
+    /// `self / o`.
+    fn div(self, o: Self) -> Self;
+    /// `self * a + b`, fused where the hardware has FMA.
+    fn mul_add(self, a: Self, b: Self) -> Self;
+    /// `-self` (flips the sign bit).
+    fn neg(self) -> Self;
+    /// Square root (correctly rounded).
+    fn sqrt(self) -> Self;
+    /// Largest integer not above each lane.
+    fn floor(self) -> Self;
+    /// `self < o`, per lane.
+    #[allow(
+        dead_code,
+        reason = "part of the lane contract; the skinning workloads use it"
+    )]
+    fn lt(self, o: Self) -> Self::Mask;
+    /// Per lane: `t` where `m` is set, else `f`.
+    #[allow(
+        dead_code,
+        reason = "part of the lane contract; the skinning workloads use it"
+    )]
+    fn select(m: Self::Mask, t: Self, f: Self) -> Self;
+
+    /// All lanes zero.
+    #[inline(always)]
+    fn zero() -> Self {
+        Self::splat(0.0)
+    }
+    /// `self * a - b`.
+    #[inline(always)]
+    fn mul_sub(self, a: Self, b: Self) -> Self {
+        self.mul_add(a, b.neg())
+    }
+    /// `b - self * a`.
+    #[inline(always)]
+    fn neg_mul_add(self, a: Self, b: Self) -> Self {
+        self.neg().mul_add(a, b)
+    }
+    /// `1 / sqrt(self)` (correctly rounded steps, not an estimate).
+    #[inline(always)]
+    #[allow(
+        dead_code,
+        reason = "part of the lane contract; the skinning workloads use it"
+    )]
+    fn rsqrt(self) -> Self {
+        Self::splat(1.0).div(self.sqrt())
+    }
+}
+
+/// One vector's worth of a workload: `I` input columns to `O` output columns.
+pub(crate) trait Kernel<L: Lanes, const I: usize, const O: usize> {
+    /// Computes the outputs of one vector of elements.
+    fn apply(&self, x: [L; I]) -> [L; O];
+}
+
