@@ -3,9 +3,11 @@
 
 use crate::batch::{flat_vec3s, flat_vec3s_mut, flat_xyz, flat_xyz_mut, DualQuats, Points};
 use crate::error::{check_len, strided_window, Error};
-use crate::kernel::{self, Affine, Backend, STREAM_MIN_BYTES};
-use crate::par::{self, Strided, Triples};
+use crate::kernel::workloads::{self as w, DqOp};
+use crate::kernel::{Affine, Backend, Isa, STREAM_MIN_BYTES};
+use crate::par::{self, Cost, Policy, Strided, Triples};
 use crate::DualQuat;
+use core::time::Duration;
 use glam::Vec3;
 
 /// Runs batch calls on one [`Backend`], serially or split across cores.
@@ -13,8 +15,13 @@ use glam::Vec3;
 /// Every entry point checks the lengths of its arguments first and returns
 /// [`Error::LengthMismatch`] without touching the output when they disagree; NaN in the data
 /// propagates to the elements it touches and never panics. The backend is fixed when the
-/// engine is built, so a call never asks the CPU again; parallel calls split at multiples of
-/// 16 elements and give bit-identical results to serial ones.
+/// engine is built (the CPU is asked then, and never again by a call); each call dispatches
+/// once, into a copy of the whole call compiled for that backend.
+///
+/// A parallel engine splits a call across rayon's threads only when the call's estimated
+/// serial time (its bytes and its arithmetic per element, per workload) reaches the
+/// [threshold](Self::with_parallel_threshold); the calling thread then works too, and never
+/// waits for a worker to wake up. Parallel results are bit-identical to serial ones.
 ///
 /// ```
 /// use dualquat::{DualQuat, Engine, Points};
@@ -30,8 +37,46 @@ use glam::Vec3;
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Engine {
-    backend: Backend,
-    parallel: bool,
+    isa: Isa,
+    policy: Policy,
+}
+
+/// The default [`Engine::parallel_threshold`]: waking rayon's sleeping workers from a plain
+/// thread costs 80-100 µs on the development machine (DESIGN.md), so a call goes parallel when
+/// it would take at least that long alone.
+pub const DEFAULT_PARALLEL_THRESHOLD: Duration = Duration::from_micros(100);
+
+const DEFAULT_POLICY: Policy = Policy {
+    parallel: true,
+    threshold_ns: DEFAULT_PARALLEL_THRESHOLD.as_nanos() as u64,
+};
+
+/// `DUALQUAT_BACKEND` read once per process for [`Engine::new`].
+fn env_isa() -> Isa {
+    static ENV: std::sync::OnceLock<Isa> = std::sync::OnceLock::new();
+    *ENV.get_or_init(|| {
+        Backend::from_env()
+            .ok()
+            .and_then(Isa::new)
+            .unwrap_or_else(Isa::detected)
+    })
+}
+
+// Per-element costs of each workload (bytes read + written, arithmetic), for the parallel
+// decision: see `par::Cost`.
+const POINTS: Cost = Cost { bytes: 24, ns: 0.1 };
+const EACH: Cost = Cost { bytes: 56, ns: 0.5 };
+const COMPOSE: Cost = Cost { bytes: 96, ns: 0.6 };
+const DQ_MAP: Cost = Cost { bytes: 64, ns: 0.6 };
+const SCLERP: Cost = Cost { bytes: 96, ns: 12.0 };
+const AOS: Cost = Cost { bytes: 24, ns: 0.2 };
+
+/// The strided paths read and write whole strides (cache lines), and gather and scatter.
+fn strided_cost(stride: usize) -> Cost {
+    Cost {
+        bytes: (8 * stride).min(u32::MAX as usize) as u32,
+        ns: 0.5,
+    }
 }
 
 impl Default for Engine {
@@ -42,22 +87,22 @@ impl Default for Engine {
 
 impl Engine {
     /// The backend of `DUALQUAT_BACKEND` when it is set to an available one, else the
-    /// [detected](Backend::detect) one; parallel above [`par::MIN_TASK`] elements per task.
+    /// [detected](Backend::detect) one (the variable is read once per process, on the first
+    /// call); parallel above [`DEFAULT_PARALLEL_THRESHOLD`] of estimated serial time.
     /// (Use [`Engine::from_env`] to see an error for a bad `DUALQUAT_BACKEND`.)
     #[must_use]
     pub fn new() -> Self {
         Self {
-            backend: Backend::from_env().unwrap_or_else(|_| Backend::detect()),
-            parallel: true,
+            isa: env_isa(),
+            policy: DEFAULT_POLICY,
         }
     }
 
-    /// Like [`new`](Self::new) but an unknown or unavailable `DUALQUAT_BACKEND` is an error.
+    /// Like [`new`](Self::new) but reads `DUALQUAT_BACKEND` now, and an unknown or
+    /// unavailable name is an error.
     pub fn from_env() -> Result<Self, Error> {
-        Ok(Self {
-            backend: Backend::from_env()?,
-            parallel: true,
-        })
+        let b = Backend::from_env()?;
+        Self::new().with_backend(b)
     }
 
     /// The same engine on `backend`, or [`Error::BackendUnavailable`] when this CPU lacks it.
@@ -68,28 +113,57 @@ impl Engine {
     /// assert_eq!(e.backend(), Backend::Reference);
     /// ```
     pub fn with_backend(self, backend: Backend) -> Result<Self, Error> {
-        if backend.is_available() {
-            Ok(Self { backend, ..self })
-        } else {
-            Err(Error::BackendUnavailable(backend))
+        match Isa::new(backend) {
+            Some(isa) => Ok(Self { isa, ..self }),
+            None => Err(Error::BackendUnavailable(backend)),
         }
     }
 
     /// The same engine, one thread.
     #[must_use]
     pub fn serial(self) -> Self {
-        Self {
-            parallel: false,
-            ..self
-        }
+        self.with_policy(false, self.policy.threshold_ns)
     }
 
-    /// The same engine, split across rayon's threads above [`par::MIN_TASK`] elements a task
-    /// (one thread without the `parallel` feature).
+    /// The same engine, split across rayon's threads when a call would take at least
+    /// [`parallel_threshold`](Self::parallel_threshold) alone (one thread without the
+    /// `parallel` feature).
     #[must_use]
     pub fn parallel(self) -> Self {
+        self.with_policy(true, self.policy.threshold_ns)
+    }
+
+    /// The same engine, parallel for calls whose estimated serial time is at least
+    /// `threshold` (`Duration::ZERO`: every call of 32 elements or more). The estimate is the
+    /// call's bytes at memory bandwidth plus its arithmetic, per workload; raise the
+    /// threshold where threads are busy with other work, lower it where the data is in cache
+    /// and the workers are awake.
+    ///
+    /// ```
+    /// use dualquat::Engine;
+    /// use std::time::Duration;
+    /// let e = Engine::new().with_parallel_threshold(Duration::from_micros(500));
+    /// assert_eq!(e.parallel_threshold(), Duration::from_micros(500));
+    /// assert!(e.is_parallel());
+    /// ```
+    #[must_use]
+    pub fn with_parallel_threshold(self, threshold: Duration) -> Self {
+        let ns = u64::try_from(threshold.as_nanos()).unwrap_or(u64::MAX);
+        self.with_policy(true, ns)
+    }
+
+    /// The estimated serial time from which a parallel engine splits a call.
+    #[must_use]
+    pub fn parallel_threshold(&self) -> Duration {
+        Duration::from_nanos(self.policy.threshold_ns)
+    }
+
+    fn with_policy(self, parallel: bool, threshold_ns: u64) -> Self {
         Self {
-            parallel: true,
+            policy: Policy {
+                parallel,
+                threshold_ns,
+            },
             ..self
         }
     }
@@ -97,13 +171,27 @@ impl Engine {
     /// The backend calls run on.
     #[must_use]
     pub fn backend(&self) -> Backend {
-        self.backend
+        self.isa.backend()
     }
 
     /// `true` unless [`serial`](Self::serial).
     #[must_use]
     pub fn is_parallel(&self) -> bool {
-        self.parallel
+        self.policy.parallel
+    }
+
+    /// Runs `make(part)` for parts of `parts` (`len` elements), split as the policy and the
+    /// workload's `cost` say, each dispatched once on the engine's backend.
+    #[inline]
+    fn run<S: par::Split, W: crate::kernel::Workload>(
+        &self,
+        parts: S,
+        len: usize,
+        cost: Cost,
+        make: impl Fn(S) -> W + Sync,
+    ) {
+        let isa = self.isa;
+        par::run(parts, len, self.policy, cost, &|p| isa.run(make(p)));
     }
 
     /// `dst[i] = q.transform_point3(src[i])`, with `q` turned once into a 3x4 matrix (9 FMAs a
@@ -117,18 +205,8 @@ impl Engine {
         dst: &mut Points,
     ) -> Result<(), Error> {
         check_len(src.len(), dst.len())?;
-        let a = Affine::new(q);
         let n = src.len();
-        let stream = streams(n);
-        let b = self.backend;
-        par::for_each(
-            (src.columns(), dst.columns_mut()),
-            n,
-            self.parallel,
-            &|(s, d)| {
-                kernel::points(b, &a, s, d, stream);
-            },
-        );
+        self.points(q, src.columns(), dst.columns_mut(), n);
         Ok(())
     }
 
@@ -143,12 +221,8 @@ impl Engine {
     /// # Ok::<(), dualquat::Error>(())
     /// ```
     pub fn transform_points_in_place(&self, q: &DualQuat, p: &mut Points) -> Result<(), Error> {
-        let a = Affine::new(q);
         let n = p.len();
-        let b = self.backend;
-        par::for_each(p.columns_mut(), n, self.parallel, &|c| {
-            kernel::points_in_place(b, &a, c)
-        });
+        self.in_place(q, p.columns_mut(), n, false);
         Ok(())
     }
 
@@ -165,12 +239,8 @@ impl Engine {
     /// # Ok::<(), dualquat::Error>(())
     /// ```
     pub fn transform_vectors_in_place(&self, q: &DualQuat, v: &mut Points) -> Result<(), Error> {
-        let a = Affine::new(q);
         let n = v.len();
-        let b = self.backend;
-        par::for_each(v.columns_mut(), n, self.parallel, &|c| {
-            kernel::vectors_in_place(b, &a, c)
-        });
+        self.in_place(q, v.columns_mut(), n, true);
         Ok(())
     }
 
@@ -220,15 +290,8 @@ impl Engine {
         check_len(n, src.len())?;
         check_len(n, dst.len())?;
         let stream = streams(n);
-        let b = self.backend;
-        par::for_each(
-            (q.columns(), src.columns(), dst.columns_mut()),
-            n,
-            self.parallel,
-            &|(q, s, d)| {
-                kernel::points_each(b, q, s, d, stream);
-            },
-        );
+        let parts = (q.columns(), src.columns(), dst.columns_mut());
+        self.run(parts, n, EACH, |(q, p, dst)| w::Each { q, p, dst, stream });
         Ok(())
     }
 
@@ -249,15 +312,13 @@ impl Engine {
         check_len(n, b.len())?;
         check_len(n, out.len())?;
         let stream = streams(n);
-        let be = self.backend;
-        par::for_each(
-            (a.columns(), b.columns(), out.columns_mut()),
-            n,
-            self.parallel,
-            &|(a, b, o)| {
-                kernel::compose(be, a, b, o, stream);
-            },
-        );
+        let parts = (a.columns(), b.columns(), out.columns_mut());
+        self.run(parts, n, COMPOSE, |(x, y, out)| w::Compose {
+            x,
+            y,
+            out,
+            stream,
+        });
         Ok(())
     }
 
@@ -274,7 +335,7 @@ impl Engine {
     /// # Ok::<(), dualquat::Error>(())
     /// ```
     pub fn normalize(&self, a: &DualQuats, out: &mut DualQuats) -> Result<(), Error> {
-        self.map_dqs(a, out, kernel::normalize)
+        self.map_dqs(a, out, DqOp::Normalize)
     }
 
     /// `out[i] = a[i].inverse()`: the general inverse (see [`DualQuat::inverse`]).
@@ -290,22 +351,22 @@ impl Engine {
     /// # Ok::<(), dualquat::Error>(())
     /// ```
     pub fn inverse(&self, a: &DualQuats, out: &mut DualQuats) -> Result<(), Error> {
-        self.map_dqs(a, out, kernel::inverse)
+        self.map_dqs(a, out, DqOp::Inverse)
     }
 
-    /// `out[i] = f(a[i])` for a one-input dual-quaternion kernel: lengths checked, then one
-    /// backend dispatch per chunk.
-    fn map_dqs(&self, a: &DualQuats, out: &mut DualQuats, f: DqKernel) -> Result<(), Error> {
+    /// `out[i] = op(a[i])` for a one-input dual-quaternion map: lengths checked, then one
+    /// backend dispatch per part.
+    fn map_dqs(&self, a: &DualQuats, out: &mut DualQuats, op: DqOp) -> Result<(), Error> {
         let n = a.len();
         check_len(n, out.len())?;
         let stream = streams(n);
-        let be = self.backend;
-        par::for_each(
-            (a.columns(), out.columns_mut()),
-            n,
-            self.parallel,
-            &|(a, o)| f(be, a, o, stream),
-        );
+        let parts = (a.columns(), out.columns_mut());
+        self.run(parts, n, DQ_MAP, |(x, out)| w::DqMap {
+            op,
+            x,
+            out,
+            stream,
+        });
         Ok(())
     }
 
@@ -339,16 +400,14 @@ impl Engine {
         check_len(n, b.len())?;
         check_len(n, out.len())?;
         let stream = streams(n);
-        let be = self.backend;
-        par::for_each_min(
-            (a.columns(), b.columns(), out.columns_mut()),
-            n,
-            self.parallel,
-            SCLERP_MIN_TASK,
-            &|(a, b, o)| {
-                kernel::sclerp(be, a, b, t, o, stream);
-            },
-        );
+        let parts = (a.columns(), b.columns(), out.columns_mut());
+        self.run(parts, n, SCLERP, |(x, y, out)| w::Sclerp {
+            x,
+            y,
+            t,
+            out,
+            stream,
+        });
         Ok(())
     }
 
@@ -440,11 +499,7 @@ impl Engine {
         let n = x.len();
         check_len(n, y.len())?;
         check_len(n, z.len())?;
-        let a = Affine::new(q);
-        let b = self.backend;
-        par::for_each([x, y, z], n, self.parallel, &|c| {
-            kernel::points_in_place(b, &a, c)
-        });
+        self.in_place(q, [x, y, z], n, false);
         Ok(())
     }
 
@@ -477,12 +532,7 @@ impl Engine {
         for l in [y.len(), z.len(), xo.len(), yo.len(), zo.len()] {
             check_len(n, l)?;
         }
-        let a = Affine::new(q);
-        let stream = streams(n);
-        let b = self.backend;
-        par::for_each(([x, y, z], [xo, yo, zo]), n, self.parallel, &|(s, d)| {
-            kernel::points(b, &a, s, d, stream);
-        });
+        self.points(q, [x, y, z], [xo, yo, zo], n);
         Ok(())
     }
 
@@ -537,54 +587,73 @@ impl Engine {
         count: usize,
         rotate_only: bool,
     ) -> Result<(), Error> {
-        let w = strided_window(buf.len(), offset, stride, count)?;
+        let win = strided_window(buf.len(), offset, stride, count)?;
         let a = Affine::new(q);
-        let b = self.backend;
-        par::for_each(
-            Strided {
-                buf: &mut buf[w],
-                stride,
-            },
-            count,
-            self.parallel,
-            &|s: Strided<'_>| kernel::strided_in_place(b, &a, s.buf, s.stride, rotate_only),
-        );
+        let parts = Strided {
+            buf: &mut buf[win],
+            stride,
+        };
+        self.run(parts, count, strided_cost(stride), |s: Strided<'_>| {
+            w::Strided {
+                a: &a,
+                buf: s.buf,
+                stride: s.stride,
+                rotate_only,
+            }
+        });
         Ok(())
+    }
+
+    /// `dst = q(src)` on columns of `n` elements (lengths checked by the caller).
+    fn points(&self, q: &DualQuat, src: [&[f32]; 3], dst: [&mut [f32]; 3], n: usize) {
+        let a = Affine::new(q);
+        let stream = streams(n);
+        self.run((src, dst), n, POINTS, |(src, dst)| w::Points {
+            a: &a,
+            src,
+            dst,
+            stream,
+        });
+    }
+
+    /// `cols = q(cols)` (or its rotation) on columns of `n` elements.
+    fn in_place(&self, q: &DualQuat, cols: [&mut [f32]; 3], n: usize, rotate_only: bool) {
+        let a = Affine::new(q);
+        self.run(cols, n, POINTS, |cols| w::InPlace {
+            a: &a,
+            cols,
+            rotate_only,
+        });
     }
 
     fn aos_in_place(&self, q: &DualQuat, flat: &mut [f32], rotate_only: bool) {
         let a = Affine::new(q);
-        let b = self.backend;
         let n = flat.len() / 3;
-        par::for_each(Triples(flat), n, self.parallel, &|t: Triples<
-            &mut [f32],
-        >| {
-            kernel::aos_points_in_place(b, &a, t.0, rotate_only);
+        self.run(Triples(flat), n, AOS, |t: Triples<&mut [f32]>| w::Aos {
+            a: &a,
+            src: None,
+            dst: t.0,
+            rotate_only,
         });
     }
 
     fn aos(&self, q: &DualQuat, src: &[f32], dst: &mut [f32]) {
         let a = Affine::new(q);
-        let b = self.backend;
         let n = src.len() / 3;
-        par::for_each(
-            (Triples(src), Triples(dst)),
+        let parts = (Triples(src), Triples(dst));
+        self.run(
+            parts,
             n,
-            self.parallel,
-            &|(s, d): (Triples<&[f32]>, Triples<&mut [f32]>)| {
-                kernel::aos_points(b, &a, s.0, d.0);
+            AOS,
+            |(s, d): (Triples<&[f32]>, Triples<&mut [f32]>)| w::Aos {
+                a: &a,
+                src: Some(s.0),
+                dst: d.0,
+                rotate_only: false,
             },
         );
     }
 }
-
-/// The smallest parallel task of [`Engine::sclerp`]: ScLERP costs ~15 ns an element (AVX-512,
-/// one thread), so 2 K elements already outweigh a task's start-up.
-const SCLERP_MIN_TASK: usize = 2048;
-
-/// A one-input dual-quaternion kernel of `kernel`: backend, 8 input and 8 output columns,
-/// streaming stores or not.
-type DqKernel = fn(Backend, [&[f32]; 8], [&mut [f32]; 8], bool);
 
 /// Whether an output of `n` floats a column is large enough for non-temporal stores.
 #[inline]

@@ -26,8 +26,8 @@ pub mod algebra;
 pub mod batch;
 mod engine;
 mod error;
-pub mod kernel;
-pub mod par;
+mod kernel;
+mod par;
 pub mod validate;
 
 pub use algebra::dual::Dual;

@@ -1,25 +1,25 @@
-//! Splitting batch calls across cores with rayon (feature `parallel`): plumbing only, no
-//! maths.
+//! Splitting batch calls across cores (feature `parallel`): plumbing only, no maths. Not
+//! public API.
 //!
-//! [`for_each`] cuts a batch into chunks whose boundaries are multiples of
-//! [`LANES`](crate::batch::LANES) elements (so only the last chunk has a partial vector),
-//! never smaller than [`MIN_TASK`] elements, and hands each chunk to one call of the kernel:
-//! never a closure per element. Without the `parallel` feature, or below
-//! [`MIN_TASK`] × 2 elements, it calls the kernel once on the whole batch. Because every
-//! element goes through the same operations wherever a chunk boundary falls, parallel output
-//! is bit-identical to serial output.
-
-/// The smallest chunk worth a task: below about 16 K elements a task's start-up costs more
-/// than it saves.
-pub const MIN_TASK: usize = 16 * 1024;
-
-/// Chunks per thread when the batch is large: a few, so a slow core does not hold up the
-/// call.
-pub const TASKS_PER_THREAD: usize = 4;
+//! [`run`] decides from the call's estimated serial time ([`Cost`] per element × length)
+//! against the engine's threshold whether to split at all. When it does, it cuts the batch
+//! into blocks whose boundaries are multiples of [`LANES`](crate::batch::LANES) elements
+//! (so only the last block has a partial vector) and runs a small team: the calling thread
+//! and up to `threads - 1` rayon workers take blocks from one shared cursor. The caller
+//! never blocks waiting for a worker to wake up: it works from the first block on, and at
+//! the end waits only for blocks that a worker has already claimed (workers that wake up
+//! after the last block was claimed find nothing and leave). Because every element goes
+//! through the same operations wherever a block boundary falls, parallel output is
+//! bit-identical to serial output.
+//!
+//! This is the one place outside `kernel::x86` with `unsafe`: the team's workers reach the
+//! caller's closure through a pointer whose lifetime is erased (rayon's `spawn` wants
+//! `'static`); the SAFETY comments say why that pointer is never used after the call returns.
+#![cfg_attr(not(feature = "parallel"), allow(dead_code))]
 
 /// Something that can be cut at an element index into two disjoint parts that can go to
 /// different threads: a slice, an array or a pair of them.
-pub trait Split: Sized + Send {
+pub(crate) trait Split: Sized + Send {
     /// The elements before `mid` and those from `mid`.
     fn split_at(self, mid: usize) -> (Self, Self);
 }
@@ -73,7 +73,7 @@ impl<A: Split, B: Split, C: Split> Split for (A, B, C) {
 
 /// A flat buffer of `x, y, z` triples, split at a point index (three floats a point).
 #[derive(Debug)]
-pub struct Triples<S>(pub S);
+pub(crate) struct Triples<S>(pub S);
 
 impl<S: Split> Split for Triples<S> {
     #[inline]
@@ -86,7 +86,7 @@ impl<S: Split> Split for Triples<S> {
 /// Elements `stride` floats apart in one flat buffer (the last one may end right after its
 /// three floats), split at an element index.
 #[derive(Debug)]
-pub struct Strided<'a> {
+pub(crate) struct Strided<'a> {
     /// The floats, from the first element's `x` to the last one's `z`.
     pub buf: &'a mut [f32],
     /// Floats from one element to the next (at least 3).
@@ -103,55 +103,199 @@ impl Split for Strided<'_> {
     }
 }
 
-/// The chunk size [`for_each`] stops splitting at, for `len` elements.
-#[must_use]
-pub fn grain(len: usize) -> usize {
-    grain_with(len, MIN_TASK)
+/// What one element of a workload costs when run on one thread with its data in memory:
+/// the bytes it reads and writes, and its arithmetic. Only an estimate, to decide whether a
+/// call is long enough to share.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Cost {
+    /// Bytes read + written per element.
+    pub bytes: u32,
+    /// Arithmetic per element, in nanoseconds of one core (beyond the memory traffic).
+    pub ns: f32,
 }
 
-fn grain_with(len: usize, min_task: usize) -> usize {
-    #[cfg(feature = "parallel")]
-    let threads = rayon::current_num_threads().max(1);
-    #[cfg(not(feature = "parallel"))]
-    let threads = 1;
-    min_task.max(len.div_ceil(threads * TASKS_PER_THREAD))
+/// Bytes a nanosecond one core streams from memory (about 16 GB/s here; DESIGN.md: ~24 GB/s
+/// on a quiet machine). An underestimate only makes calls go parallel a little later.
+const BYTES_PER_NS: f64 = 16.0;
+
+/// Estimated length of a team's block: long enough that claiming one costs nothing next to
+/// it, short enough that the last block claimed leaves the others little to wait for.
+const BLOCK_NS: f64 = 20_000.0;
+
+/// Blocks per team member at most (for balance when a member is slow).
+const BLOCKS_PER_THREAD: usize = 8;
+
+impl Cost {
+    /// The estimated serial time of `len` elements, in nanoseconds.
+    #[inline]
+    pub(crate) fn serial_ns(self, len: usize) -> f64 {
+        len as f64 * (f64::from(self.bytes) / BYTES_PER_NS + f64::from(self.ns))
+    }
 }
 
-/// Calls `f` on chunks of `parts` (which holds `len` elements) that together cover it once:
-/// in parallel when `parallel` is set, the `parallel` feature is on and `len` is at least
-/// `2 * MIN_TASK`; as one call otherwise.
-pub fn for_each<S: Split, F: Fn(S) + Sync>(parts: S, len: usize, parallel: bool, f: &F) {
-    for_each_min(parts, len, parallel, MIN_TASK, f);
+/// How a call may split: whether at all, and the estimated serial time from which it pays.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub(crate) struct Policy {
+    /// `false`: always one serial call.
+    pub parallel: bool,
+    /// Calls whose estimated serial time is below this many nanoseconds run serially.
+    pub threshold_ns: u64,
 }
 
-/// [`for_each`] with the smallest task given in elements (rounded up to
-/// [`LANES`](crate::batch::LANES)): for workloads that cost far more than a memory pass per
-/// element (ScLERP: about 15 ns), where a smaller batch already pays for a task.
-pub fn for_each_min<S: Split, F: Fn(S) + Sync>(
+/// Calls `f` on parts of `parts` (which holds `len` elements) that together cover it once:
+/// as one call, or (see the module docs) shared by a team when `policy` allows and the
+/// estimated serial time `cost.serial_ns(len)` reaches `policy.threshold_ns`.
+pub(crate) fn run<S: Split, F: Fn(S) + Sync>(
     parts: S,
     len: usize,
-    parallel: bool,
-    min_task: usize,
+    policy: Policy,
+    cost: Cost,
     f: &F,
 ) {
-    let min_task = min_task.max(1).div_ceil(crate::batch::LANES) * crate::batch::LANES;
     #[cfg(feature = "parallel")]
-    if parallel && len >= 2 * min_task && rayon::current_num_threads() > 1 {
-        split(parts, len, grain_with(len, min_task), f);
-        return;
+    if policy.parallel {
+        let est = cost.serial_ns(len);
+        let threads = rayon::current_num_threads();
+        if threads > 1 && est >= policy.threshold_ns as f64 && len >= 2 * crate::batch::LANES {
+            let blocks = ((est / BLOCK_NS) as usize).clamp(2, threads * BLOCKS_PER_THREAD);
+            let block = len.div_ceil(blocks).div_ceil(crate::batch::LANES) * crate::batch::LANES;
+            team::run(parts, len, block, threads - 1, f);
+            return;
+        }
     }
-    let _ = (len, parallel, min_task);
+    let _ = (len, policy, cost);
     f(parts);
 }
 
 #[cfg(feature = "parallel")]
-fn split<S: Split, F: Fn(S) + Sync>(parts: S, len: usize, grain: usize, f: &F) {
-    use crate::batch::LANES;
-    if len <= grain || len < 2 * LANES {
-        f(parts);
-        return;
+#[allow(unsafe_code)]
+mod team {
+    use super::Split;
+    use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    use std::sync::{Arc, Mutex};
+
+    /// A job whose borrowed data outlives every use of this pointer (see [`run`]).
+    type Job = dyn Fn(usize) + Sync;
+
+    /// What the team shares: the cursor, the count of finished blocks, and the job.
+    struct Shared {
+        /// The next block to claim.
+        next: AtomicUsize,
+        /// Blocks finished (run to the end or panicked).
+        finished: AtomicUsize,
+        /// Blocks in all.
+        blocks: usize,
+        /// Workers still to recruit.
+        recruits: AtomicUsize,
+        /// A block panicked.
+        panicked: AtomicBool,
+        /// The caller's job, its lifetime erased. Dereferenced only by a member that has
+        /// claimed a block `< blocks` and before it counts that block as finished.
+        job: *const Job,
     }
-    let mid = (len / 2).div_ceil(LANES) * LANES;
-    let (a, b) = parts.split_at(mid);
-    rayon::join(|| split(a, mid, grain, f), || split(b, len - mid, grain, f));
+
+    // SAFETY: `job` points to a `Sync` closure; the pointer is shared, never written, and
+    // dereferenced only under the protocol described on the field (see `run`).
+    unsafe impl Send for Shared {}
+    // SAFETY: as above; every other field is atomic or immutable.
+    unsafe impl Sync for Shared {}
+
+    impl Shared {
+        /// Wakes up to `k` more workers (each of which recruits more in turn, so the wake-ups
+        /// do not all fall on the caller).
+        fn recruit(self: &Arc<Self>, k: usize) {
+            for _ in 0..k {
+                if self.next.load(Ordering::Relaxed) >= self.blocks {
+                    return;
+                }
+                let left = self
+                    .recruits
+                    .fetch_update(Ordering::Relaxed, Ordering::Relaxed, |r| r.checked_sub(1));
+                if left.is_err() {
+                    return;
+                }
+                let me = Arc::clone(self);
+                rayon::spawn(move || {
+                    me.recruit(2);
+                    me.work();
+                });
+            }
+        }
+
+        /// Claims and runs blocks until none is left.
+        fn work(&self) {
+            loop {
+                let i = self.next.fetch_add(1, Ordering::Relaxed);
+                if i >= self.blocks {
+                    return;
+                }
+                // SAFETY: block `i < blocks` is claimed and not yet counted as finished, so
+                // the caller of `run` is still waiting (it returns only once `finished`
+                // reaches `blocks`) and the closure `job` points to is alive.
+                let job = unsafe { &*self.job };
+                if catch_unwind(AssertUnwindSafe(|| job(i))).is_err() {
+                    self.panicked.store(true, Ordering::Relaxed);
+                }
+                self.finished.fetch_add(1, Ordering::Release);
+            }
+        }
+    }
+
+    /// Runs `f` on blocks of `block` elements of `parts` with the calling thread and up to
+    /// `helpers` rayon workers.
+    pub(super) fn run<S: Split, F: Fn(S) + Sync>(
+        parts: S,
+        len: usize,
+        block: usize,
+        helpers: usize,
+        f: &F,
+    ) {
+        let mut slots = Vec::with_capacity(len.div_ceil(block));
+        let (mut rest, mut left) = (parts, len);
+        while left > block {
+            let (a, b) = rest.split_at(block);
+            slots.push(Mutex::new(Some(a)));
+            (rest, left) = (b, left - block);
+        }
+        slots.push(Mutex::new(Some(rest)));
+        let blocks = slots.len();
+        let job = |i: usize| {
+            let part = slots[i].lock().map(|mut s| s.take()).unwrap_or(None);
+            if let Some(p) = part {
+                f(p);
+            }
+        };
+        let job: &(dyn Fn(usize) + Sync + '_) = &job;
+        // SAFETY: only the lifetime is changed. `Shared::work` dereferences the pointer only
+        // for a claimed block below `blocks`, before counting it finished, and this function
+        // does not return or unwind before all `blocks` are finished (the wait below; panics
+        // inside blocks are caught and re-raised after it). Late workers find the cursor past
+        // the end and never touch the pointer.
+        let job: *const Job = unsafe {
+            core::mem::transmute::<&(dyn Fn(usize) + Sync + '_), &'static Job>(job)
+        };
+        let shared = Arc::new(Shared {
+            next: AtomicUsize::new(0),
+            finished: AtomicUsize::new(0),
+            blocks,
+            recruits: AtomicUsize::new(helpers.min(blocks - 1)),
+            panicked: AtomicBool::new(false),
+            job,
+        });
+        shared.recruit(2);
+        shared.work();
+        let mut spins = 0u32;
+        while shared.finished.load(Ordering::Acquire) < blocks {
+            if spins < 256 {
+                core::hint::spin_loop();
+                spins += 1;
+            } else {
+                std::thread::yield_now();
+            }
+        }
+        if shared.panicked.load(Ordering::Relaxed) {
+            resume_unwind(Box::new("a block of a parallel batch call panicked"));
+        }
+    }
 }

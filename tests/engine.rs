@@ -550,7 +550,8 @@ fn nan_stays_in_its_point() {
 fn large_outputs_take_the_streaming_path() {
     // Above STREAM_MIN_BYTES per column the SIMD backends use non-temporal stores after an
     // aligning head; the result must not change.
-    let n = dualquat::kernel::STREAM_MIN_BYTES / 4 + 1001;
+    // 512 KiB a column (the crate-private STREAM_MIN_BYTES) and an odd tail.
+    let n = (512 << 10) / 4 + 1001;
     let mut rng = Rng(9);
     let q = rng.motion(10.0);
     let (_, p) = points(&mut rng, n, 10.0);

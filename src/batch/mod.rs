@@ -15,7 +15,7 @@ pub use dual_quats::DualQuats;
 pub use points::Points;
 
 /// The padding unit of every column: the widest kernel (AVX-512, 16 `f32` lanes).
-pub const LANES: usize = 16;
+pub(crate) const LANES: usize = 16;
 
 /// Points per block of the AoS <-> SoA transposes (three 4 KiB column blocks: L1-sized).
 pub(crate) const BLOCK: usize = 1024;
@@ -28,7 +28,7 @@ pub(crate) const fn padded(n: usize) -> usize {
 
 /// Byte alignment of the columns a store allocates itself: one cache line, so a 16-lane
 /// store never splits across two lines.
-pub const ALIGN: usize = 64;
+pub(crate) const ALIGN: usize = 64;
 
 /// Columns of at least this many bytes are staggered (see [`Column::zeros`]).
 const STAGGER_MIN_BYTES: usize = 64 << 10;

@@ -2,7 +2,8 @@
 
 use super::{flat_vec3s, flat_vec3s_mut, flat_xyz, Column, BLOCK};
 use crate::error::{check_len, Error};
-use crate::kernel::{self, Backend};
+use crate::kernel::workloads::Transpose;
+use crate::kernel::Isa;
 use glam::{Vec3, Vec3A};
 
 /// Points (or direction vectors) in structure-of-arrays form: one column of `x`, one of `y`,
@@ -58,7 +59,10 @@ impl Points {
     /// with the detected backend's register transposes.
     fn from_triples(flat: &[f32]) -> Self {
         let mut p = Self::zeros(flat.len() / 3);
-        kernel::deinterleave3(Backend::detect(), flat, p.columns_mut());
+        Isa::detected().run(Transpose::Split {
+            flat,
+            cols: p.columns_mut(),
+        });
         p
     }
 
@@ -190,7 +194,10 @@ impl Points {
     }
 
     fn write_flat(&self, flat: &mut [f32]) {
-        kernel::interleave3(Backend::detect(), self.columns(), flat);
+        Isa::detected().run(Transpose::Join {
+            cols: self.columns(),
+            flat,
+        });
     }
 
     /// The block-wise scalar transpose (kept for reference; the kernels do it now).

@@ -1,33 +1,39 @@
 //! Kernels and their dispatch: the [`Backend`] enum and one dispatch point per batch call.
 //!
+//! - `workloads.rs`: every workload declared once (its arguments, its reference, its SIMD
+//!   call), as a [`Workload`].
 //! - `reference.rs`: the scalar oracle, per element through the algebra types.
-//! - `lanes.rs`: each workload written once, generic over a small lane trait.
+//! - `lanes/`: each workload written once, generic over a small lane trait.
 //! - `portable.rs`: that trait for glam's `Vec4` (4 lanes), everywhere glam runs.
-//! - `x86.rs`: that trait for AVX2 + FMA (8 lanes) and AVX-512F (16 lanes), and the
-//!   `#[target_feature]` entry points chosen at run time; all arch `unsafe` is there.
+//! - `x86.rs`: that trait for AVX2 + FMA (8 lanes) and AVX-512F (16 lanes), the tokens that
+//!   prove the CPU has them and the `#[target_feature]` functions that run a workload; all
+//!   arch `unsafe` is there.
 //!
-//! The [`Engine`](crate::Engine) picks a backend once per call (and checks it is available
-//! when it is chosen); the functions here match on it once per chunk of work, never per
-//! element.
+//! An [`Engine`](crate::Engine) holds an [`Isa`] (a backend checked once, when the engine is
+//! built); each call builds a [`Workload`] per chunk and [`Isa::run`] dispatches it with one
+//! `match`, never per element, and without asking the CPU again.
 
 pub(crate) mod lanes;
 pub(crate) mod portable;
 pub(crate) mod reference;
+pub(crate) mod workloads;
 #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
 #[allow(unsafe_code)]
 pub(crate) mod x86;
 
 use crate::error::Error;
 use crate::DualQuat;
+use lanes::Lanes;
 
 /// Outputs larger than this many bytes per column are written with non-temporal stores
 /// (AVX2 / AVX-512 only): they bypass the caches, which pays once the output no longer fits
 /// in L2 but costs about 3x in cache. Measured on the 2-core AVX-512 development machine
 /// (see ARCHITECTURE.md, "Non-temporal store threshold").
-pub const STREAM_MIN_BYTES: usize = 512 << 10;
+pub(crate) const STREAM_MIN_BYTES: usize = 512 << 10;
 
 /// Which implementation of the kernels runs a batch call.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub enum Backend {
     /// Scalar loops through the algebra types: the oracle the others are tested against.
     Reference,
@@ -69,15 +75,7 @@ impl Backend {
     /// `true` when this CPU can run the backend.
     #[must_use]
     pub fn is_available(self) -> bool {
-        match self {
-            Backend::Reference | Backend::Portable => true,
-            #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
-            Backend::Avx2 => x86::has_avx2(),
-            #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
-            Backend::Avx512 => x86::has_avx512(),
-            #[cfg(not(any(target_arch = "x86", target_arch = "x86_64")))]
-            Backend::Avx2 | Backend::Avx512 => false,
-        }
+        Isa::new(self).is_some()
     }
 
     /// The backends this CPU can run, slowest first.
@@ -196,141 +194,81 @@ impl Affine {
     }
 }
 
-/// Calls the entry point `$name` of the backend `$b`.
-macro_rules! dispatch {
-    ($b:expr, $name:ident($($arg:expr),*), reference => $reference:expr) => {
-        match $b {
-            Backend::Reference => $reference,
-            Backend::Portable => portable::$name($($arg),*),
+/// A batch call (or one chunk of one), written once: what the reference computes, and what
+/// every SIMD lane width runs. [`Isa::run`] picks which.
+pub(crate) trait Workload: Sized {
+    /// Element by element through the algebra types: the oracle.
+    fn reference(self);
+    /// The SIMD code at lane type `L`; `#[inline(always)]` in every impl, so that it compiles
+    /// with the target features of the function that [`Isa::run`] calls it from.
+    fn simd<L: Lanes>(self);
+}
+
+/// A [`Backend`] this CPU has been checked to run. The x86 variants hold zero-sized tokens
+/// that only `x86.rs` can make, and only after it has detected the CPU features, so holding
+/// an `Isa` is the proof that its kernels may run: [`run`](Self::run) checks nothing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub(crate) enum Isa {
+    /// The scalar oracle.
+    Reference,
+    /// glam `Vec4` lanes.
+    Portable,
+    /// AVX2 + FMA.
+    #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+    Avx2(x86::Avx2),
+    /// AVX-512F.
+    #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+    Avx512(x86::Avx512),
+}
+
+impl Isa {
+    /// `backend` if this CPU runs it (the CPU is asked here, once).
+    #[must_use]
+    pub(crate) fn new(backend: Backend) -> Option<Isa> {
+        match backend {
+            Backend::Reference => Some(Isa::Reference),
+            Backend::Portable => Some(Isa::Portable),
             #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
-            Backend::Avx2 => x86::avx2::$name($($arg),*),
+            Backend::Avx2 => x86::Avx2::new().map(Isa::Avx2),
             #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
-            Backend::Avx512 => x86::avx512::$name($($arg),*),
+            Backend::Avx512 => x86::Avx512::new().map(Isa::Avx512),
             #[cfg(not(any(target_arch = "x86", target_arch = "x86_64")))]
-            Backend::Avx2 | Backend::Avx512 => portable::$name($($arg),*),
+            Backend::Avx2 | Backend::Avx512 => None,
         }
-    };
-}
-
-/// `dst = a(src)` for points.
-pub(crate) fn points(b: Backend, a: &Affine, src: [&[f32]; 3], dst: [&mut [f32]; 3], stream: bool) {
-    dispatch!(b, points(a, src, dst, stream), reference => reference::points(&a.dq, src, dst))
-}
-
-/// `cols = a(cols)` for points.
-pub(crate) fn points_in_place(b: Backend, a: &Affine, cols: [&mut [f32]; 3]) {
-    dispatch!(b, points_in_place(a, cols), reference => reference::in_place(&a.dq, cols, false))
-}
-
-/// `cols = rotation(a)(cols)` for vectors.
-pub(crate) fn vectors_in_place(b: Backend, a: &Affine, cols: [&mut [f32]; 3]) {
-    dispatch!(b, vectors_in_place(a, cols), reference => reference::in_place(&a.dq, cols, true))
-}
-
-/// `dst[i] = q[i](p[i])`.
-pub(crate) fn points_each(
-    b: Backend,
-    q: [&[f32]; 8],
-    p: [&[f32]; 3],
-    dst: [&mut [f32]; 3],
-    stream: bool,
-) {
-    dispatch!(b, points_each(q, p, dst, stream), reference => reference::points_each(q, p, dst))
-}
-
-/// `out[i] = x[i] * y[i]`.
-pub(crate) fn compose(
-    b: Backend,
-    x: [&[f32]; 8],
-    y: [&[f32]; 8],
-    out: [&mut [f32]; 8],
-    stream: bool,
-) {
-    dispatch!(b, compose(x, y, out, stream), reference => reference::binary(x, y, out, |p, q| p * q))
-}
-
-/// `out[i] = x[i].normalize()`.
-pub(crate) fn normalize(b: Backend, x: [&[f32]; 8], out: [&mut [f32]; 8], stream: bool) {
-    dispatch!(b, normalize(x, out, stream), reference => reference::unary(x, out, DualQuat::normalize))
-}
-
-/// `out[i] = x[i].inverse()`.
-pub(crate) fn inverse(b: Backend, x: [&[f32]; 8], out: [&mut [f32]; 8], stream: bool) {
-    dispatch!(b, inverse(x, out, stream), reference => reference::unary(x, out, DualQuat::inverse))
-}
-
-/// `out[i] = x[i].sclerp(y[i], t)`.
-pub(crate) fn sclerp(
-    b: Backend,
-    x: [&[f32]; 8],
-    y: [&[f32]; 8],
-    t: f32,
-    out: [&mut [f32]; 8],
-    stream: bool,
-) {
-    dispatch!(b, sclerp(x, y, t, out, stream), reference => reference::binary(x, y, out, |p, q| p.sclerp(q, t)))
-}
-
-/// AoS `x, y, z` triples into three columns (the [`Points`](crate::Points) transposes).
-pub(crate) fn deinterleave3(b: Backend, flat: &[f32], cols: [&mut [f32]; 3]) {
-    dispatch!(b, deinterleave3(flat, cols), reference => reference::deinterleave3(flat, cols))
-}
-
-/// Three columns into AoS `x, y, z` triples.
-pub(crate) fn interleave3(b: Backend, cols: [&[f32]; 3], flat: &mut [f32]) {
-    dispatch!(b, interleave3(cols, flat), reference => reference::interleave3(cols, flat))
-}
-
-/// AoS `x, y, z` triples in place.
-pub(crate) fn aos_points_in_place(b: Backend, a: &Affine, flat: &mut [f32], rotate_only: bool) {
-    dispatch!(b, aos_points_in_place(a, flat, rotate_only),
-        reference => reference::aos_in_place(&a.dq, flat, rotate_only))
-}
-
-/// AoS `x, y, z` triples out of place.
-pub(crate) fn aos_points(b: Backend, a: &Affine, src: &[f32], dst: &mut [f32]) {
-    dispatch!(b, aos_points(a, src, dst), reference => reference::aos(&a.dq, src, dst))
-}
-
-/// Points (or vectors) at `stride` floats from each other in `buf` (element `i`'s `x` at
-/// `i * stride`; `buf` ends with the last element's `z`), in place: L1-sized blocks are
-/// gathered into stack columns, run through the column kernel and scattered back.
-pub(crate) fn strided_in_place(
-    b: Backend,
-    a: &Affine,
-    buf: &mut [f32],
-    stride: usize,
-    rotate_only: bool,
-) {
-    if stride == 3 {
-        return aos_points_in_place(b, a, buf, rotate_only);
     }
-    const B: usize = 256;
-    let count = if buf.len() < 3 {
-        0
-    } else {
-        (buf.len() - 3) / stride + 1
-    };
-    let (mut x, mut y, mut z) = ([0f32; B], [0f32; B], [0f32; B]);
-    let mut i0 = 0;
-    while i0 < count {
-        let m = B.min(count - i0);
-        let base = i0 * stride;
-        for i in 0..m {
-            let s = &buf[base + i * stride..][..3];
-            (x[i], y[i], z[i]) = (s[0], s[1], s[2]);
+
+    /// The best this CPU runs ([`Backend::detect`]), found once per process.
+    #[must_use]
+    pub(crate) fn detected() -> Isa {
+        static DETECTED: std::sync::OnceLock<Isa> = std::sync::OnceLock::new();
+        *DETECTED.get_or_init(|| Isa::new(Backend::detect()).unwrap_or(Isa::Portable))
+    }
+
+    /// The backend this is.
+    #[must_use]
+    pub(crate) fn backend(self) -> Backend {
+        match self {
+            Isa::Reference => Backend::Reference,
+            Isa::Portable => Backend::Portable,
+            #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+            Isa::Avx2(_) => Backend::Avx2,
+            #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+            Isa::Avx512(_) => Backend::Avx512,
         }
-        let cols = [&mut x[..m], &mut y[..m], &mut z[..m]];
-        if rotate_only {
-            vectors_in_place(b, a, cols);
-        } else {
-            points_in_place(b, a, cols);
+    }
+
+    /// Runs `w` on this backend: one `match`, then the whole workload inside one function
+    /// compiled for the backend's features.
+    #[inline]
+    pub(crate) fn run<W: Workload>(self, w: W) {
+        match self {
+            Isa::Reference => w.reference(),
+            Isa::Portable => w.simd::<glam::Vec4>(),
+            #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+            Isa::Avx2(t) => t.run(w),
+            #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+            Isa::Avx512(t) => t.run(w),
         }
-        for i in 0..m {
-            let s = &mut buf[base + i * stride..][..3];
-            (s[0], s[1], s[2]) = (x[i], y[i], z[i]);
-        }
-        i0 += m;
     }
 }
 
@@ -343,6 +281,30 @@ mod tests {
     use glam::{Quat, Vec3};
 
     const SENTINEL: f32 = -12345.0;
+
+    fn points(b: Backend, a: &Affine, src: [&[f32]; 3], dst: [&mut [f32]; 3], stream: bool) {
+        let isa = Isa::new(b).unwrap();
+        isa.run(workloads::Points {
+            a,
+            src,
+            dst,
+            stream,
+        });
+    }
+
+    fn points_in_place(b: Backend, a: &Affine, cols: [&mut [f32]; 3]) {
+        let isa = Isa::new(b).unwrap();
+        isa.run(workloads::InPlace {
+            a,
+            cols,
+            rotate_only: false,
+        });
+    }
+
+    fn compose(b: Backend, x: [&[f32]; 8], y: [&[f32]; 8], out: [&mut [f32]; 8], stream: bool) {
+        let isa = Isa::new(b).unwrap();
+        isa.run(workloads::Compose { x, y, out, stream });
+    }
 
     fn motion() -> DualQuat {
         DualQuat::from_rotation_translation(

@@ -143,3 +143,43 @@ pub(crate) fn interleave3<L: Lanes>(cols: [&[f32]; 3], flat: &mut [f32]) {
     }
     interleave(&x[i..], &y[i..], &z[i..], &mut flat[3 * i..]);
 }
+
+/// Points `stride` (> 3) floats apart in `buf` (element `i`'s `x` at `i * stride`; `buf`
+/// ends with the last element's `z`), in place: blocks of [`AOS_BLOCK`] points are gathered
+/// into L1-sized stack columns, run through the column kernel and scattered back.
+#[inline(always)]
+pub(crate) fn strided_in_place<L: Lanes>(
+    a: &Affine,
+    buf: &mut [f32],
+    stride: usize,
+    rotate_only: bool,
+) {
+    let count = crate::kernel::workloads::strided_count(buf.len(), stride);
+    let (mut bx, mut by, mut bz) = (
+        Block([0.0; AOS_BLOCK]),
+        Block([0.0; AOS_BLOCK]),
+        Block([0.0; AOS_BLOCK]),
+    );
+    let affine = AffineK::<L>::new(a);
+    let rotate = RotateK::<L> { m: affine.m };
+    let mut i0 = 0;
+    while i0 < count {
+        let m = AOS_BLOCK.min(count - i0);
+        let blk = &mut buf[i0 * stride..];
+        for i in 0..m {
+            let s = &blk[i * stride..i * stride + 3];
+            (bx.0[i], by.0[i], bz.0[i]) = (s[0], s[1], s[2]);
+        }
+        let cols = [&mut bx.0[..m], &mut by.0[..m], &mut bz.0[..m]];
+        if rotate_only {
+            map_in_place(&rotate, cols);
+        } else {
+            map_in_place(&affine, cols);
+        }
+        for i in 0..m {
+            let s = &mut blk[i * stride..i * stride + 3];
+            (s[0], s[1], s[2]) = (bx.0[i], by.0[i], bz.0[i]);
+        }
+        i0 += m;
+    }
+}
