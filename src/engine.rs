@@ -68,7 +68,10 @@ const POINTS: Cost = Cost { bytes: 24, ns: 0.1 };
 const EACH: Cost = Cost { bytes: 56, ns: 0.5 };
 const COMPOSE: Cost = Cost { bytes: 96, ns: 0.6 };
 const DQ_MAP: Cost = Cost { bytes: 64, ns: 0.6 };
-const SCLERP: Cost = Cost { bytes: 96, ns: 12.0 };
+const SCLERP: Cost = Cost {
+    bytes: 96,
+    ns: 12.0,
+};
 const AOS: Cost = Cost { bytes: 24, ns: 0.2 };
 
 /// The strided paths read and write whole strides (cache lines), and gather and scatter.
@@ -361,12 +364,7 @@ impl Engine {
         check_len(n, out.len())?;
         let stream = streams(n);
         let parts = (a.columns(), out.columns_mut());
-        self.run(parts, n, DQ_MAP, |(x, out)| w::DqMap {
-            op,
-            x,
-            out,
-            stream,
-        });
+        self.run(parts, n, DQ_MAP, |(x, out)| w::DqMap { op, x, out, stream });
         Ok(())
     }
 

@@ -272,9 +272,8 @@ mod team {
         // does not return or unwind before all `blocks` are finished (the wait below; panics
         // inside blocks are caught and re-raised after it). Late workers find the cursor past
         // the end and never touch the pointer.
-        let job: *const Job = unsafe {
-            core::mem::transmute::<&(dyn Fn(usize) + Sync + '_), &'static Job>(job)
-        };
+        let job: *const Job =
+            unsafe { core::mem::transmute::<&(dyn Fn(usize) + Sync + '_), &'static Job>(job) };
         let shared = Arc::new(Shared {
             next: AtomicUsize::new(0),
             finished: AtomicUsize::new(0),

@@ -58,7 +58,11 @@ fn points(rng: &mut Rng, n: usize, s: f64) -> (Vec<Vec3>, Points) {
 
 fn engines(b: Backend) -> (Engine, Engine) {
     let e = Engine::new().with_backend(b).expect("available");
-    (e.serial(), e.parallel())
+    // threshold zero: every call of 32 elements or more goes through the parallel team
+    (
+        e.serial(),
+        e.with_parallel_threshold(std::time::Duration::ZERO),
+    )
 }
 
 fn reference() -> Engine {

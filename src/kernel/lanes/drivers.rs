@@ -194,4 +194,3 @@ pub(crate) fn map_in_place<L: Lanes, K: Kernel<L, O, O>, const O: usize>(
         }
     }
 }
-

@@ -250,7 +250,6 @@ impl<L: Lanes> Kernel<L, 16, 8> for SclerpK<L> {
     }
 }
 
-
 /// One rigid motion (as a 3x4 matrix) applied to points, out of place.
 #[inline(always)]
 pub(crate) fn points<L: Lanes>(a: &Affine, src: [&[f32]; 3], dst: [&mut [f32]; 3], stream: bool) {
@@ -326,4 +325,3 @@ pub(crate) fn sclerp<L: Lanes>(
     src[8..].copy_from_slice(&b);
     map::<L, SclerpK<L>, 16, 8>(&SclerpK { t: L::splat(t) }, src, out, stream);
 }
-

@@ -166,4 +166,3 @@ pub(crate) fn atan2_pos<L: Lanes>(y: L, x: L) -> L {
         .add(L::select(mid, c(core::f32::consts::FRAC_PI_4), L::zero()));
     L::select(swap, c(core::f32::consts::FRAC_PI_2).sub(a), a)
 }
-

@@ -162,4 +162,3 @@ pub(crate) trait Kernel<L: Lanes, const I: usize, const O: usize> {
     /// Computes the outputs of one vector of elements.
     fn apply(&self, x: [L; I]) -> [L; O];
 }
-
