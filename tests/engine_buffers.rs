@@ -309,3 +309,35 @@ fn parallel_is_bit_identical_from_any_thread() {
         });
     }
 }
+
+#[test]
+fn validate_shows_what_f32_costs_at_georeferenced_coordinates() {
+    // UTM-sized coordinates: f32 spacing at 1e6 is 0.0625 m, so the exact motion of the f32
+    // inputs rounds to within 0.03125 m per component at best; the fast path must report an
+    // error of that order against f64 while agreeing with the reference to a few ULP.
+    let mut rng = Rng(14);
+    let pts: Vec<Vec3> = (0..5000)
+        .map(|_| {
+            Vec3::new(
+                (5.0e5 + rng.range(0.0, 1000.0)) as f32,
+                (4.9e6 + rng.range(0.0, 1000.0)) as f32,
+                rng.range(0.0, 100.0) as f32,
+            )
+        })
+        .collect();
+    let p = Points::from_vec3s(&pts);
+    let q = DualQuat::from_rotation_translation(
+        glam::Quat::from_rotation_z(0.3),
+        Vec3::new(10.0, -5.0, 1.0),
+    );
+    for b in Backend::available() {
+        let r = dualquat::validate::points(b, &q, &p).unwrap();
+        let spacing = 0.5; // f32 spacing at 4.9e6..8.4e6 (2^22..2^23): 0.5
+        assert!(
+            r.max_abs_exact >= 0.05 * spacing && r.max_abs_exact <= 4.0 * spacing,
+            "{b}: {r}"
+        );
+        assert!(r.max_rel <= 4.0 * f32::EPSILON, "{b}: {r}");
+        assert!(r.meets_point_budget(), "{b}: {r}");
+    }
+}
