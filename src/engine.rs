@@ -41,14 +41,9 @@ pub struct Engine {
     policy: Policy,
 }
 
-/// The default [`Engine::parallel_threshold`]: waking rayon's sleeping workers from a plain
-/// thread costs 80-100 µs on the development machine (DESIGN.md), so a call goes parallel when
-/// it would take at least that long alone.
-pub const DEFAULT_PARALLEL_THRESHOLD: Duration = Duration::from_micros(100);
-
 const DEFAULT_POLICY: Policy = Policy {
     parallel: true,
-    threshold_ns: DEFAULT_PARALLEL_THRESHOLD.as_nanos() as u64,
+    threshold_ns: None,
 };
 
 /// `DUALQUAT_BACKEND` read once per process for [`Engine::new`].
@@ -91,7 +86,8 @@ impl Default for Engine {
 impl Engine {
     /// The backend of `DUALQUAT_BACKEND` when it is set to an available one, else the
     /// [detected](Backend::detect) one (the variable is read once per process, on the first
-    /// call); parallel above [`DEFAULT_PARALLEL_THRESHOLD`] of estimated serial time.
+    /// call); parallel with the automatic threshold (see
+    /// [`parallel_threshold`](Self::parallel_threshold)).
     /// (Use [`Engine::from_env`] to see an error for a bad `DUALQUAT_BACKEND`.)
     #[must_use]
     pub fn new() -> Self {
@@ -137,10 +133,10 @@ impl Engine {
     }
 
     /// The same engine, parallel for calls whose estimated serial time is at least
-    /// `threshold` (`Duration::ZERO`: every call of 32 elements or more). The estimate is the
-    /// call's bytes at memory bandwidth plus its arithmetic, per workload; raise the
-    /// threshold where threads are busy with other work, lower it where the data is in cache
-    /// and the workers are awake.
+    /// `threshold` (`Duration::ZERO`: every call of 32 elements or more), instead of the
+    /// automatic threshold. The estimate is the call's bytes at the bandwidth of the cache
+    /// level its data fits in, plus its arithmetic, per workload; raise the threshold where
+    /// the other cores are busy, lower it where the workers are kept awake.
     ///
     /// ```
     /// use dualquat::Engine;
@@ -152,16 +148,26 @@ impl Engine {
     #[must_use]
     pub fn with_parallel_threshold(self, threshold: Duration) -> Self {
         let ns = u64::try_from(threshold.as_nanos()).unwrap_or(u64::MAX);
-        self.with_policy(true, ns)
+        self.with_policy(true, Some(ns))
     }
 
-    /// The estimated serial time from which a parallel engine splits a call.
+    /// The same engine, parallel with the automatic threshold (the default): 100 µs of
+    /// estimated serial time, or twice the time rayon's workers recently took to join a
+    /// call, whichever is larger (so calls stay serial while the workers sleep or the other
+    /// cores are busy, and split sooner while the workers are awake).
+    #[must_use]
+    pub fn with_auto_parallel_threshold(self) -> Self {
+        self.with_policy(true, None)
+    }
+
+    /// The estimated serial time from which a parallel engine splits a call, as of now
+    /// (the automatic threshold moves with the measured join time of the workers).
     #[must_use]
     pub fn parallel_threshold(&self) -> Duration {
-        Duration::from_nanos(self.policy.threshold_ns)
+        Duration::from_nanos(self.policy.threshold_ns())
     }
 
-    fn with_policy(self, parallel: bool, threshold_ns: u64) -> Self {
+    fn with_policy(self, parallel: bool, threshold_ns: Option<u64>) -> Self {
         Self {
             policy: Policy {
                 parallel,

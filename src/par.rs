@@ -17,6 +17,8 @@
 //! `'static`); the SAFETY comments say why that pointer is never used after the call returns.
 #![cfg_attr(not(feature = "parallel"), allow(dead_code))]
 
+use core::sync::atomic::{AtomicU64, Ordering};
+
 /// Something that can be cut at an element index into two disjoint parts that can go to
 /// different threads: a slice, an array or a pair of them.
 pub(crate) trait Split: Sized + Send {
@@ -114,9 +116,19 @@ pub(crate) struct Cost {
     pub ns: f32,
 }
 
-/// Bytes a nanosecond one core streams from memory (about 16 GB/s here; DESIGN.md: ~24 GB/s
-/// on a quiet machine). An underestimate only makes calls go parallel a little later.
-const BYTES_PER_NS: f64 = 16.0;
+/// Bytes a nanosecond one core moves, by where a call's data lives (measured with the
+/// in-place point transform on the development machine: ~70 GB/s within L2 and the near L3,
+/// ~30 GB/s further out, ~16 GB/s from DRAM on a loaded machine; DESIGN.md: ~24 GB/s quiet).
+/// Rounded down: an underestimate of the time only makes a call go parallel a little later.
+fn bytes_per_ns(total: f64) -> f64 {
+    if total <= f64::from(4u32 << 20) {
+        64.0
+    } else if total <= f64::from(32u32 << 20) {
+        32.0
+    } else {
+        16.0
+    }
+}
 
 /// Estimated length of a team's block: long enough that claiming one costs nothing next to
 /// it, short enough that the last block claimed leaves the others little to wait for.
@@ -129,7 +141,8 @@ impl Cost {
     /// The estimated serial time of `len` elements, in nanoseconds.
     #[inline]
     pub(crate) fn serial_ns(self, len: usize) -> f64 {
-        len as f64 * (f64::from(self.bytes) / BYTES_PER_NS + f64::from(self.ns))
+        let total = len as f64 * f64::from(self.bytes);
+        total / bytes_per_ns(total) + len as f64 * f64::from(self.ns)
     }
 }
 
@@ -138,13 +151,46 @@ impl Cost {
 pub(crate) struct Policy {
     /// `false`: always one serial call.
     pub parallel: bool,
-    /// Calls whose estimated serial time is below this many nanoseconds run serially.
-    pub threshold_ns: u64,
+    /// Calls whose estimated serial time is below this many nanoseconds run serially; `None`:
+    /// automatic, [`AUTO_MIN_NS`] or twice the measured time workers take to join a team,
+    /// whichever is larger.
+    pub threshold_ns: Option<u64>,
+}
+
+/// The least estimated serial time at which the automatic policy splits a call: waking
+/// rayon's sleeping workers from a plain thread costs 80-100 µs on the development machine
+/// (DESIGN.md).
+pub(crate) const AUTO_MIN_NS: u64 = 100_000;
+
+impl Policy {
+    /// The threshold in force now, in nanoseconds.
+    pub(crate) fn threshold_ns(self) -> u64 {
+        self.threshold_ns
+            .unwrap_or_else(|| AUTO_MIN_NS.max(2 * join_ns()))
+    }
+}
+
+/// How long, in nanoseconds, recent workers took from being asked to join a team to starting
+/// (a running average: high while the machine is busy or the workers sleep, low when they are
+/// awake). Starts at [`AUTO_MIN_NS`].
+static JOIN_NS: AtomicU64 = AtomicU64::new(AUTO_MIN_NS);
+
+/// The measured join latency ([`JOIN_NS`]).
+fn join_ns() -> u64 {
+    JOIN_NS.load(Ordering::Relaxed)
+}
+
+/// Folds one measured join latency into the running average (weight 1/4).
+#[cfg_attr(not(feature = "parallel"), allow(dead_code))]
+fn record_join(ns: u64) {
+    let old = JOIN_NS.load(Ordering::Relaxed);
+    let new = old - old / 4 + ns.min(10_000_000) / 4;
+    JOIN_NS.store(new, Ordering::Relaxed);
 }
 
 /// Calls `f` on parts of `parts` (which holds `len` elements) that together cover it once:
 /// as one call, or (see the module docs) shared by a team when `policy` allows and the
-/// estimated serial time `cost.serial_ns(len)` reaches `policy.threshold_ns`.
+/// estimated serial time `cost.serial_ns(len)` reaches `policy.threshold_ns()`.
 pub(crate) fn run<S: Split, F: Fn(S) + Sync>(
     parts: S,
     len: usize,
@@ -156,7 +202,7 @@ pub(crate) fn run<S: Split, F: Fn(S) + Sync>(
     if policy.parallel {
         let est = cost.serial_ns(len);
         let threads = rayon::current_num_threads();
-        if threads > 1 && est >= policy.threshold_ns as f64 && len >= 2 * crate::batch::LANES {
+        if threads > 1 && est >= policy.threshold_ns() as f64 && len >= 2 * crate::batch::LANES {
             let blocks = ((est / BLOCK_NS) as usize).clamp(2, threads * BLOCKS_PER_THREAD);
             let block = len.div_ceil(blocks).div_ceil(crate::batch::LANES) * crate::batch::LANES;
             team::run(parts, len, block, threads - 1, f);
@@ -170,10 +216,11 @@ pub(crate) fn run<S: Split, F: Fn(S) + Sync>(
 #[cfg(feature = "parallel")]
 #[allow(unsafe_code)]
 mod team {
-    use super::Split;
+    use super::{record_join, Split};
     use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
     use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
     use std::sync::{Arc, Mutex};
+    use std::time::Instant;
 
     /// A job whose borrowed data outlives every use of this pointer (see [`run`]).
     type Job = dyn Fn(usize) + Sync;
@@ -190,6 +237,8 @@ mod team {
         recruits: AtomicUsize,
         /// A block panicked.
         panicked: AtomicBool,
+        /// When the caller started the team (workers measure how late they join).
+        start: Instant,
         /// The caller's job, its lifetime erased. Dereferenced only by a member that has
         /// claimed a block `< blocks` and before it counts that block as finished.
         job: *const Job,
@@ -217,19 +266,28 @@ mod team {
                 }
                 let me = Arc::clone(self);
                 rayon::spawn(move || {
+                    let late = me.start.elapsed().as_nanos();
+                    record_join(u64::try_from(late).unwrap_or(u64::MAX));
                     me.recruit(2);
-                    me.work();
+                    me.work(1);
                 });
             }
         }
 
-        /// Claims and runs blocks until none is left.
-        fn work(&self) {
+        /// Claims and runs blocks until fewer than `keep + 1` are left unclaimed: the caller
+        /// passes 0 and takes everything; a worker passes 1 and leaves the last block to the
+        /// caller, so a worker that joins late (its caches cold, or its core shared) never
+        /// holds the caller up by more than a block of its own.
+        fn work(&self, keep: usize) {
             loop {
-                let i = self.next.fetch_add(1, Ordering::Relaxed);
-                if i >= self.blocks {
+                let claimed = self
+                    .next
+                    .fetch_update(Ordering::Relaxed, Ordering::Relaxed, |n| {
+                        (n + keep < self.blocks).then_some(n + 1)
+                    });
+                let Ok(i) = claimed else {
                     return;
-                }
+                };
                 // SAFETY: block `i < blocks` is claimed and not yet counted as finished, so
                 // the caller of `run` is still waiting (it returns only once `finished`
                 // reaches `blocks`) and the closure `job` points to is alive.
@@ -274,16 +332,18 @@ mod team {
         // the end and never touch the pointer.
         let job: *const Job =
             unsafe { core::mem::transmute::<&(dyn Fn(usize) + Sync + '_), &'static Job>(job) };
+        let start = Instant::now();
         let shared = Arc::new(Shared {
             next: AtomicUsize::new(0),
             finished: AtomicUsize::new(0),
             blocks,
             recruits: AtomicUsize::new(helpers.min(blocks - 1)),
             panicked: AtomicBool::new(false),
+            start,
             job,
         });
         shared.recruit(2);
-        shared.work();
+        shared.work(0);
         let mut spins = 0u32;
         while shared.finished.load(Ordering::Acquire) < blocks {
             if spins < 256 {

@@ -175,7 +175,10 @@ impl Acc {
         exact: &dyn Fn(usize) -> DVec3,
     ) -> Report {
         for i in 0..fast.len() {
-            let (f, r) = (fast.get(i).unwrap_or_default(), reference.get(i).unwrap_or_default());
+            let (f, r) = (
+                fast.get(i).unwrap_or_default(),
+                reference.get(i).unwrap_or_default(),
+            );
             let (s, size, x) = (scale(i).max(1.0), r.length(), exact(i));
             for k in 0..3 {
                 self.add(i, f[k], r[k], s, size, x[k]);

@@ -17,7 +17,7 @@ use core::arch::x86::*;
 #[cfg(target_arch = "x86_64")]
 use core::arch::x86_64::*;
 
-use super::lanes::Lanes;
+use super::lanes::{self, Lanes};
 use super::Workload;
 
 /// Eight `f32` lanes in an AVX register. Private to this module: no code elsewhere can name
@@ -35,10 +35,10 @@ fn has_avx2() -> bool {
     is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma")
 }
 
-/// `true` when the CPU has AVX-512F (and AVX2 + FMA, which every AVX-512 CPU has).
+/// `true` when the CPU has AVX-512F and VL (and AVX2 + FMA, which every AVX-512 CPU has).
 #[inline]
 fn has_avx512() -> bool {
-    is_x86_feature_detected!("avx512f") && has_avx2()
+    is_x86_feature_detected!("avx512f") && is_x86_feature_detected!("avx512vl") && has_avx2()
 }
 
 /// The AVX2 mask of the first `m` (< 8) lanes.
@@ -156,6 +156,65 @@ impl Lanes for F32x8 {
         a.store(&mut d[..8]);
         b.store(&mut d[8..16]);
         c.store(&mut d[16..24]);
+    }
+
+    #[inline(always)]
+    fn load_strided(s: &[f32], stride: usize, m: usize) -> [Self; 3] {
+        if m < 8 || stride < 3 {
+            return lanes::gather_strided(s, stride, m);
+        }
+        assert!(7 * stride + 3 <= s.len());
+        let p = s.as_ptr();
+        // Register r[q], 128-bit half j, holds point 4 j + q (x y z, last float 0).
+        // SAFETY: AVX2 present (module docs). Each masked load reads only the 3 floats of
+        // one point, at p + i * stride + 0..3 (in bounds: checked above); masked-off floats
+        // are never accessed.
+        unsafe {
+            let k = _mm_setr_epi32(-1, -1, -1, 0);
+            let r: [__m256; 4] = core::array::from_fn(|q| {
+                let lo = _mm_maskload_ps(p.add(q * stride), k);
+                let hi = _mm_maskload_ps(p.add((4 + q) * stride), k);
+                _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(lo), hi)
+            });
+            let t0 = _mm256_castps_pd(_mm256_unpacklo_ps(r[0], r[1]));
+            let t1 = _mm256_castps_pd(_mm256_unpackhi_ps(r[0], r[1]));
+            let t2 = _mm256_castps_pd(_mm256_unpacklo_ps(r[2], r[3]));
+            let t3 = _mm256_castps_pd(_mm256_unpackhi_ps(r[2], r[3]));
+            [
+                Self(_mm256_castpd_ps(_mm256_unpacklo_pd(t0, t2))),
+                Self(_mm256_castpd_ps(_mm256_unpackhi_pd(t0, t2))),
+                Self(_mm256_castpd_ps(_mm256_unpacklo_pd(t1, t3))),
+            ]
+        }
+    }
+
+    #[inline(always)]
+    fn store_strided(v: [Self; 3], s: &mut [f32], stride: usize, m: usize) {
+        if m < 8 || stride < 3 {
+            return lanes::scatter_strided(v, s, stride, m);
+        }
+        assert!(7 * stride + 3 <= s.len());
+        let p = s.as_mut_ptr();
+        // SAFETY: AVX2 present (module docs). Each masked store writes only the 3 floats of
+        // one point, at p + i * stride + 0..3 (in bounds: checked above).
+        unsafe {
+            let [x, y, z] = v.map(|l| l.0);
+            let s0 = _mm256_castps_pd(_mm256_unpacklo_ps(x, y));
+            let s1 = _mm256_castps_pd(_mm256_unpackhi_ps(x, y));
+            let s2 = _mm256_castps_pd(_mm256_unpacklo_ps(z, z));
+            let s3 = _mm256_castps_pd(_mm256_unpackhi_ps(z, z));
+            let r = [
+                _mm256_castpd_ps(_mm256_unpacklo_pd(s0, s2)),
+                _mm256_castpd_ps(_mm256_unpackhi_pd(s0, s2)),
+                _mm256_castpd_ps(_mm256_unpacklo_pd(s1, s3)),
+                _mm256_castpd_ps(_mm256_unpackhi_pd(s1, s3)),
+            ];
+            let k = _mm_setr_epi32(-1, -1, -1, 0);
+            for (q, rq) in r.iter().enumerate() {
+                _mm_maskstore_ps(p.add(q * stride), k, _mm256_castps256_ps128(*rq));
+                _mm_maskstore_ps(p.add((4 + q) * stride), k, _mm256_extractf128_ps::<1>(*rq));
+            }
+        }
     }
 
     #[inline(always)]
@@ -369,6 +428,69 @@ impl Lanes for F32x16 {
     }
 
     #[inline(always)]
+    fn load_strided(s: &[f32], stride: usize, m: usize) -> [Self; 3] {
+        if m < 16 || stride < 4 || 15 * stride + 4 > s.len() {
+            return lanes::gather_strided(s, stride, m);
+        }
+        let p = s.as_ptr();
+        // Register r[q], 128-bit lane j, holds the 4 floats at point 4 j + q (x y z and the
+        // float after z); a 4x4 transpose inside each 128-bit lane gives x, y, z with
+        // lane i = point i.
+        // SAFETY: AVX-512F present (module docs). Each 128-bit load reads the 4 floats at
+        // p + i * stride, i <= 15, in bounds (checked above).
+        unsafe {
+            let r: [__m512; 4] = core::array::from_fn(|q| {
+                let at = |j: usize| _mm_loadu_ps(p.add((4 * j + q) * stride));
+                let a = _mm512_castps128_ps512(at(0));
+                let a = _mm512_insertf32x4::<1>(a, at(1));
+                let a = _mm512_insertf32x4::<2>(a, at(2));
+                _mm512_insertf32x4::<3>(a, at(3))
+            });
+            let t0 = _mm512_castps_pd(_mm512_unpacklo_ps(r[0], r[1])); // x0 x1 y0 y1
+            let t1 = _mm512_castps_pd(_mm512_unpackhi_ps(r[0], r[1])); // z0 z1 w0 w1
+            let t2 = _mm512_castps_pd(_mm512_unpacklo_ps(r[2], r[3])); // x2 x3 y2 y3
+            let t3 = _mm512_castps_pd(_mm512_unpackhi_ps(r[2], r[3])); // z2 z3 w2 w3
+            [
+                Self(_mm512_castpd_ps(_mm512_unpacklo_pd(t0, t2))),
+                Self(_mm512_castpd_ps(_mm512_unpackhi_pd(t0, t2))),
+                Self(_mm512_castpd_ps(_mm512_unpacklo_pd(t1, t3))),
+            ]
+        }
+    }
+
+    #[inline(always)]
+    fn store_strided(v: [Self; 3], s: &mut [f32], stride: usize, m: usize) {
+        if m < 16 || stride < 4 || 15 * stride + 4 > s.len() {
+            return lanes::scatter_strided(v, s, stride, m);
+        }
+        let p = s.as_mut_ptr();
+        // SAFETY: AVX-512F + VL present (module docs). The inverse of `load_strided`'s
+        // transpose puts point 4 j + q in 128-bit lane j of r[q]; each masked 128-bit store
+        // writes only that point's 3 floats, at p + i * stride + 0..3, i <= 15 (in bounds:
+        // checked above).
+        unsafe {
+            let [x, y, z] = v.map(|l| l.0);
+            let s0 = _mm512_castps_pd(_mm512_unpacklo_ps(x, y)); // x0 y0 x1 y1
+            let s1 = _mm512_castps_pd(_mm512_unpackhi_ps(x, y)); // x2 y2 x3 y3
+            let s2 = _mm512_castps_pd(_mm512_unpacklo_ps(z, z)); // z0 z0 z1 z1
+            let s3 = _mm512_castps_pd(_mm512_unpackhi_ps(z, z)); // z2 z2 z3 z3
+            let r = [
+                _mm512_castpd_ps(_mm512_unpacklo_pd(s0, s2)),
+                _mm512_castpd_ps(_mm512_unpackhi_pd(s0, s2)),
+                _mm512_castpd_ps(_mm512_unpacklo_pd(s1, s3)),
+                _mm512_castpd_ps(_mm512_unpackhi_pd(s1, s3)),
+            ];
+            for (q, rq) in r.iter().enumerate() {
+                let at = |j: usize| p.add((4 * j + q) * stride);
+                _mm_mask_storeu_ps(at(0), 0b0111, _mm512_castps512_ps128(*rq));
+                _mm_mask_storeu_ps(at(1), 0b0111, _mm512_extractf32x4_ps::<1>(*rq));
+                _mm_mask_storeu_ps(at(2), 0b0111, _mm512_extractf32x4_ps::<2>(*rq));
+                _mm_mask_storeu_ps(at(3), 0b0111, _mm512_extractf32x4_ps::<3>(*rq));
+            }
+        }
+    }
+
+    #[inline(always)]
     fn splat(x: f32) -> Self {
         // SAFETY: AVX-512F present (module docs).
         unsafe { Self(_mm512_set1_ps(x)) }
@@ -520,6 +642,6 @@ token!(
     Avx2, F32x8, "avx2,fma", has_avx2
 );
 token!(
-    /// Proof that this CPU has AVX-512F (and AVX2 + FMA).
-    Avx512, F32x16, "avx512f,avx2,fma", has_avx512
+    /// Proof that this CPU has AVX-512F and VL (and AVX2 + FMA).
+    Avx512, F32x16, "avx512f,avx512vl,avx2,fma", has_avx512
 );

@@ -145,8 +145,9 @@ pub(crate) fn interleave3<L: Lanes>(cols: [&[f32]; 3], flat: &mut [f32]) {
 }
 
 /// Points `stride` (> 3) floats apart in `buf` (element `i`'s `x` at `i * stride`; `buf`
-/// ends with the last element's `z`), in place: blocks of [`AOS_BLOCK`] points are gathered
-/// into L1-sized stack columns, run through the column kernel and scattered back.
+/// ends with the last element's `z`), in place, a vector of points at a time through
+/// [`Lanes::load_strided`] / [`Lanes::store_strided`] (masked loads and stores on AVX-512 and
+/// AVX2) and the column kernels; nothing between the points is read or written.
 #[inline(always)]
 pub(crate) fn strided_in_place<L: Lanes>(
     a: &Affine,
@@ -155,31 +156,19 @@ pub(crate) fn strided_in_place<L: Lanes>(
     rotate_only: bool,
 ) {
     let count = crate::kernel::workloads::strided_count(buf.len(), stride);
-    let (mut bx, mut by, mut bz) = (
-        Block([0.0; AOS_BLOCK]),
-        Block([0.0; AOS_BLOCK]),
-        Block([0.0; AOS_BLOCK]),
-    );
     let affine = AffineK::<L>::new(a);
     let rotate = RotateK::<L> { m: affine.m };
-    let mut i0 = 0;
-    while i0 < count {
-        let m = AOS_BLOCK.min(count - i0);
-        let blk = &mut buf[i0 * stride..];
-        for i in 0..m {
-            let s = &blk[i * stride..i * stride + 3];
-            (bx.0[i], by.0[i], bz.0[i]) = (s[0], s[1], s[2]);
-        }
-        let cols = [&mut bx.0[..m], &mut by.0[..m], &mut bz.0[..m]];
-        if rotate_only {
-            map_in_place(&rotate, cols);
+    let mut i = 0;
+    while i < count {
+        let m = L::N.min(count - i);
+        let s = &mut buf[i * stride..];
+        let v = L::load_strided(s, stride, m);
+        let o = if rotate_only {
+            rotate.apply(v)
         } else {
-            map_in_place(&affine, cols);
-        }
-        for i in 0..m {
-            let s = &mut blk[i * stride..i * stride + 3];
-            (s[0], s[1], s[2]) = (bx.0[i], by.0[i], bz.0[i]);
-        }
-        i0 += m;
+            affine.apply(v)
+        };
+        L::store_strided(o, s, stride, m);
+        i += m;
     }
 }

@@ -89,6 +89,20 @@ pub(crate) trait Lanes: Copy {
             }
         }
     }
+    /// The first `m <= N` points of a strided buffer (point `i`'s `x, y, z` at
+    /// `s[i * stride..][..3]`, `stride >= 3`) as three SoA vectors, lane `i` = point `i`, the
+    /// other lanes zero. Reads only those `3 m` floats (never the floats between points, so
+    /// the buffer may end right after the last point's `z`).
+    #[inline(always)]
+    fn load_strided(s: &[f32], stride: usize, m: usize) -> [Self; 3] {
+        gather_strided(s, stride, m)
+    }
+    /// Writes lanes `0..m` of three SoA vectors as the `x, y, z` of points `0..m` of a
+    /// strided buffer (see [`load_strided`](Self::load_strided)); writes nothing else.
+    #[inline(always)]
+    fn store_strided(v: [Self; 3], s: &mut [f32], stride: usize, m: usize) {
+        scatter_strided(v, s, stride, m);
+    }
     /// A non-temporal store to `s[..N]` when `s` is [`ALIGN`](Self::ALIGN)
     /// aligned (a plain store otherwise). Panics when `s.len() < N`.
     #[inline(always)]
@@ -161,4 +175,28 @@ pub(crate) trait Lanes: Copy {
 pub(crate) trait Kernel<L: Lanes, const I: usize, const O: usize> {
     /// Computes the outputs of one vector of elements.
     fn apply(&self, x: [L; I]) -> [L; O];
+}
+
+/// [`Lanes::load_strided`] one float at a time through a stack buffer.
+#[inline(always)]
+pub(crate) fn gather_strided<L: Lanes>(s: &[f32], stride: usize, m: usize) -> [L; 3] {
+    let mut c = [[0.0f32; MAX_LANES]; 3];
+    for i in 0..m.min(L::N) {
+        let p = &s[i * stride..i * stride + 3];
+        (c[0][i], c[1][i], c[2][i]) = (p[0], p[1], p[2]);
+    }
+    [L::load(&c[0]), L::load(&c[1]), L::load(&c[2])]
+}
+
+/// [`Lanes::store_strided`] one float at a time through a stack buffer.
+#[inline(always)]
+pub(crate) fn scatter_strided<L: Lanes>(v: [L; 3], s: &mut [f32], stride: usize, m: usize) {
+    let mut c = [[0.0f32; MAX_LANES]; 3];
+    for (col, x) in c.iter_mut().zip(v) {
+        x.store(col);
+    }
+    for i in 0..m.min(L::N) {
+        let p = &mut s[i * stride..i * stride + 3];
+        (p[0], p[1], p[2]) = (c[0][i], c[1][i], c[2][i]);
+    }
 }
