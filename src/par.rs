@@ -118,7 +118,7 @@ pub(crate) struct Cost {
 
 /// Bytes a nanosecond one core moves, by where a call's data lives (measured with the
 /// in-place point transform on the development machine: ~70 GB/s within L2 and the near L3,
-/// ~30 GB/s further out, ~16 GB/s from DRAM on a loaded machine; DESIGN.md: ~24 GB/s quiet).
+/// ~30 GB/s further out, ~16 GB/s from DRAM on a loaded machine; the design notes: ~24 GB/s quiet).
 /// Rounded down: an underestimate of the time only makes a call go parallel a little later.
 fn bytes_per_ns(total: f64) -> f64 {
     if total <= f64::from(4u32 << 20) {
@@ -159,7 +159,7 @@ pub(crate) struct Policy {
 
 /// The least estimated serial time at which the automatic policy splits a call: waking
 /// rayon's sleeping workers from a plain thread costs 80-100 µs on the development machine
-/// (DESIGN.md).
+/// (ARCHITECTURE.md).
 pub(crate) const AUTO_MIN_NS: u64 = 100_000;
 
 impl Policy {

@@ -49,7 +49,7 @@ pub struct Report {
     pub worst_index: Option<usize>,
     /// The largest `|fast − reference|` divided by the element's scale: `max(1, |p|, |t|)`
     /// (input point, translation) for the point workloads, `max(1, largest |component| of the
-    /// reference result)` for the dual-quaternion ones. DESIGN.md's budget for point
+    /// reference result)` for the dual-quaternion ones. the crate's budget for point
     /// transforms is `max_scaled <= 4 f32::EPSILON` ([`meets_point_budget`](Self::meets_point_budget)).
     pub max_scaled: f32,
     /// The largest `|fast − reference|` divided by the size of the reference result (the
@@ -67,7 +67,7 @@ impl Report {
         self.max_abs <= tol
     }
 
-    /// `true` when [`max_scaled`](Self::max_scaled) is within DESIGN.md's point budget,
+    /// `true` when [`max_scaled`](Self::max_scaled) is within the crate's point budget (ARCHITECTURE.md),
     /// `4 f32::EPSILON`.
     #[must_use]
     pub fn meets_point_budget(&self) -> bool {

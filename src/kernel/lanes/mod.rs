@@ -115,10 +115,6 @@ pub(crate) trait Lanes: Copy {
     /// `self + o`.
     fn add(self, o: Self) -> Self;
     /// `self - o`.
-    #[allow(
-        dead_code,
-        reason = "part of the lane contract; the skinning workloads use it"
-    )]
     fn sub(self, o: Self) -> Self;
     /// `self * o`.
     fn mul(self, o: Self) -> Self;
@@ -133,16 +129,8 @@ pub(crate) trait Lanes: Copy {
     /// Largest integer not above each lane.
     fn floor(self) -> Self;
     /// `self < o`, per lane.
-    #[allow(
-        dead_code,
-        reason = "part of the lane contract; the skinning workloads use it"
-    )]
     fn lt(self, o: Self) -> Self::Mask;
     /// Per lane: `t` where `m` is set, else `f`.
-    #[allow(
-        dead_code,
-        reason = "part of the lane contract; the skinning workloads use it"
-    )]
     fn select(m: Self::Mask, t: Self, f: Self) -> Self;
 
     /// All lanes zero.
@@ -159,15 +147,6 @@ pub(crate) trait Lanes: Copy {
     #[inline(always)]
     fn neg_mul_add(self, a: Self, b: Self) -> Self {
         self.neg().mul_add(a, b)
-    }
-    /// `1 / sqrt(self)` (correctly rounded steps, not an estimate).
-    #[inline(always)]
-    #[allow(
-        dead_code,
-        reason = "part of the lane contract; the skinning workloads use it"
-    )]
-    fn rsqrt(self) -> Self {
-        Self::splat(1.0).div(self.sqrt())
     }
 }
 
