@@ -390,6 +390,44 @@ fn index16(idx: &[i32; 16]) -> __m512i {
     unsafe { _mm512_loadu_si512(idx.as_ptr().cast()) }
 }
 
+/// The 4x4 transpose inside each 128-bit lane of four registers of AoS points (`x y z w` a
+/// lane): lane `4 j + q` of the results is component `x`, `y`, `z` of 128-bit lane `j` of
+/// register `q`.
+#[inline(always)]
+fn transpose_in_lanes(r: [__m512; 4]) -> [F32x16; 3] {
+    // SAFETY: AVX-512F present (module docs); pure register shuffles.
+    unsafe {
+        let t0 = _mm512_castps_pd(_mm512_unpacklo_ps(r[0], r[1])); // x0 x1 y0 y1
+        let t1 = _mm512_castps_pd(_mm512_unpackhi_ps(r[0], r[1])); // z0 z1 w0 w1
+        let t2 = _mm512_castps_pd(_mm512_unpacklo_ps(r[2], r[3])); // x2 x3 y2 y3
+        let t3 = _mm512_castps_pd(_mm512_unpackhi_ps(r[2], r[3])); // z2 z3 w2 w3
+        [
+            F32x16(_mm512_castpd_ps(_mm512_unpacklo_pd(t0, t2))),
+            F32x16(_mm512_castpd_ps(_mm512_unpackhi_pd(t0, t2))),
+            F32x16(_mm512_castpd_ps(_mm512_unpacklo_pd(t1, t3))),
+        ]
+    }
+}
+
+/// The inverse of [`transpose_in_lanes`] for `x, y, z` (the 4th float of each point is
+/// left undefined: the callers store only the first three).
+#[inline(always)]
+fn untranspose_in_lanes([x, y, z]: [__m512; 3]) -> [__m512; 4] {
+    // SAFETY: AVX-512F present (module docs); pure register shuffles.
+    unsafe {
+        let s0 = _mm512_castps_pd(_mm512_unpacklo_ps(x, y)); // x0 y0 x1 y1
+        let s1 = _mm512_castps_pd(_mm512_unpackhi_ps(x, y)); // x2 y2 x3 y3
+        let s2 = _mm512_castps_pd(_mm512_unpacklo_ps(z, z)); // z0 z0 z1 z1
+        let s3 = _mm512_castps_pd(_mm512_unpackhi_ps(z, z)); // z2 z2 z3 z3
+        [
+            _mm512_castpd_ps(_mm512_unpacklo_pd(s0, s2)),
+            _mm512_castpd_ps(_mm512_unpackhi_pd(s0, s2)),
+            _mm512_castpd_ps(_mm512_unpacklo_pd(s1, s3)),
+            _mm512_castpd_ps(_mm512_unpackhi_pd(s1, s3)),
+        ]
+    }
+}
+
 impl Lanes for F32x16 {
     const N: usize = 16;
     const ALIGN: usize = 64;
@@ -432,6 +470,13 @@ impl Lanes for F32x16 {
         if m < 16 || stride < 4 || 15 * stride + 4 > s.len() {
             return lanes::gather_strided(s, stride, m);
         }
+        if stride == 4 {
+            // 16 points are 4 whole vectors: r[k], 128-bit lane j, is point 4 k + j, and the
+            // same in-lane transpose gives lane 4 j + k = point 4 k + j (a fixed permutation
+            // of the lanes, undone by `store_strided`; lanes are independent in a kernel).
+            let r: [Self; 4] = core::array::from_fn(|k| Self::load(&s[16 * k..16 * k + 16]));
+            return transpose_in_lanes(r.map(|v| v.0));
+        }
         let p = s.as_ptr();
         // Register r[q], 128-bit lane j, holds the 4 floats at point 4 j + q (x y z and the
         // float after z); a 4x4 transpose inside each 128-bit lane gives x, y, z with
@@ -446,15 +491,7 @@ impl Lanes for F32x16 {
                 let a = _mm512_insertf32x4::<2>(a, at(2));
                 _mm512_insertf32x4::<3>(a, at(3))
             });
-            let t0 = _mm512_castps_pd(_mm512_unpacklo_ps(r[0], r[1])); // x0 x1 y0 y1
-            let t1 = _mm512_castps_pd(_mm512_unpackhi_ps(r[0], r[1])); // z0 z1 w0 w1
-            let t2 = _mm512_castps_pd(_mm512_unpacklo_ps(r[2], r[3])); // x2 x3 y2 y3
-            let t3 = _mm512_castps_pd(_mm512_unpackhi_ps(r[2], r[3])); // z2 z3 w2 w3
-            [
-                Self(_mm512_castpd_ps(_mm512_unpacklo_pd(t0, t2))),
-                Self(_mm512_castpd_ps(_mm512_unpackhi_pd(t0, t2))),
-                Self(_mm512_castpd_ps(_mm512_unpacklo_pd(t1, t3))),
-            ]
+            transpose_in_lanes(r)
         }
     }
 
@@ -463,23 +500,22 @@ impl Lanes for F32x16 {
         if m < 16 || stride < 4 || 15 * stride + 4 > s.len() {
             return lanes::scatter_strided(v, s, stride, m);
         }
+        let r = untranspose_in_lanes(v.map(|l| l.0));
+        if stride == 4 {
+            let s = &mut s[..64];
+            for (k, rk) in r.iter().enumerate() {
+                // SAFETY: AVX-512F present (module docs); 16 writable floats at s[16 k..]
+                // (the slice above is 64 long); the mask writes x, y, z of each of the 4
+                // points and leaves their 4th float alone.
+                unsafe { _mm512_mask_storeu_ps(s.as_mut_ptr().add(16 * k), 0x7777, *rk) }
+            }
+            return;
+        }
         let p = s.as_mut_ptr();
-        // SAFETY: AVX-512F + VL present (module docs). The inverse of `load_strided`'s
-        // transpose puts point 4 j + q in 128-bit lane j of r[q]; each masked 128-bit store
-        // writes only that point's 3 floats, at p + i * stride + 0..3, i <= 15 (in bounds:
-        // checked above).
+        // SAFETY: AVX-512F + VL present (module docs). `untranspose_in_lanes` puts point
+        // 4 j + q in 128-bit lane j of r[q]; each masked 128-bit store writes only that
+        // point's 3 floats, at p + i * stride + 0..3, i <= 15 (in bounds: checked above).
         unsafe {
-            let [x, y, z] = v.map(|l| l.0);
-            let s0 = _mm512_castps_pd(_mm512_unpacklo_ps(x, y)); // x0 y0 x1 y1
-            let s1 = _mm512_castps_pd(_mm512_unpackhi_ps(x, y)); // x2 y2 x3 y3
-            let s2 = _mm512_castps_pd(_mm512_unpacklo_ps(z, z)); // z0 z0 z1 z1
-            let s3 = _mm512_castps_pd(_mm512_unpackhi_ps(z, z)); // z2 z2 z3 z3
-            let r = [
-                _mm512_castpd_ps(_mm512_unpacklo_pd(s0, s2)),
-                _mm512_castpd_ps(_mm512_unpackhi_pd(s0, s2)),
-                _mm512_castpd_ps(_mm512_unpacklo_pd(s1, s3)),
-                _mm512_castpd_ps(_mm512_unpackhi_pd(s1, s3)),
-            ];
             for (q, rq) in r.iter().enumerate() {
                 let at = |j: usize| p.add((4 * j + q) * stride);
                 _mm_mask_storeu_ps(at(0), 0b0111, _mm512_castps512_ps128(*rq));
