@@ -206,7 +206,8 @@ impl Engine {
     /// `dst[i] = q.transform_point3(src[i])`, with `q` turned once into a 3x4 matrix (9 FMAs a
     /// point). `q` should be a unit dual quaternion (a rigid motion).
     ///
-    /// Outputs over [`STREAM_MIN_BYTES`] a column are written with non-temporal stores.
+    /// Outputs over 512 KiB a column are written with non-temporal stores (they bypass the
+    /// caches, which pays once the output no longer fits in L2).
     pub fn transform_points(
         &self,
         q: &DualQuat,

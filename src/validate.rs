@@ -3,7 +3,7 @@
 //! Each function runs the same call on the [`Backend::Reference`] engine and on the chosen
 //! backend (both serial), and reports the largest differences: absolute, relative to the
 //! result, scaled by the inputs, in ULPs, and where; and the absolute error of the fast path
-//! against the exact motion (the same call in f64 through [`DDualQuat`](crate::DDualQuat)).
+//! against the exact motion (the same call in f64 through [`DDualQuat`]).
 //!
 //! Read the absolute figures on georeferenced data: the engine is f32, whose spacing at 1e6
 //! is 0.0625, so points at UTM-sized coordinates come out a few centimetres to 0.1 m from

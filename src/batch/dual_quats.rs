@@ -6,7 +6,7 @@ use crate::DualQuat;
 /// Dual quaternions in structure-of-arrays form: eight columns, in glam order
 /// `real.x, real.y, real.z, real.w, dual.x, dual.y, dual.z, dual.w`.
 ///
-/// Columns are padded with zeros to a multiple of [`LANES`](super::LANES); the padding is
+/// Columns are padded with zeros to a multiple of 16 (the widest kernel's lanes); the padding is
 /// internal.
 ///
 /// ```

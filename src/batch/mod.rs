@@ -1,7 +1,7 @@
 //! Structure-of-arrays (SoA) stores for the batch engine: [`Points`] and [`DualQuats`].
 //!
 //! Each column is a `Vec<f32>`. A column the store allocates itself is padded with zeros to a
-//! multiple of [`LANES`] floats and starts on a 64-byte boundary ([`ALIGN`]), so a 16-lane
+//! multiple of 16 floats and starts on a 64-byte boundary, so a 16-lane
 //! store is one cache line; a column taken from the caller ([`Points::from_columns`]) is kept
 //! as it is, unpadded. The padding is never part of the data (`len()` and the column views are
 //! exact), and the kernels never read or write past a column's length (their last partial

@@ -9,7 +9,7 @@ use glam::{Vec3, Vec3A};
 /// Points (or direction vectors) in structure-of-arrays form: one column of `x`, one of `y`,
 /// one of `z`.
 ///
-/// Each column is padded with zeros to a multiple of [`LANES`](super::LANES) floats; the
+/// Columns the store allocates are padded with zeros to a multiple of 16 floats; the
 /// padding is internal: [`len`](Self::len), [`xs`](Self::xs) and the other views are exact.
 ///
 /// ```
