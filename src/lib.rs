@@ -35,6 +35,7 @@ pub use algebra::dual_quat::{DDualQuat, DualQuat};
 pub use algebra::dual_quat_interpolation::{blend, Blend};
 pub use algebra::dual_vec::{DDualVec3, DualVec3};
 pub use algebra::line::{DLine, Line};
+pub use algebra::matrix::MatrixError;
 pub use algebra::quat::QuatExt;
 pub use algebra::screw::{DScrew, Screw};
 pub use batch::{DualQuats, Points};

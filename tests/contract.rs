@@ -311,13 +311,13 @@ contract_tests!(
     1e-13
 );
 
-/// DESIGN: "f32 paths vs an f64 computation of the same input: relative error ≤ 1e-6". The f32
-/// point and vector transforms widen to f64 and round once, so each component is within half
-/// an ulp of the exact sandwich `r p r* + 2 d r*` of the given f32 dual quaternion (computed
-/// here with f64 quaternion products), and within 1e-6 relative of glam's `DAffine3` of the
-/// same rotation and translation (which also absorbs the f32 rounding of |r| = 1).
+/// DESIGN's accuracy budget: the f32 point and vector transforms compute in f32 and stay within
+/// `4 ε · max(1, |p|, |t|)` (ε = `f32::EPSILON`) of an f64 computation of the same f32 input:
+/// here the sandwich `r p r* + 2 d r*` with f64 quaternion products (glam's `DQuat * DQuat`,
+/// not the crate), per component, on random isometries with translations up to 1e3 and points
+/// up to 1e4, and the same through the `Vec3A` forms.
 #[test]
-fn f32_point_transform_is_correctly_rounded_against_f64() {
+fn f32_transforms_are_within_the_scaled_budget_against_f64() {
     let mut s = 0x1234_5678_9abc_def0u64;
     let mut next = move || {
         s ^= s << 13;
@@ -325,36 +325,75 @@ fn f32_point_transform_is_correctly_rounded_against_f64() {
         s ^= s << 17;
         (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
     };
-    let mut worst_rel = 0.0f64;
-    for _ in 0..20_000 {
+    let budget = 4.0 * f32::EPSILON as f64;
+    let mut worst = 0.0f64;
+    for i in 0..50_000 {
         let axis = DVec3::new(next(), next(), next()).normalize_or(DVec3::X);
-        let r = DQuat::from_axis_angle(axis, next() * 3.2).as_quat();
-        let t = Vec3::new(next() as f32, next() as f32, next() as f32) * 1000.0;
-        let p = Vec3::new(next() as f32, next() as f32, next() as f32) * 1e4;
+        // Every 16th angle next to 0 or π, the rest anywhere in (-3.2, 3.2).
+        let angle = match i % 16 {
+            0 => next() * 1e-6,
+            1 => core::f64::consts::PI - next().abs() * 1e-6,
+            _ => next() * 3.2,
+        };
+        let r = DQuat::from_axis_angle(axis, angle).as_quat();
+        let mag = [1e-2, 1.0, 1e2, 1e3][i % 4];
+        let t = Vec3::new(next() as f32, next() as f32, next() as f32) * mag;
+        let p = Vec3::new(next() as f32, next() as f32, next() as f32) * [1.0, 1e2, 1e4][i % 3];
         let q = DualQuat::from_rotation_translation(r, t);
         let (rr, dd) = (q.real.as_dquat(), q.dual.as_dquat());
-        let pq = DQuat::from_xyzw(p.x as f64, p.y as f64, p.z as f64, 0.0);
-        let rot = rr * pq * rr.conjugate();
-        let tq = dd * rr.conjugate() * 2.0;
-        let exact = DVec3::new(rot.x + tq.x, rot.y + tq.y, rot.z + tq.z);
-        let got = q.transform_point3(p).as_dvec3();
-        let scale = 1f64.max(p.length() as f64).max(t.length() as f64);
-        for c in 0..3 {
-            let err = (got[c] - exact[c]).abs();
+        let quat = |v: DVec3| DQuat::from_xyzw(v.x, v.y, v.z, 0.0);
+        let xyz = |q: DQuat| DVec3::new(q.x, q.y, q.z);
+        let t64 = xyz(dd * rr.conjugate() * 2.0);
+        let p64 = p.as_dvec3();
+        let rot = xyz(rr * quat(p64) * rr.conjugate());
+        let back = xyz(rr.conjugate() * quat(p64 - t64) * rr);
+        let back_v = xyz(rr.conjugate() * quat(p64) * rr);
+        let scale = 1f64.max(p64.length()).max(t64.length());
+        let cases = [
+            ("transform_point3", q.transform_point3(p), rot + t64),
+            ("transform_vector3", q.transform_vector3(p), rot),
+            (
+                "inverse_transform_point3",
+                q.inverse_transform_point3(p),
+                back,
+            ),
+            (
+                "inverse_transform_vector3",
+                q.inverse_transform_vector3(p),
+                back_v,
+            ),
+            (
+                "transform_point3a",
+                q.transform_point3a(p.into()).into(),
+                rot + t64,
+            ),
+            (
+                "transform_vector3a",
+                q.transform_vector3a(p.into()).into(),
+                rot,
+            ),
+            (
+                "inverse_transform_point3a",
+                q.inverse_transform_point3a(p.into()).into(),
+                back,
+            ),
+            (
+                "inverse_transform_vector3a",
+                q.inverse_transform_vector3a(p.into()).into(),
+                back_v,
+            ),
+        ];
+        for (what, got, exact) in cases {
+            let err = (got.as_dvec3() - exact).abs().max_element() / scale;
             assert!(
-                err <= 0.5 * f32::EPSILON as f64 * exact[c].abs() + 1e-12 * scale,
-                "{got} vs {exact}"
+                err <= budget,
+                "{what}: {got} vs f64 {exact}: {:.2} ε scaled (q = {q}, p = {p})",
+                err / f32::EPSILON as f64
             );
+            worst = worst.max(err);
         }
-        let v = q.transform_vector3(p).as_dvec3();
-        assert!(
-            (v - DVec3::new(rot.x, rot.y, rot.z)).abs().max_element()
-                <= f32::EPSILON as f64 * v.abs().max_element() + 1e-12 * scale
-        );
-        // The rigid motion of the same rotation and translation, through glam's matrices.
-        let aff = glam::DAffine3::from_rotation_translation(rr.normalize(), t.as_dvec3());
-        let want = aff.transform_point3(p.as_dvec3());
-        worst_rel = worst_rel.max((got - want).abs().max_element() / scale);
     }
-    assert!(worst_rel <= 1e-6, "worst relative error {worst_rel}");
+    // The budget is not vacuous: f32 rounding does show (a computation in f64 rounded once
+    // would stay near ½ ε).
+    assert!(worst > 0.5 * f32::EPSILON as f64, "worst {worst:e}");
 }

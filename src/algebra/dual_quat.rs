@@ -17,7 +17,7 @@ use crate::algebra::dual_vec::{DDualVec3, DualVec3};
 use crate::algebra::line::{DLine, Line};
 use core::borrow::Borrow;
 use core::ops::{Add, AddAssign, Mul, MulAssign, Neg, Sub, SubAssign};
-use glam::{DQuat, DVec3, Quat, Vec3};
+use glam::{DQuat, DVec3, Quat, Vec3, Vec3A};
 
 macro_rules! impl_dual_quat_core {
     ($dq:ident, $quat:ident, $vec:ident, $t:ident, $line:ident, $dvec:ident) => {
@@ -211,16 +211,20 @@ macro_rules! impl_dual_quat_core {
             #[inline]
             #[must_use]
             pub fn translation(self) -> $vec {
-                let t = self.dual * self.real.conjugate();
-                $vec::new(2.0 * t.x, 2.0 * t.y, 2.0 * t.z)
+                // The vector part of `2 d r*`: `2 (r.w d⃗ − d.w r⃗ + r⃗ × d⃗)`.
+                let (r, d) = (self.real, self.dual);
+                let rv = $vec::new(r.x, r.y, r.z);
+                let dv = $vec::new(d.x, d.y, d.z);
+                (dv * r.w - rv * d.w + rv.cross(dv)) * 2.0
             }
 
             /// `r p r* + t`: the point `p` moved by the rigid motion (equal to
             /// `Q̂ (1 + ε p) Q̂‡` with the combined conjugate).
             ///
-            /// The f32 point and vector transforms compute in f64 and round once, so their
-            /// result is within an ulp of the exact one for the given f32 inputs: they are the
-            /// oracle of the batch engine. For bulk work use [`Engine`](crate::Engine).
+            /// Each precision computes in itself (the f32 transform in f32, with glam's
+            /// `Quat::mul_vec3` formula), within `4 ε · max(1, |p|, |t|)` of the f64 result of
+            /// the same input (DESIGN's budget); f64 users have `DDualQuat`. For bulk work use
+            /// [`Engine`](crate::Engine).
             ///
             /// ```
             /// # use dualquat::DDualQuat;
@@ -456,37 +460,61 @@ macro_rules! impl_dual_quat_core {
 impl_dual_quat_core!(DualQuat, Quat, Vec3, f32, Line, DualVec3);
 impl_dual_quat_core!(DDualQuat, DQuat, DVec3, f64, DLine, DDualVec3);
 
-// The point and vector transforms. f32 widens to f64 and rounds once (within an ulp of the
-// exact result: the batch engine's reference); f64 computes directly.
-impl DualQuat {
-    #[inline]
-    fn point_kernel(self, p: Vec3) -> Vec3 {
-        self.as_ddualquat().point_kernel(p.as_dvec3()).as_vec3()
-    }
-    #[inline]
-    fn vector_kernel(self, v: Vec3) -> Vec3 {
-        self.real.as_dquat().mul_vec3(v.as_dvec3()).as_vec3()
-    }
-    #[inline]
-    fn inverse_point_kernel(self, p: Vec3) -> Vec3 {
-        self.as_ddualquat()
-            .inverse_point_kernel(p.as_dvec3())
-            .as_vec3()
-    }
+// The point and vector transforms, each in its own precision (f32 in f32, as glam's
+// `Quat::mul_vec3` does): `r p r* + t` with glam's rotation formula and the translation
+// `t = 2 (r.w d⃗ − d.w r⃗ + r⃗ × d⃗)` (the vector part of `2 d r*`, written out).
+macro_rules! impl_point_kernels {
+    ($dq:ident, $vec:ident) => {
+        impl $dq {
+            #[inline]
+            fn point_kernel(self, p: $vec) -> $vec {
+                self.real.mul_vec3(p) + self.translation()
+            }
+            #[inline]
+            fn vector_kernel(self, v: $vec) -> $vec {
+                self.real.mul_vec3(v)
+            }
+            #[inline]
+            fn inverse_point_kernel(self, p: $vec) -> $vec {
+                self.real.conjugate().mul_vec3(p - self.translation())
+            }
+        }
+    };
 }
+impl_point_kernels!(DualQuat, Vec3);
+impl_point_kernels!(DDualQuat, DVec3);
 
-impl DDualQuat {
+/// The `Vec3A` forms of the f32 transforms, as glam's `Affine3A::transform_point3a` and
+/// `Quat::mul_vec3a` (16-byte aligned vectors, SIMD where glam has it).
+impl DualQuat {
+    /// [`transform_point3`](Self::transform_point3) on a [`Vec3A`].
     #[inline]
-    fn point_kernel(self, p: DVec3) -> DVec3 {
-        self.real.mul_vec3(p) + self.translation()
+    #[must_use]
+    pub fn transform_point3a(self, p: Vec3A) -> Vec3A {
+        self.real.mul_vec3a(p) + Vec3A::from(self.translation())
     }
+
+    /// [`transform_vector3`](Self::transform_vector3) on a [`Vec3A`].
     #[inline]
-    fn vector_kernel(self, v: DVec3) -> DVec3 {
-        self.real.mul_vec3(v)
+    #[must_use]
+    pub fn transform_vector3a(self, v: Vec3A) -> Vec3A {
+        self.real.mul_vec3a(v)
     }
+
+    /// [`inverse_transform_point3`](Self::inverse_transform_point3) on a [`Vec3A`].
     #[inline]
-    fn inverse_point_kernel(self, p: DVec3) -> DVec3 {
-        self.real.conjugate().mul_vec3(p - self.translation())
+    #[must_use]
+    pub fn inverse_transform_point3a(self, p: Vec3A) -> Vec3A {
+        self.real
+            .conjugate()
+            .mul_vec3a(p - Vec3A::from(self.translation()))
+    }
+
+    /// [`inverse_transform_vector3`](Self::inverse_transform_vector3) on a [`Vec3A`].
+    #[inline]
+    #[must_use]
+    pub fn inverse_transform_vector3a(self, v: Vec3A) -> Vec3A {
+        self.real.conjugate().mul_vec3a(v)
     }
 }
 

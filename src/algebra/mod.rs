@@ -6,5 +6,6 @@ pub mod dual_quat_construction;
 pub mod dual_quat_interpolation;
 pub mod dual_vec;
 pub mod line;
+pub mod matrix;
 pub mod quat;
 pub mod screw;
