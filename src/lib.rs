@@ -38,6 +38,7 @@ pub use algebra::line::{DLine, Line};
 pub use algebra::matrix::MatrixError;
 pub use algebra::quat::QuatExt;
 pub use algebra::screw::{DScrew, Screw};
+pub use algebra::twist::{DTwist, DWrench, Twist, Wrench};
 pub use batch::{DualQuats, Points};
 pub use engine::Engine;
 pub use error::Error;

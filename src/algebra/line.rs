@@ -109,7 +109,10 @@ macro_rules! impl_line {
 
             /// The line with Plücker coordinates `(direction, moment)`; both are divided by
             /// `|direction|`. The moment's component along the direction (which no line has) is
-            /// removed.
+            /// removed: for a helical twist `(ω, v)`, whose `v` has the pitch part `h ω`, that
+            /// part is lost; keep the twist as a [`Twist`](crate::Twist) /
+            /// [`DTwist`](crate::DTwist) (its [`axis`](crate::DTwist::axis) is this line and
+            /// its [`pitch`](crate::DTwist::pitch) the rest).
             ///
             /// # Panics
             /// In debug builds, if `direction` is zero or not finite; see

@@ -9,3 +9,4 @@ pub mod line;
 pub mod matrix;
 pub mod quat;
 pub mod screw;
+pub mod twist;

@@ -30,6 +30,59 @@ macro_rules! impl_screw {
                 Self { axis, angle }
             }
 
+            /// The screw of `angle` about the axis through `point` along `direction`
+            /// (normalised here), with `pitch` (translation per radian): the dual angle
+            /// `θ + ε pitch θ`. An infinite pitch is a pure translation by `angle` along
+            /// `direction` (`0 + ε ±angle`, the sign of the pitch), as a prismatic
+            /// [`Twist::prismatic`](crate::Twist::prismatic) axis takes its joint value.
+            ///
+            /// # Panics
+            /// In debug builds, if `direction` is zero or not finite (see
+            /// [`Line::from_point_direction`](crate::Line::from_point_direction)).
+            ///
+            /// ```
+            /// # use dualquat::{DDualQuat, DScrew};
+            /// # use glam::DVec3;
+            /// // Half a turn about z through (1, 0, 0), pitch 0.5: the origin goes to (2, 0, π/2).
+            /// let s = DScrew::from_point_direction_pitch(DVec3::X, DVec3::Z, core::f64::consts::PI, 0.5);
+            /// let p = DDualQuat::from_screw(s).transform_point3(DVec3::ZERO);
+            /// assert!(p.abs_diff_eq(DVec3::new(2.0, 0.0, core::f64::consts::FRAC_PI_2), 1e-12));
+            /// ```
+            #[inline]
+            #[must_use]
+            pub fn from_point_direction_pitch(
+                point: $vec,
+                direction: $vec,
+                angle: $t,
+                pitch: $t,
+            ) -> Self {
+                let axis = $line::from_point_direction(point, direction);
+                if pitch.is_infinite() {
+                    return Self::new(axis, Dual::new(0.0, angle * pitch.signum()));
+                }
+                Self::new(axis, Dual::new(angle, pitch * angle))
+            }
+
+            /// The screw of `angle` about, and `translation` along, the line with Plücker
+            /// coordinates `(direction, moment)` ([`from_plucker`]($line::from_plucker):
+            /// both divided by `|direction|`, so any multiple of the pair is the same axis).
+            ///
+            /// # Panics
+            /// In debug builds, if `direction` is zero or not finite.
+            #[inline]
+            #[must_use]
+            pub fn from_plucker_angle_translation(
+                direction: $vec,
+                moment: $vec,
+                angle: $t,
+                translation: $t,
+            ) -> Self {
+                Self::new(
+                    $line::from_plucker(direction, moment),
+                    Dual::new(angle, translation),
+                )
+            }
+
             /// The pitch `d / θ`: translation per radian. A pure translation (θ = 0, d ≠ 0)
             /// has pitch ±∞ (the sign of d); the identity (θ = 0, d = 0) has pitch 0.
             #[inline]
