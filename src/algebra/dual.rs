@@ -25,7 +25,8 @@ use core::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAss
 /// let p = d1 * d2; // source §1.3: (0.47, 6.134)
 /// assert!((p.real - 0.470).abs() < 1e-3 && (p.dual - 6.134).abs() < 1e-3);
 /// ```
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Zeroable)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[repr(C)]
 pub struct Dual<T> {
     /// The real (primary) part `a`.

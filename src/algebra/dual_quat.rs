@@ -33,6 +33,7 @@ macro_rules! impl_dual_quat_core {
         /// ([`is_normalized`](Self::is_normalized)), as glam's `Quat::mul_vec3` assumes a unit
         /// quaternion; they do not check it.
         #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+        #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
         #[repr(C)]
         pub struct $dq {
             /// The real part: the rotation `r` of a rigid motion.

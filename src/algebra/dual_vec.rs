@@ -17,7 +17,8 @@ macro_rules! impl_dual_vec {
     ($name:ident, $vec:ident, $t:ident) => {
         /// A dual vector `real + ε dual` of 3-vectors (source §2.1). When it describes a line
         /// (a bivector), `real` is the direction and `dual` the moment about the origin.
-        #[derive(Clone, Copy, Debug, Default, PartialEq)]
+        #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+        #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
         #[repr(C)]
         pub struct $name {
             /// The real part `v`.

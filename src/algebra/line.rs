@@ -16,13 +16,17 @@ use core::borrow::Borrow;
 use glam::{DVec3, Vec3};
 
 macro_rules! impl_line {
-    ($name:ident, $vec:ident, $t:ident, $dvec:ident, $parallel_eps:expr) => {
+    ($name:ident, $vec:ident, $t:ident, $dvec:ident, $parallel_eps:expr, $plucker:literal) => {
         /// A directed line in Plücker coordinates: a unit `direction` and its `moment`
         /// `point × direction` about the origin (source §2.6).
         ///
         /// The fields are private so the direction stays a unit vector; the moment is always
-        /// perpendicular to it.
+        /// perpendicular to it. With the `serde` feature it (de)serialises as
+        /// `{ direction, moment }`, read back through [`try_from_plucker`](Self::try_from_plucker)
+        /// (a zero or non-finite direction is an error).
         #[derive(Clone, Copy, Debug, PartialEq)]
+        #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+        #[cfg_attr(feature = "serde", serde(try_from = $plucker))]
         pub struct $name {
             direction: $vec,
             moment: $vec,
@@ -305,5 +309,30 @@ macro_rules! impl_line {
     };
 }
 
-impl_line!(Line, Vec3, f32, DualVec3, 1e-5);
-impl_line!(DLine, DVec3, f64, DDualVec3, 1e-10);
+/// The serialised form of a line, read back through `try_from_plucker`.
+#[cfg(feature = "serde")]
+#[derive(serde::Deserialize)]
+struct PluckerFields<V> {
+    direction: V,
+    moment: V,
+}
+
+#[cfg(feature = "serde")]
+macro_rules! impl_line_serde {
+    ($name:ident, $vec:ident) => {
+        impl TryFrom<PluckerFields<$vec>> for $name {
+            type Error = &'static str;
+            fn try_from(f: PluckerFields<$vec>) -> Result<Self, Self::Error> {
+                Self::try_from_plucker(f.direction, f.moment)
+                    .ok_or("a line needs a non-zero, finite direction and a finite moment")
+            }
+        }
+    };
+}
+#[cfg(feature = "serde")]
+impl_line_serde!(Line, Vec3);
+#[cfg(feature = "serde")]
+impl_line_serde!(DLine, DVec3);
+
+impl_line!(Line, Vec3, f32, DualVec3, 1e-5, "PluckerFields<Vec3>");
+impl_line!(DLine, DVec3, f64, DDualVec3, 1e-10, "PluckerFields<DVec3>");

@@ -9,4 +9,5 @@ pub mod line;
 pub mod matrix;
 pub mod quat;
 pub mod screw;
+pub mod traits;
 pub mod twist;

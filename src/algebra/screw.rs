@@ -15,6 +15,7 @@ macro_rules! impl_screw {
         /// A screw displacement: a rotation by `angle.real` about `axis` and a translation by
         /// `angle.dual` along it (source §1.8, §2.6).
         #[derive(Clone, Copy, Debug, PartialEq)]
+        #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
         pub struct $screw {
             /// The screw axis (unit direction, moment).
             pub axis: $line,
