@@ -77,10 +77,18 @@ macro_rules! impl_dual_quat_interpolation {
             /// ```
             #[must_use]
             pub fn ln(self) -> Self {
-                let mut q = self.normalize();
-                if q.real.w < 0.0 {
-                    q = -q;
-                }
+                let (a, b, _) = self.normalize().ln_parts();
+                Self::from_real_dual(
+                    $quat::from_xyzw(a.x, a.y, a.z, 0.0),
+                    $quat::from_xyzw(b.x, b.y, b.z, 0.0),
+                )
+            }
+
+            /// The vector parts `(a, b)` of the screw logarithm of a unit dual quaternion (no
+            /// normalisation here; `−Q̂` taken for `real.w < 0`) and the half-angle `φ = |a|`.
+            #[inline]
+            fn ln_parts(self) -> ($vec, $vec, $t) {
+                let q = if self.real.w < 0.0 { -self } else { self };
                 let (r, d) = (q.real, q.dual);
                 let rv = $vec::new(r.x, r.y, r.z);
                 let dv = $vec::new(d.x, d.y, d.z);
@@ -96,12 +104,7 @@ macro_rules! impl_dual_quat_interpolation {
                 } else {
                     (phi / s, (s - phi * c) / (s * s * s))
                 };
-                let a = rv * k;
-                let b = dv * k - rv * (h * d.w);
-                Self::from_real_dual(
-                    $quat::from_xyzw(a.x, a.y, a.z, 0.0),
-                    $quat::from_xyzw(b.x, b.y, b.z, 0.0),
-                )
+                (rv * k, dv * k - rv * (h * d.w), phi)
             }
 
             /// The exponential. For a pure dual quaternion `ξ = a + ε b` (w components zero)
@@ -112,7 +115,21 @@ macro_rules! impl_dual_quat_interpolation {
             pub fn exp(self) -> Self {
                 let a = $vec::new(self.real.x, self.real.y, self.real.z);
                 let b = $vec::new(self.dual.x, self.dual.y, self.dual.z);
-                let phi = a.length();
+                let mut q = Self::exp_pure(a, b, a.length());
+                let (wr, wd) = (self.real.w, self.dual.w);
+                if wr != 0.0 || wd != 0.0 {
+                    let alpha = wr.exp();
+                    q = Self::from_real_dual(
+                        q.real * alpha,
+                        q.dual * alpha + q.real * (alpha * wd),
+                    );
+                }
+                q
+            }
+
+            /// The exponential of the pure dual quaternion `a + ε b` with `phi = |a|` given.
+            #[inline]
+            fn exp_pure(a: $vec, b: $vec, phi: $t) -> Self {
                 let ab = a.dot(b);
                 let (sn, cs) = phi.sin_cos();
                 let (sinc, g) = if phi < Self::SERIES_EPSILON {
@@ -126,19 +143,18 @@ macro_rules! impl_dual_quat_interpolation {
                 };
                 let rv = a * sinc;
                 let dv = b * sinc + a * (ab * g);
-                let mut q = Self::from_real_dual(
+                Self::from_real_dual(
                     $quat::from_xyzw(rv.x, rv.y, rv.z, cs),
                     $quat::from_xyzw(dv.x, dv.y, dv.z, -ab * sinc),
-                );
-                let (wr, wd) = (self.real.w, self.dual.w);
-                if wr != 0.0 || wd != 0.0 {
-                    let alpha = wr.exp();
-                    q = Self::from_real_dual(
-                        q.real * alpha,
-                        q.dual * alpha + q.real * (alpha * wd),
-                    );
-                }
-                q
+                )
+            }
+
+            /// `exp(t ln Q̂)` of a unit dual quaternion, without normalising it and with the
+            /// half-angle of the power taken as `|t| φ` (no second square root).
+            #[inline]
+            fn pow_unit(self, t: $t) -> Self {
+                let (a, b, phi) = self.ln_parts();
+                Self::exp_pure(a * t, b * t, phi * t.abs())
             }
 
             /// `exp(t ln Q̂)`: the screw motion of `t θ̂` about the same axis (θ in `[0, π]`,
@@ -147,7 +163,7 @@ macro_rules! impl_dual_quat_interpolation {
             #[inline]
             #[must_use]
             pub fn powf(self, t: $t) -> Self {
-                (self.ln() * t).exp()
+                self.normalize().pow_unit(t)
             }
 
             /// Screw linear interpolation `a (a⁻¹ b)^t` along the shortest path (`rhs` is
@@ -172,7 +188,9 @@ macro_rules! impl_dual_quat_interpolation {
                 } else {
                     rhs
                 };
-                self * (self.conjugate() * b).powf(t)
+                // The relative motion of two unit dual quaternions is a unit one: no
+                // normalisation before its power.
+                self * (self.conjugate() * b).pow_unit(t)
             }
 
             /// [`sclerp`](Self::sclerp), or `None` when an input is not finite or a real part
@@ -204,23 +222,28 @@ macro_rules! impl_dual_quat_interpolation {
             }
 
             /// Kavan's dual-quaternion linear blend; see the free function [`blend`].
+            #[inline]
             #[must_use]
             pub fn blend(influences: &[($t, Self)]) -> Option<Self> {
                 let pivot = influences.iter().find(|(w, _)| *w != 0.0)?.1.real;
-                let mut acc = Self::ZERO;
+                let zero = $quat::from_xyzw(0.0, 0.0, 0.0, 0.0);
+                let (mut r, mut d) = (zero, zero);
                 let mut wsum: $t = 0.0;
+                let mut finite = true;
                 for &(w, q) in influences {
-                    if !w.is_finite() {
-                        return None;
-                    }
+                    finite &= w.is_finite();
                     let sw = if q.real.dot(pivot) < 0.0 { -w } else { w };
-                    acc += q * sw;
+                    r = r + q.real * sw;
+                    d = d + q.dual * sw;
                     wsum += w;
                 }
-                if wsum == 0.0 {
+                // A NaN or infinite real part shows in |r|², a dual part in the result.
+                let n2 = r.length_squared();
+                if !finite || wsum == 0.0 || !(n2 > 0.0 && n2.is_finite()) {
                     return None;
                 }
-                acc.try_normalize()
+                let out = Self::from_real_dual(r, d).normalize();
+                out.is_finite().then_some(out)
             }
         }
 
