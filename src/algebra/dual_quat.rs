@@ -17,7 +17,7 @@ use crate::algebra::dual_vec::{DDualVec3, DualVec3};
 use crate::algebra::line::{DLine, Line};
 use core::borrow::Borrow;
 use core::ops::{Add, AddAssign, Mul, MulAssign, Neg, Sub, SubAssign};
-use glam::{DQuat, DVec3, Quat, Vec3, Vec3A};
+use glam::{DQuat, DVec3, Quat, Vec3, Vec3A, Vec4};
 
 macro_rules! impl_dual_quat_core {
     ($dq:ident, $quat:ident, $vec:ident, $t:ident, $line:ident, $dvec:ident) => {
@@ -468,22 +468,41 @@ macro_rules! impl_point_kernels {
     ($dq:ident, $vec:ident) => {
         impl $dq {
             #[inline]
-            fn point_kernel(self, p: $vec) -> $vec {
-                self.real.mul_vec3(p) + self.translation()
-            }
-            #[inline]
             fn vector_kernel(self, v: $vec) -> $vec {
                 self.real.mul_vec3(v)
-            }
-            #[inline]
-            fn inverse_point_kernel(self, p: $vec) -> $vec {
-                self.real.conjugate().mul_vec3(p - self.translation())
             }
         }
     };
 }
 impl_point_kernels!(DualQuat, Vec3);
 impl_point_kernels!(DDualQuat, DVec3);
+
+impl DualQuat {
+    /// `t` as a `Vec3A`: the vector part of `2 d r*`, with glam's SIMD quaternion product.
+    #[inline]
+    fn translation3a(self) -> Vec3A {
+        Vec3A::from_vec4(Vec4::from(self.dual * self.real.conjugate())) * 2.0
+    }
+    #[inline]
+    fn point_kernel(self, p: Vec3) -> Vec3 {
+        Vec3::from(self.transform_point3a(Vec3A::from(p)))
+    }
+    #[inline]
+    fn inverse_point_kernel(self, p: Vec3) -> Vec3 {
+        Vec3::from(self.inverse_transform_point3a(Vec3A::from(p)))
+    }
+}
+
+impl DDualQuat {
+    #[inline]
+    fn point_kernel(self, p: DVec3) -> DVec3 {
+        self.real.mul_vec3(p) + self.translation()
+    }
+    #[inline]
+    fn inverse_point_kernel(self, p: DVec3) -> DVec3 {
+        self.real.conjugate().mul_vec3(p - self.translation())
+    }
+}
 
 /// The `Vec3A` forms of the f32 transforms, as glam's `Affine3A::transform_point3a` and
 /// `Quat::mul_vec3a` (16-byte aligned vectors, SIMD where glam has it).
@@ -492,7 +511,7 @@ impl DualQuat {
     #[inline]
     #[must_use]
     pub fn transform_point3a(self, p: Vec3A) -> Vec3A {
-        self.real.mul_vec3a(p) + Vec3A::from(self.translation())
+        self.real.mul_vec3a(p) + self.translation3a()
     }
 
     /// [`transform_vector3`](Self::transform_vector3) on a [`Vec3A`].
@@ -508,7 +527,7 @@ impl DualQuat {
     pub fn inverse_transform_point3a(self, p: Vec3A) -> Vec3A {
         self.real
             .conjugate()
-            .mul_vec3a(p - Vec3A::from(self.translation()))
+            .mul_vec3a(p - self.translation3a())
     }
 
     /// [`inverse_transform_vector3`](Self::inverse_transform_vector3) on a [`Vec3A`].
