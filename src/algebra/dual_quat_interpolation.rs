@@ -225,21 +225,23 @@ macro_rules! impl_dual_quat_interpolation {
             #[inline]
             #[must_use]
             pub fn blend(influences: &[($t, Self)]) -> Option<Self> {
-                let pivot = influences.iter().find(|(w, _)| *w != 0.0)?.1.real;
+                let pivot = match influences.first() {
+                    Some(&(w, q)) if w != 0.0 => q.real,
+                    _ => influences.iter().find(|(w, _)| *w != 0.0)?.1.real,
+                };
                 let zero = $quat::from_xyzw(0.0, 0.0, 0.0, 0.0);
                 let (mut r, mut d) = (zero, zero);
                 let mut wsum: $t = 0.0;
-                let mut finite = true;
                 for &(w, q) in influences {
-                    finite &= w.is_finite();
                     let sw = if q.real.dot(pivot) < 0.0 { -w } else { w };
                     r = r + q.real * sw;
                     d = d + q.dual * sw;
                     wsum += w;
                 }
-                // A NaN or infinite real part shows in |r|², a dual part in the result.
+                // A NaN or infinite weight shows in their sum (as does a sum that overflows),
+                // a NaN or infinite real part in |r|², a dual part in the result.
                 let n2 = r.length_squared();
-                if !finite || wsum == 0.0 || !(n2 > 0.0 && n2.is_finite()) {
+                if !wsum.is_finite() || wsum == 0.0 || !(n2 > 0.0 && n2.is_finite()) {
                     return None;
                 }
                 let out = Self::from_real_dual(r, d).normalize();
