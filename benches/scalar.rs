@@ -257,6 +257,41 @@ fn bench_scalar(c: &mut Criterion) {
             }
         })
     });
+    g.bench_function("nalgebra-ops-dlb", |b| {
+        b.iter(|| {
+            for inf in &theirs {
+                let inf = black_box(inf);
+                // The same DLB as ours with nalgebra's operations: the pivot is the first
+                // non-zero weight, `None` for non-finite or zero-sum weights or a zero real
+                // part, and the dual-number normalisation (|r| = 1, r·d = 0).
+                let out = (|| {
+                    let pivot = inf.iter().find(|(w, _)| *w != 0.0)?.1.as_ref().real.coords;
+                    let mut acc = na::DualQuaternion::from_real_and_dual(
+                        na::Quaternion::new(0.0, 0.0, 0.0, 0.0),
+                        na::Quaternion::new(0.0, 0.0, 0.0, 0.0),
+                    );
+                    let mut wsum = 0.0f32;
+                    for (w, q) in inf {
+                        let s = if q.as_ref().real.coords.dot(&pivot) < 0.0 { -w } else { *w };
+                        acc += *q.as_ref() * s;
+                        wsum += w;
+                    }
+                    let n2 = acc.real.coords.norm_squared();
+                    if !wsum.is_finite() || wsum == 0.0 || !(n2 > 0.0 && n2.is_finite()) {
+                        return None;
+                    }
+                    let inv = 1.0 / n2.sqrt();
+                    let rd = acc.real.coords.dot(&acc.dual.coords);
+                    let real = acc.real * inv;
+                    let dual = acc.dual * inv - acc.real * (rd * inv * inv * inv);
+                    let out = na::DualQuaternion::from_real_and_dual(real, dual);
+                    (out.real.coords.iter().chain(out.dual.coords.iter()).all(|x| x.is_finite()))
+                        .then_some(out)
+                })();
+                black_box(out);
+            }
+        })
+    });
     g.finish();
 
     let mut g = c.benchmark_group("scalar/inverse");
