@@ -272,7 +272,11 @@ fn bench_scalar(c: &mut Criterion) {
                     );
                     let mut wsum = 0.0f32;
                     for (w, q) in inf {
-                        let s = if q.as_ref().real.coords.dot(&pivot) < 0.0 { -w } else { *w };
+                        let s = if q.as_ref().real.coords.dot(&pivot) < 0.0 {
+                            -w
+                        } else {
+                            *w
+                        };
                         acc += *q.as_ref() * s;
                         wsum += w;
                     }
@@ -285,8 +289,12 @@ fn bench_scalar(c: &mut Criterion) {
                     let real = acc.real * inv;
                     let dual = acc.dual * inv - acc.real * (rd * inv * inv * inv);
                     let out = na::DualQuaternion::from_real_and_dual(real, dual);
-                    (out.real.coords.iter().chain(out.dual.coords.iter()).all(|x| x.is_finite()))
-                        .then_some(out)
+                    (out.real
+                        .coords
+                        .iter()
+                        .chain(out.dual.coords.iter())
+                        .all(|x| x.is_finite()))
+                    .then_some(out)
                 })();
                 black_box(out);
             }

@@ -165,3 +165,156 @@ fn nlerp_matches_nalgebra_direction() {
         assert!(got.is_normalized() && got.real.dot(got.dual).abs() < 1e-12);
     }
 }
+
+/// f32 to nalgebra's f32 types (and the point's transforms of f64 nalgebra of the same
+/// input, which bound both): the f32 algebra computes in f32, within DESIGN's
+/// `4 ε · max(1, |p|, |t|)` of the f64 result; nalgebra's f32 result is within its own few ε.
+/// Random isometries and the degenerate angles 0, 1e-7, π − 1e-7 and π.
+#[test]
+fn f32_transforms_match_nalgebra_f32_and_f64() {
+    let mut rng = Rng(6);
+    let budget = 4.0 * f32::EPSILON as f64;
+    for i in 0..2000 {
+        let (mut r, t) = rng.isometry();
+        if i % 5 < 4 {
+            let axis = rng.unit_vec();
+            let pi = core::f64::consts::PI;
+            r = DQuat::from_axis_angle(axis, [0.0, 1e-7, pi - 1e-7, pi][i % 5]);
+        }
+        let (r32, t32) = (r.as_quat(), t.as_vec3());
+        let q = DualQuat::from_rotation_translation(r32, t32);
+        let na32 = na::UnitDualQuaternion::<f32>::from_parts(
+            na::Translation3::new(t32.x, t32.y, t32.z),
+            na::UnitQuaternion::new_unchecked(na::Quaternion::new(r32.w, r32.x, r32.y, r32.z)),
+        );
+        // nalgebra in f64 on the same f32 input: the reference.
+        let (rr, tt) = (r32.as_dquat(), q.translation().as_dvec3());
+        let na64 = to_na(rr, tt);
+        let p = glam::Vec3::new(
+            rng.range(-100.0, 100.0) as f32,
+            rng.range(-100.0, 100.0) as f32,
+            rng.range(-100.0, 100.0) as f32,
+        );
+        let p64 = na::Point3::new(p.x as f64, p.y as f64, p.z as f64);
+        let p32 = na::Point3::new(p.x, p.y, p.z);
+        let scale = 1f64.max(p.length() as f64).max(t.length());
+        let near = |got: glam::Vec3, want: na::Vector3<f64>, what: &str| {
+            let e = (got.as_dvec3() - DVec3::new(want.x, want.y, want.z))
+                .abs()
+                .max_element();
+            assert!(
+                e <= budget * scale,
+                "{what}: {got} vs nalgebra f64 {want}: {e:e}"
+            );
+        };
+        near(
+            q.transform_point3(p),
+            (na64 * p64).coords,
+            "transform_point3",
+        );
+        near(
+            q.transform_vector3(p),
+            na64 * p64.coords,
+            "transform_vector3",
+        );
+        near(
+            q.inverse_transform_point3(p),
+            na64.inverse_transform_point(&p64).coords,
+            "inverse_transform_point3",
+        );
+        // And within a few ε of nalgebra's own f32 result.
+        let w = na32 * p32;
+        let got = q.transform_point3(p);
+        let e = (got - glam::Vec3::new(w.x, w.y, w.z)).abs().max_element() as f64;
+        assert!(e <= 2.0 * budget * scale, "vs nalgebra f32: {got} vs {w}");
+    }
+}
+
+/// The polar (nearest) rotation of a sheared or non-uniformly scaled matrix against
+/// nalgebra's `UnitQuaternion::from_matrix` (Müller et al.'s iteration for the rotation part),
+/// and a uniformly scaled one against the rotation it was built from.
+#[test]
+fn from_mat4_rotation_matches_nalgebra_from_matrix() {
+    let mut rng = Rng(7);
+    for i in 0..500 {
+        let (r, t) = rng.isometry();
+        let k = rng.range(-0.4, 0.4);
+        let mut m3 = glam::DMat3::from_quat(r);
+        match i % 3 {
+            0 => m3 *= glam::DMat3::from_diagonal(DVec3::new(1.0 + k, 1.0, 1.0 - k * 0.5)),
+            1 => m3.x_axis += m3.y_axis * k,
+            _ => m3 *= 1.0 + k.abs() * 5.0,
+        }
+        let m = glam::DMat4::from_cols(
+            m3.x_axis.extend(0.0),
+            m3.y_axis.extend(0.0),
+            m3.z_axis.extend(0.0),
+            t.extend(1.0),
+        );
+        let nm = na::Matrix3::from_column_slice(&m3.to_cols_array());
+        let want =
+            na::UnitQuaternion::from_matrix_eps(&nm, 1e-15, 1000, na::UnitQuaternion::identity());
+        let got = DDualQuat::from_mat4(m);
+        let w = want.quaternion();
+        let wq = DQuat::from_xyzw(w.i, w.j, w.k, w.w);
+        assert!(
+            got.real.abs_diff_eq(wq, 1e-9) || got.real.abs_diff_eq(-wq, 1e-9),
+            "case {}: {} vs nalgebra {wq}",
+            i % 3,
+            got.real
+        );
+        assert!(got.translation().abs_diff_eq(t, 1e-12));
+        if i % 3 == 2 {
+            assert!(got.real.abs_diff_eq(r, 1e-12) || got.real.abs_diff_eq(-r, 1e-12));
+        }
+    }
+}
+
+/// ScLERP and powf in f32 against nalgebra's `sclerp` in f64 on the same f32 inputs (powf as
+/// the ScLERP from the identity), on random isometries away from nalgebra's refusal (real
+/// parts ~90° apart). (nalgebra's own f32 ScLERP is not the reference: its `2 acos(w)` loses
+/// most digits at small angles, where ours evaluates series.)
+#[test]
+fn f32_sclerp_and_powf_match_nalgebra() {
+    let mut rng = Rng(8);
+    let mut compared = 0;
+    while compared < 500 {
+        let (ra, ta) = rng.isometry();
+        let (rb, tb) = rng.isometry();
+        if ra.dot(rb).abs() < 0.05 {
+            continue;
+        }
+        let t = rng.range(-0.5, 1.5) as f32;
+        let a = DualQuat::from_rotation_translation(ra.as_quat(), ta.as_vec3());
+        let b = DualQuat::from_rotation_translation(rb.as_quat(), tb.as_vec3());
+        let na64 = |q: DualQuat| {
+            let q = q.as_ddualquat();
+            na::UnitDualQuaternion::new_normalize(na::DualQuaternion::from_real_and_dual(
+                na::Quaternion::new(q.real.w, q.real.x, q.real.y, q.real.z),
+                na::Quaternion::new(q.dual.w, q.dual.x, q.dual.y, q.dual.z),
+            ))
+        };
+        // f32 against f64: a few ε of the translation's size per component (observed
+        // 1.7 ε (1 + |t|) at worst over these inputs).
+        let tol = 8.0 * f32::EPSILON * (1.0 + ta.length().max(tb.length())) as f32;
+        let want = from_na(&na64(a).sclerp(&na64(b), f64::from(t))).as_dualquat();
+        let got = a.sclerp(b, t);
+        assert!(
+            got.same_motion(want, tol),
+            "sclerp t = {t}: {got} vs nalgebra {want}"
+        );
+        // nalgebra takes the shortest path from the identity: compare with ±a's power.
+        let want = from_na(&na::UnitDualQuaternion::identity().sclerp(&na64(a), f64::from(t)))
+            .as_dualquat();
+        let got = if a.real.w < 0.0 {
+            (-a).powf(t)
+        } else {
+            a.powf(t)
+        };
+        assert!(
+            got.same_motion(want, tol),
+            "powf t = {t}: {got} vs nalgebra {want}"
+        );
+        compared += 1;
+    }
+}

@@ -525,9 +525,7 @@ impl DualQuat {
     #[inline]
     #[must_use]
     pub fn inverse_transform_point3a(self, p: Vec3A) -> Vec3A {
-        self.real
-            .conjugate()
-            .mul_vec3a(p - self.translation3a())
+        self.real.conjugate().mul_vec3a(p - self.translation3a())
     }
 
     /// [`inverse_transform_vector3`](Self::inverse_transform_vector3) on a [`Vec3A`].
