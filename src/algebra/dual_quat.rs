@@ -6,7 +6,8 @@
 //! - the three conjugates (source §4.4), the dual-number norm (§4.5), normalisation, the
 //!   general inverse (§4.6) and the unit fast path;
 //! - the product (§4.3), the sandwich `Q̂ x Q̂*` (the source's `dualquat_transform`), and the
-//!   transforms of points, vectors, lines and dual vectors, with their inverses;
+//!   transforms of points, vectors, lines and dual vectors, with their inverses, each computed
+//!   in its own precision, and the `Vec3A` forms of the f32 point and vector transforms;
 //! - operators `* + -`, `Neg`, `* scalar`, for values and references.
 //!
 //! Construction and conversion live in `dual_quat_construction.rs`, ln/exp/powf/ScLERP/nlerp

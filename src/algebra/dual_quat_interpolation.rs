@@ -102,7 +102,8 @@ macro_rules! impl_dual_quat_interpolation {
                         1.0 / 3.0 + 2.0 * u / 15.0 + 2.0 * u * u / 63.0,
                     )
                 } else {
-                    (phi / s, (s - phi * c) / (s * s * s))
+                    let inv = 1.0 / s;
+                    (phi * inv, (s - phi * c) * (inv * inv * inv))
                 };
                 (rv * k, dv * k - rv * (h * d.w), phi)
             }
@@ -139,7 +140,8 @@ macro_rules! impl_dual_quat_interpolation {
                         -1.0 / 3.0 + u / 30.0 - u * u / 840.0,
                     )
                 } else {
-                    (sn / phi, (phi * cs - sn) / (phi * phi * phi))
+                    let inv = 1.0 / phi;
+                    (sn * inv, (phi * cs - sn) * (inv * inv * inv))
                 };
                 let rv = a * sinc;
                 let dv = b * sinc + a * (ab * g);

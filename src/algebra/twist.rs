@@ -73,7 +73,8 @@ macro_rules! impl_twist {
                 Self::from_point_direction_pitch(point, direction, 0.0)
             }
 
-            /// The screw axis of a prismatic joint: `ω = 0`, `v` the unit `direction`.
+            /// The screw axis of a prismatic joint: `ω = 0`, `v` the unit `direction`
+            /// (normalised here; a zero direction gives NaN).
             #[inline]
             #[must_use]
             pub fn prismatic(direction: $vec) -> Self {
