@@ -1,11 +1,12 @@
 //! Structure-of-arrays (SoA) stores for the batch engine: [`Points`] and [`DualQuats`].
 //!
-//! Each column is a `Vec<f32>` padded with zeros to a multiple of [`LANES`] floats and, when the
-//! store allocates it, starting on a 64-byte boundary ([`ALIGN`]), so a
-//! kernel of any width can read whole vectors; the padding is never part of the data
-//! (`len()` and the column views are exact) and the kernels never write it. The AoS <-> SoA
-//! transposes run in cache-sized blocks, and this module holds the crate's only `bytemuck`
-//! casts.
+//! Each column is a `Vec<f32>`. A column the store allocates itself is padded with zeros to a
+//! multiple of 16 floats and starts on a 64-byte boundary, so a 16-lane
+//! store is one cache line; a column taken from the caller ([`Points::from_columns`]) is kept
+//! as it is, unpadded. The padding is never part of the data (`len()` and the column views are
+//! exact), and the kernels never read or write past a column's length (their last partial
+//! vector is masked). The AoS <-> SoA transposes run in cache-sized blocks, and this module
+//! holds the crate's only `bytemuck` casts.
 
 mod dual_quats;
 mod points;
@@ -15,7 +16,7 @@ pub use dual_quats::DualQuats;
 pub use points::Points;
 
 /// The padding unit of every column: the widest kernel (AVX-512, 16 `f32` lanes).
-pub const LANES: usize = 16;
+pub(crate) const LANES: usize = 16;
 
 /// Points per block of the AoS <-> SoA transposes (three 4 KiB column blocks: L1-sized).
 pub(crate) const BLOCK: usize = 1024;
@@ -28,7 +29,7 @@ pub(crate) const fn padded(n: usize) -> usize {
 
 /// Byte alignment of the columns a store allocates itself: one cache line, so a 16-lane
 /// store never splits across two lines.
-pub const ALIGN: usize = 64;
+pub(crate) const ALIGN: usize = 64;
 
 /// Columns of at least this many bytes are staggered (see [`Column::zeros`]).
 const STAGGER_MIN_BYTES: usize = 64 << 10;

@@ -1,16 +1,18 @@
 //! `Engine::skin_lbs` / `Engine::skin_dqs`: checks up front, then one dispatch per chunk.
 
-use super::kernel::{dispatch, Chunk, JointIndex, Pal, WeightElem, Work};
+use super::kernel::{Chunk, JointIndex, Pal, WeightElem, Work};
 use super::palette::{DqPalette, MatrixPalette};
 use super::skin::{JointIndices, Skin, Weights};
 use crate::batch::Points;
 use crate::error::{check_len, Error};
-use crate::{par, Engine};
+use crate::par::Cost;
+use crate::Engine;
 
-/// The smallest task of a parallel skinning call, in vertices: a vertex costs 2-10 ns, so
-/// 8 K vertices (20-80 µs) pay for a task start-up (10-15 µs, 80-100 µs after sleep) only
-/// when the call has several.
-const SKIN_MIN_TASK: usize = 8 * 1024;
+/// What a vertex costs (SoA, 4 influences, position + normal: 68 bytes read and written) for
+/// the engine's parallel decision.
+pub(crate) const LBS_COST: Cost = Cost { bytes: 68, ns: 4.0 };
+/// As [`LBS_COST`], DQS.
+pub(crate) const DQS_COST: Cost = Cost { bytes: 68, ns: 8.0 };
 
 impl Engine {
     /// Linear-blend skinning: `positions[i] = Σ wᵢ Mᵢ p` over the skin's influences, with the
@@ -97,27 +99,27 @@ impl Engine {
         let out_nrm = normals.map(|o| o.columns_mut());
         let out_pos = positions.columns_mut();
         match (&skin.joints, &skin.weights) {
-            (JointIndices::U8(j), Weights::F32(w)) => self.run(skin, pal, j, w, out_pos, out_nrm),
+            (JointIndices::U8(j), Weights::F32(w)) => self.skin_run(skin, pal, j, w, out_pos, out_nrm),
             (JointIndices::U8(j), Weights::Unorm8(w)) => {
-                self.run(skin, pal, j, w, out_pos, out_nrm)
+                self.skin_run(skin, pal, j, w, out_pos, out_nrm)
             }
             (JointIndices::U8(j), Weights::Unorm16(w)) => {
-                self.run(skin, pal, j, w, out_pos, out_nrm)
+                self.skin_run(skin, pal, j, w, out_pos, out_nrm)
             }
             (JointIndices::U16(j), Weights::F32(w)) => {
-                self.run(skin, pal, j, w, out_pos, out_nrm)
+                self.skin_run(skin, pal, j, w, out_pos, out_nrm)
             }
             (JointIndices::U16(j), Weights::Unorm8(w)) => {
-                self.run(skin, pal, j, w, out_pos, out_nrm)
+                self.skin_run(skin, pal, j, w, out_pos, out_nrm)
             }
             (JointIndices::U16(j), Weights::Unorm16(w)) => {
-                self.run(skin, pal, j, w, out_pos, out_nrm)
+                self.skin_run(skin, pal, j, w, out_pos, out_nrm)
             }
         }
         Ok(())
     }
 
-    fn run<I: JointIndex, W: WeightElem>(
+    fn skin_run<I: JointIndex, W: WeightElem>(
         &self,
         skin: &Skin,
         pal: Pal<'_>,
@@ -137,9 +139,10 @@ impl Engine {
             out_pos,
             out_nrm,
         };
-        let b = self.backend();
-        par::for_each_min(chunk, n, self.is_parallel(), SKIN_MIN_TASK, &|c| {
-            dispatch(b, Work { pal, k, chunk: c });
-        });
+        let cost = match pal {
+            Pal::Lbs(_) => LBS_COST,
+            Pal::Dqs(_) => DQS_COST,
+        };
+        self.run(chunk, n, cost, |c| Work { pal, k, chunk: c });
     }
 }

@@ -11,10 +11,11 @@
 //! The vertices then go through the SoA kernels 256 at a time via stack columns: no SoA copy
 //! of the mesh, and no read or write outside `buf`.
 
-use super::kernel::{dispatch, Chunk, Pal, Work};
+use super::kernel::{Chunk, Pal, Work};
 use super::palette::{DqPalette, MatrixPalette};
 use crate::error::Error;
-use crate::par::{self, Split};
+use crate::kernel::Workload;
+use crate::par::{Cost, Split};
 use crate::Engine;
 
 /// How joint indices are stored in the vertex.
@@ -269,23 +270,50 @@ impl Engine {
                 });
             }
         }
-        let b = self.backend();
         let l = *l;
         let verts = Verts {
             buf,
             stride: l.stride,
             n: count,
         };
-        par::for_each_min(verts, count, self.is_parallel(), 8 * 1024, &|v: Verts<'_>| {
-            blocks(b, pal, &l, v.buf, v.n);
-        });
+        let cost = Cost {
+            bytes: (2 * l.stride).min(u32::MAX as usize) as u32,
+            ns: 8.0,
+        };
+        self.run(verts, count, cost, |v: Verts<'_>| Blocks { pal, l, v });
         Ok(())
     }
 }
 
+/// One part of an interleaved call: its vertices, skinned `BLOCK` at a time through stack
+/// columns with the SoA workload (each block dispatched inside the part's workload, so the
+/// whole part runs in one `#[target_feature]` function).
+struct Blocks<'a> {
+    pal: Pal<'a>,
+    l: VertexLayout,
+    v: Verts<'a>,
+}
+
+impl Workload for Blocks<'_> {
+    fn reference(self) {
+        blocks(&|w: Work<'_, u16, f32>| w.reference(), self.pal, &self.l, self.v.buf, self.v.n);
+    }
+    #[inline(always)]
+    fn simd<L: crate::kernel::lanes::Lanes>(self) {
+        blocks(&|w: Work<'_, u16, f32>| w.simd::<L>(), self.pal, &self.l, self.v.buf, self.v.n);
+    }
+}
+
 /// Skins the `n` vertices of `buf` (the last one may end before the stride), `BLOCK` at a
-/// time through stack columns.
-fn blocks(b: crate::Backend, pal: Pal<'_>, l: &VertexLayout, buf: &mut [u8], n: usize) {
+/// time through stack columns, each block by `run`.
+#[inline(always)]
+fn blocks(
+    run: &dyn Fn(Work<'_, u16, f32>),
+    pal: Pal<'_>,
+    l: &VertexLayout,
+    buf: &mut [u8],
+    n: usize,
+) {
     let has_n = l.out_normal.is_some();
     let mut start = 0;
     while start < n {
@@ -321,7 +349,7 @@ fn blocks(b: crate::Backend, pal: Pal<'_>, l: &VertexLayout, buf: &mut [u8], n: 
                 out_pos: [&mut p0[..m], &mut p1[..m], &mut p2[..m]],
                 out_nrm: has_n.then(|| [&mut n0[..m], &mut n1[..m], &mut n2[..m]]),
             };
-            dispatch(b, Work { pal, k, chunk });
+            run(Work { pal, k, chunk });
         }
         for i in 0..m {
             let v = &mut buf[(start + i) * l.stride..];

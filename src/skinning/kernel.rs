@@ -13,7 +13,7 @@
 use super::palette::{DqPalette, MatrixPalette};
 use super::reference::{self, Influences};
 use crate::kernel::lanes::{Lanes, MAX_LANES, ROW};
-use crate::kernel::Backend;
+use crate::kernel::Workload;
 use crate::par::Split;
 use glam::Vec3;
 
@@ -125,22 +125,19 @@ pub(crate) struct Work<'a, I, W> {
     pub chunk: Chunk<'a, I, W>,
 }
 
-/// A piece of work the x86 entry points can run at their width.
-pub(crate) trait SkinWork {
-    /// Runs at the width of `L` (inlined into the caller's `#[target_feature]` function).
-    fn run<L: Lanes>(self);
-}
-
-impl<I: JointIndex, W: WeightElem> SkinWork for Work<'_, I, W> {
+impl<I: JointIndex, W: WeightElem> Workload for Work<'_, I, W> {
+    fn reference(self) {
+        self.oracle();
+    }
     #[inline(always)]
-    fn run<L: Lanes>(self) {
+    fn simd<L: Lanes>(self) {
         drive::<L, I, W>(self.pal, self.k, self.chunk);
     }
 }
 
 impl<I: JointIndex, W: WeightElem> Work<'_, I, W> {
     /// The oracle: per vertex through [`reference`].
-    pub(crate) fn reference(self) {
+    fn oracle(self) {
         let Chunk {
             pos,
             nrm,
@@ -171,20 +168,6 @@ impl<I: JointIndex, W: WeightElem> Work<'_, I, W> {
                 }
             }
         }
-    }
-}
-
-/// Runs `w` on backend `b`: one `match` per chunk.
-pub(crate) fn dispatch<I: JointIndex, W: WeightElem>(b: Backend, w: Work<'_, I, W>) {
-    match b {
-        Backend::Reference => w.reference(),
-        Backend::Portable => w.run::<glam::Vec4>(),
-        #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
-        Backend::Avx2 => crate::kernel::x86::skin::avx2(w),
-        #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
-        Backend::Avx512 => crate::kernel::x86::skin::avx512(w),
-        #[cfg(not(any(target_arch = "x86", target_arch = "x86_64")))]
-        Backend::Avx2 | Backend::Avx512 => w.run::<glam::Vec4>(),
     }
 }
 
@@ -381,7 +364,7 @@ fn cross<L: Lanes>(a: [L; 3], b: [L; 3]) -> [L; 3] {
 #[inline(always)]
 fn dqs_vector<L: Lanes>(b: &[L; ROW], unit_scale: bool, v: [L; 3], vn: [L; 3], nrm: bool) -> ([L; 3], [L; 3]) {
     let n2 = b[3].mul_add(b[3], b[2].mul_add(b[2], b[1].mul_add(b[1], b[0].mul(b[0]))));
-    let inv = n2.rsqrt();
+    let inv = L::splat(1.0).div(n2.sqrt());
     let r = [b[0].mul(inv), b[1].mul(inv), b[2].mul(inv), b[3].mul(inv)];
     let d = [b[4].mul(inv), b[5].mul(inv), b[6].mul(inv), b[7].mul(inv)];
     let mut p = v;

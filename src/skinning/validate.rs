@@ -2,7 +2,9 @@
 //! [`crate::validate`]): positions and, where the skin has them, normals.
 //!
 //! The scale of vertex `i` is `max(1, |p|, |reference p'|)`; [`Report::max_scaled`] is the
-//! largest `|fast − reference| / scale` over positions and normals.
+//! largest `|fast − reference| / scale` over positions and normals, [`Report::max_rel`] the
+//! largest difference relative to the reference result's length. `max_abs_exact` is NaN: there
+//! is no f64 skinning path (the tests compute f64 per vertex themselves).
 //!
 //! ```
 //! use dualquat::skinning::{demo, validate};
@@ -45,6 +47,9 @@ fn compare(
         max_ulp: 0,
         worst_index: None,
         max_scaled: 0.0,
+        max_rel: 0.0,
+        // No f64 skinning path here: the tests compare with f64 per vertex themselves.
+        max_abs_exact: f64::NAN,
     };
     let bind = skin.positions();
     for i in 0..n {
@@ -58,6 +63,7 @@ fn compare(
         }
         for (a, b) in pairs {
             let (a, b) = (a.unwrap_or_default(), b.unwrap_or_default());
+            let size = b.length();
             for c in 0..3 {
                 let (x, y) = (a[c], b[c]);
                 let d = match (x.is_nan(), y.is_nan()) {
@@ -66,6 +72,9 @@ fn compare(
                     _ => f32::INFINITY,
                 };
                 rep.max_scaled = rep.max_scaled.max(d / scale);
+                if size > 0.0 {
+                    rep.max_rel = rep.max_rel.max(d / size);
+                }
                 if d > rep.max_abs {
                     rep.max_abs = d;
                     rep.worst_index = Some(i);
