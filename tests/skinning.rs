@@ -858,3 +858,22 @@ fn cubic_spline_and_step_sampling_follow_gltf() {
     check_close("step 0.99", at(1, 0.99), a0.as_dvec3(), 10.0, 1e-6);
     check_close("step 1", at(1, 1.0), v0.as_dvec3(), 10.0, 1e-6);
 }
+
+#[test]
+fn subnormal_weights_are_stored_as_zero() {
+    let b = |w: [f32; 4]| {
+        Skin::builder(&[Vec3::ONE])
+            .joints_u8(&[[0, 1, 0, 0]])
+            .weights_f32(&[w])
+            .influences(2)
+            .build(2)
+    };
+    let s = b([1.0, 1e-40, 0.0, 0.0]).unwrap();
+    assert_eq!(s.influence(0, 1), (1, 0.0));
+    assert!(matches!(b([1e-40, 1e-41, 0.0, 0.0]), Err(Error::BadWeights { vertex: 0, .. })));
+    // The result is that of the weight 1 alone: joint 0's translation.
+    let pal = MatrixPalette::from_affines(&[Affine3A::from_translation(Vec3::X), Affine3A::from_translation(Vec3::Y * 1e30)]);
+    let mut out = Points::zeros(1);
+    Engine::new().skin_lbs(&s, &pal, &mut out, None).unwrap();
+    assert_eq!(out.get(0).unwrap(), Vec3::new(2.0, 1.0, 1.0));
+}

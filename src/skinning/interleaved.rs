@@ -263,10 +263,10 @@ impl Engine {
                 }
                 sum += w;
             }
-            if sum == 0.0 {
+            if sum < f32::MIN_POSITIVE {
                 return Err(Error::BadWeights {
                     vertex: i,
-                    reason: "all weights are zero",
+                    reason: "all weights are zero (or subnormal)",
                 });
             }
         }
@@ -332,7 +332,7 @@ fn blocks(
             }
             for s in 0..l.influences {
                 idx[s][i] = l.joint(v, s);
-                w[s][i] = l.weight(v, s);
+                w[s][i] = super::skin::flush(l.weight(v, s));
             }
         }
         let mut op = [[0f32; BLOCK]; 3];

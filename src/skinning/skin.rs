@@ -241,7 +241,8 @@ impl SkinBuilder {
         self
     }
 
-    /// The skin, for use with palettes of at least `palette_len` joints.
+    /// The skin, for use with palettes of at least `palette_len` joints. Subnormal `f32`
+    /// weights are stored as 0 (see the crate's ARCHITECTURE.md, "Skinning").
     ///
     /// Errors: [`Error::InvalidSkin`] for missing or mismatched arrays or an influence count
     /// outside 1..=4; [`Error::JointOutOfRange`] for an index `>= palette_len`;
@@ -294,10 +295,10 @@ impl SkinBuilder {
                 }
                 sum += w;
             }
-            if sum == 0.0 {
+            if sum < f32::MIN_POSITIVE {
                 return Err(Error::BadWeights {
                     vertex: i,
-                    reason: "all weights are zero",
+                    reason: "all weights are zero (or subnormal)",
                 });
             }
         }
@@ -340,13 +341,13 @@ impl SkinBuilder {
             for i in 0..n {
                 let sum: f32 = (0..k).map(|s| weights.get(i, s)).sum();
                 for s in 0..k {
-                    col[s * n + i] = weights.get(i, s) / sum;
+                    col[s * n + i] = flush(weights.get(i, s) / sum);
                 }
             }
             Weights::F32(col)
         } else {
             match weights {
-                WeightsIn::F32(v) => Weights::F32(slot_major(&v, k)),
+                WeightsIn::F32(v) => Weights::F32(slot_major(&v, k).into_iter().map(flush).collect()),
                 WeightsIn::Unorm8(v) => Weights::Unorm8(slot_major(&v, k)),
                 WeightsIn::Unorm16(v) => Weights::Unorm16(slot_major(&v, k)),
             }
@@ -359,6 +360,18 @@ impl SkinBuilder {
             weights,
             joint_bound: bound,
         })
+    }
+}
+
+/// A subnormal weight (below `f32::MIN_POSITIVE`, 1.2e-38) stored as 0: it changes no
+/// result by more than 1e-38 of a joint's motion, and no kernel lane then computes on
+/// subnormals (which cost a microcode assist per operation on x86 unless FTZ/DAZ is set).
+#[inline]
+pub(crate) fn flush(w: f32) -> f32 {
+    if w.abs() < f32::MIN_POSITIVE {
+        0.0
+    } else {
+        w
     }
 }
 
