@@ -327,6 +327,10 @@ impl Lanes for F32x8 {
     fn transpose_rows(rows: &[[f32; 16]; lanes::MAX_LANES]) -> [Self; 16] {
         Self::transpose16(rows)
     }
+    #[inline(always)]
+    fn gather_real(table: &[[f32; 16]], rows: &[usize; lanes::MAX_LANES]) -> [Self; 4] {
+        Self::gather_real_hw(table, rows)
+    }
 }
 
 /// `vpermt2ps` indices that gather component `k` of 16 interleaved points: first from the
@@ -648,6 +652,10 @@ impl Lanes for F32x16 {
     fn transpose_rows(rows: &[[f32; 16]; lanes::MAX_LANES]) -> [Self; 16] {
         Self::transpose16(rows)
     }
+    #[inline(always)]
+    fn gather_real(table: &[[f32; 16]], rows: &[usize; lanes::MAX_LANES]) -> [Self; 4] {
+        Self::gather_real_hw(table, rows)
+    }
 }
 
 /// Defines a token type: proof that this CPU has `$features`, made only by its `new` (which
@@ -692,7 +700,49 @@ token!(
     Avx512, F32x16, "avx512f,avx512vl,avx2,fma", has_avx512
 );
 
-// ---- BEGIN skinning (issue 7): row transposes and entry points of the LBS/DQS workloads ----
+// ---- BEGIN skinning (issue 7): row transposes and gathers of the LBS/DQS workloads ----
+/// Element offsets (`row * 16`) of `rows`, each row clamped to the table's last: every
+/// offset + field (< 16) is inside `table`.
+#[inline(always)]
+fn row_offsets(table: &[[f32; 16]], rows: &[usize; lanes::MAX_LANES]) -> [i32; 16] {
+    assert!(!table.is_empty() && table.len() <= i32::MAX as usize / 16);
+    let last = table.len() - 1;
+    let mut idx = [0i32; 16];
+    for (d, &r) in idx.iter_mut().zip(rows) {
+        *d = (r.min(last) * 16) as i32;
+    }
+    idx
+}
+
+impl F32x16 {
+    /// Fields 0..4 of 16 rows: four hardware gathers.
+    #[inline(always)]
+    fn gather_real_hw(table: &[[f32; 16]], rows: &[usize; lanes::MAX_LANES]) -> [Self; 4] {
+        let idx = row_offsets(table, rows);
+        let base = table.as_ptr().cast::<f32>();
+        // SAFETY: AVX-512F present (module docs); every offset is at most `(len - 1) * 16`
+        // (`row_offsets`) and the field below 4, so every lane reads inside `table`.
+        unsafe {
+            let v = _mm512_loadu_si512(idx.as_ptr().cast());
+            core::array::from_fn(|f| Self(_mm512_i32gather_ps::<4>(v, base.add(f))))
+        }
+    }
+}
+
+impl F32x8 {
+    /// Fields 0..4 of 8 rows: four hardware gathers.
+    #[inline(always)]
+    fn gather_real_hw(table: &[[f32; 16]], rows: &[usize; lanes::MAX_LANES]) -> [Self; 4] {
+        let idx = row_offsets(table, rows);
+        let base = table.as_ptr().cast::<f32>();
+        // SAFETY: AVX2 present (module docs); as for `F32x16::gather_real_hw`.
+        unsafe {
+            let v = _mm256_loadu_si256(idx.as_ptr().cast());
+            core::array::from_fn(|f| Self(_mm256_i32gather_ps::<4>(base.add(f), v)))
+        }
+    }
+}
+
 impl F32x16 {
     /// 16 rows of 16 floats to 16 vectors of one field each: the classic 4-stage in-register
     /// transpose (unpack, shuffle within 128-bit lanes, then two 128-bit lane shuffles).

@@ -207,29 +207,6 @@ fn drive<L: Lanes, I: JointIndex, W: WeightElem>(pal: Pal<'_>, k: usize, mut c: 
     }
 }
 
-/// The blended row of vertex `v` (`K` influences) into `row`.
-#[inline(always)]
-fn row_of<L: Lanes, I: JointIndex, W: WeightElem, const K: usize, const DQ: bool>(
-    c: &Chunk<'_, I, W>,
-    table: &[[f32; ROW]],
-    last: usize,
-    v: usize,
-    row: &mut [f32; ROW],
-) {
-    let mut off = [0usize; 4];
-    let mut w = [0.0f32; 4];
-    for s in 0..K {
-        let j: u32 = c.idx[s][v].into();
-        off[s] = (j as usize).min(last);
-        w[s] = c.w[s][v].to_f32();
-    }
-    if DQ {
-        L::blend_row_dq(table, &off, &w, K, row);
-    } else {
-        L::blend_row(table, &off, &w, K, row);
-    }
-}
-
 #[inline(always)]
 fn ld<L: Lanes>(s: &[f32], i: usize, end: usize) -> L {
     if end - i == L::N {
@@ -252,38 +229,59 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, const K: usize, const DQ: bool>(
     let mut i = 0;
     while i < n {
         let end = (i + L::N).min(n);
-        if end - i == L::N {
-            // Offsets and weights of the whole vector first (loops LLVM vectorises: widen,
-            // clamp, shift), then one blended row per lane.
-            let mut offs = [[0usize; MAX_LANES]; 4];
-            let mut ws = [[0.0f32; MAX_LANES]; 4];
-            for s in 0..K {
-                let (ix, wx) = (&c.idx[s][i..i + L::N], &c.w[s][i..i + L::N]);
-                for l in 0..L::N {
-                    let j: u32 = ix[l].into();
-                    offs[s][l] = (j as usize).min(last);
-                    ws[s][l] = wx[l].to_f32();
+        let m = end - i;
+        // Rows and weights of the whole vector first (loops LLVM vectorises: widen, clamp);
+        // padding lanes of the last vector: joint 0 with weight 1 (a valid vertex).
+        let mut offs = [[0usize; MAX_LANES]; 4];
+        let mut ws = [[0.0f32; MAX_LANES]; 4];
+        ws[0] = [1.0; MAX_LANES];
+        for s in 0..K {
+            let (ix, wx) = (&c.idx[s][i..end], &c.w[s][i..end]);
+            for l in 0..m {
+                let j: u32 = ix[l].into();
+                offs[s][l] = (j as usize).min(last);
+                ws[s][l] = wx[l].to_f32();
+            }
+        }
+        if DQ {
+            // Kavan's sign alignment for the whole vector: the real parts of every slot's
+            // joint, the pivot (the first slot with w > 0) by selects, then each weight
+            // negated where its real part has a negative dot with the pivot's (a select).
+            let mut sws = ws;
+            let q: [[L; 4]; 4] = core::array::from_fn(|s| {
+                if s < K {
+                    L::gather_real(table, &offs[s])
+                } else {
+                    [L::zero(); 4]
                 }
+            });
+            let w: [L; 4] = core::array::from_fn(|s| L::load(&ws[s]));
+            let zero = L::zero();
+            let mut pivot = q[K - 1];
+            for s in (0..K - 1).rev() {
+                let m = zero.lt(w[s]);
+                for (p, &e) in pivot.iter_mut().zip(&q[s]) {
+                    *p = L::select(m, e, *p);
+                }
+            }
+            for s in 0..K {
+                let d = q[s][3].mul_add(
+                    pivot[3],
+                    q[s][2].mul_add(pivot[2], q[s][1].mul_add(pivot[1], q[s][0].mul(pivot[0]))),
+                );
+                L::select(d.lt(zero), w[s].neg(), w[s]).store(&mut sws[s]);
             }
             for (l, row) in rows.iter_mut().enumerate().take(L::N) {
                 let off = [offs[0][l], offs[1][l], offs[2][l], offs[3][l]];
+                let sw = [sws[0][l], sws[1][l], sws[2][l], sws[3][l]];
                 let w = [ws[0][l], ws[1][l], ws[2][l], ws[3][l]];
-                if DQ {
-                    L::blend_row_dq(table, &off, &w, K, row);
-                } else {
-                    L::blend_row(table, &off, &w, K, row);
-                }
+                L::blend_row_dq(table, &off, &sw, &w, K, row);
             }
         } else {
             for (l, row) in rows.iter_mut().enumerate().take(L::N) {
-                if i + l < end {
-                    row_of::<L, I, W, K, DQ>(c, table, last, i + l, row);
-                } else if DQ {
-                    // padding lanes: joint 0, weight 1 (a valid vertex, no denormals)
-                    L::blend_row_dq(table, &[0; 4], &[1.0, 0.0, 0.0, 0.0], 1, row);
-                } else {
-                    L::blend_row(table, &[0; 4], &[1.0, 0.0, 0.0, 0.0], 1, row);
-                }
+                let off = [offs[0][l], offs[1][l], offs[2][l], offs[3][l]];
+                let w = [ws[0][l], ws[1][l], ws[2][l], ws[3][l]];
+                L::blend_row(table, &off, &w, K, row);
             }
         }
         let f = L::transpose_rows(&rows);

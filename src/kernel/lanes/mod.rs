@@ -169,17 +169,17 @@ pub(crate) trait Lanes: Copy {
         }
     }
     /// [`blend_row`](Self::blend_row) for dual-quaternion rows (real xyzw, dual xyzw, scale,
-    /// 1, zeros): the weight of fields 0..8 takes the sign of the dot of the row's real part
-    /// with the pivot's (the first slot with `w > 0`; chosen by selects, the sign applied to
-    /// the weight's bits: no branch), fields 8.. the weight as stored, so `out[8] = Σ w s` and
-    /// `out[9] = Σ w`.
+    /// 1, zeros): fields 0..8 with the sign-aligned weights `sw`, fields 8.. with the weights
+    /// as stored `w`, so `out[8] = Σ w s` and `out[9] = Σ w`.
     #[inline(always)]
-    fn blend_row_dq(table: &[[f32; ROW]], off: &[usize; 4], w: &[f32; 4], k: usize, out: &mut [f32; ROW]) {
-        let mut p = off[k - 1];
-        for s in (0..k - 1).rev() {
-            p = if w[s] > 0.0 { off[s] } else { p };
-        }
-        let pr = &table[p];
+    fn blend_row_dq(
+        table: &[[f32; ROW]],
+        off: &[usize; 4],
+        sw: &[f32; 4],
+        w: &[f32; 4],
+        k: usize,
+        out: &mut [f32; ROW],
+    ) {
         // Lanes whose field (within the first vector) is below 8 take the signed weight.
         let mut first = [0.0f32; MAX_LANES];
         for (f, x) in first.iter_mut().enumerate() {
@@ -190,10 +190,7 @@ pub(crate) trait Lanes: Copy {
         let v = ROW / Self::N;
         for s in 0..k {
             let r = &table[off[s]];
-            // Unfused: `f32::mul_add` is a libm call without the `fma` target feature.
-            let d = r[0] * pr[0] + r[1] * pr[1] + r[2] * pr[2] + r[3] * pr[3];
-            let sw = f32::from_bits(w[s].to_bits() ^ (u32::from(d < 0.0) << 31));
-            let (ws, wu) = (Self::splat(sw), Self::splat(w[s]));
+            let (ws, wu) = (Self::splat(sw[s]), Self::splat(w[s]));
             for c in 0..v {
                 let wc = if c * Self::N >= 8 {
                     wu
@@ -208,6 +205,18 @@ pub(crate) trait Lanes: Copy {
         for c in 0..v {
             acc[c].store(&mut out[c * Self::N..]);
         }
+    }
+    /// Fields 0..4 (a dual quaternion's real part) of rows `rows[l]` for each lane, one vector
+    /// a field. Panics when a row is past the table.
+    #[inline(always)]
+    fn gather_real(table: &[[f32; ROW]], rows: &[usize; MAX_LANES]) -> [Self; 4] {
+        core::array::from_fn(|f| {
+            let mut b = [0.0f32; MAX_LANES];
+            for (x, &r) in b.iter_mut().zip(rows.iter()).take(Self::N) {
+                *x = table[r][f];
+            }
+            Self::load(&b)
+        })
     }
     /// `N` rows (lanes) to [`ROW`] vectors: vector `f` holds field `f` of every lane.
     #[inline(always)]
