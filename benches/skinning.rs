@@ -105,7 +105,11 @@ fn data(n: usize, flips: Flips, denormal: bool) -> Data {
         }
         let sum: f32 = w.iter().sum();
         let w = w.map(|x| x / sum);
-        let w = if denormal { [w[0], w[1], w[2], 1e-40] } else { w };
+        let w = if denormal {
+            [w[0], w[1], w[2], 1e-40]
+        } else {
+            w
+        };
         verts.push(Vertex {
             pos: r.vec3(1.0),
             nrm: r.vec3(1.0).normalize_or(Vec3::Y),
@@ -146,7 +150,10 @@ fn glam_lbs(pal: &[Affine3A], verts: &[Vertex], out: &mut [(Vec3, Vec3)]) {
             m += a.matrix3 * w;
             t += a.translation * w;
         }
-        *o = (Vec3::from(m * Vec3A::from(v.pos) + t), Vec3::from(m * Vec3A::from(v.nrm)));
+        *o = (
+            Vec3::from(m * Vec3A::from(v.pos) + t),
+            Vec3::from(m * Vec3A::from(v.nrm)),
+        );
     }
 }
 
@@ -195,7 +202,10 @@ struct Outs {
 
 fn engines() -> Vec<(String, Engine)> {
     let mut v = Vec::new();
-    for b in Backend::available().into_iter().filter(|b| *b != Backend::Reference) {
+    for b in Backend::available()
+        .into_iter()
+        .filter(|b| *b != Backend::Reference)
+    {
         let e = Engine::new().with_backend(b).expect("available");
         v.push((format!("{b}-serial"), e.serial()));
         v.push((format!("{b}-parallel"), e.parallel()));
@@ -221,9 +231,11 @@ fn criterion_benches(c: &mut Criterion) {
                 g.bench_function(BenchmarkId::new(name, n), |b| {
                     b.iter(|| {
                         if method == "lbs" {
-                            e.skin_lbs(&d.skin, &d.lbs, &mut o.p, Some(&mut o.n)).unwrap();
+                            e.skin_lbs(&d.skin, &d.lbs, &mut o.p, Some(&mut o.n))
+                                .unwrap();
                         } else {
-                            e.skin_dqs(&d.skin, &d.dqs, &mut o.p, Some(&mut o.n)).unwrap();
+                            e.skin_dqs(&d.skin, &d.dqs, &mut o.p, Some(&mut o.n))
+                                .unwrap();
                         }
                         black_box(&o.p);
                     });
@@ -261,7 +273,11 @@ impl Series {
 }
 
 /// Runs every variant once per round, rounds interleaved, and returns each one's rates.
-fn rounds(n: usize, rounds: usize, variants: &mut [(String, Box<dyn FnMut() + '_>)]) -> Vec<Series> {
+fn rounds(
+    n: usize,
+    rounds: usize,
+    variants: &mut [(String, Box<dyn FnMut() + '_>)],
+) -> Vec<Series> {
     let reps = (2_000_000 / n).max(1);
     let mut out: Vec<Series> = variants.iter().map(|_| Series(Vec::new())).collect();
     for (_, f) in variants.iter_mut() {
@@ -292,7 +308,10 @@ fn report(title: &str, names: &[String], s: &[Series], base: &[(&str, usize)]) {
             .find(|(m, _)| name.starts_with(m))
             .map(|&(_, k)| s[k].median());
         let ratio = b.map_or("".into(), |b| format!("{:.2}x", ser.median() / b));
-        println!("| {name} | {:.0} | {lo:.0}-{hi:.0} | {ratio} |", ser.median());
+        println!(
+            "| {name} | {:.0} | {lo:.0}-{hi:.0} | {ratio} |",
+            ser.median()
+        );
     }
 }
 
@@ -311,49 +330,71 @@ fn set_ftz_daz(on: bool) {
 
 fn ratios() {
     let quick = std::env::args().any(|a| a == "--quick");
-    let sizes: &[usize] = if quick { &[10_000] } else { &[10_000, 1_000_000, 10_000_000] };
+    let sizes: &[usize] = if quick {
+        &[10_000]
+    } else {
+        &[10_000, 1_000_000, 10_000_000]
+    };
     let nrounds = if quick { 3 } else { 7 };
     println!("skinning, same-run ratios: {nrounds} interleaved rounds, median and spread; 4 influences (u8 indices, f32 weights), position + normal, {JOINTS} joints, random sign flips");
     for &n in sizes {
         let d = data(n, Flips::Random, false);
-        let mut o = vec![
-            Outs {
-                p: Points::zeros(n),
-                n: Points::zeros(n),
-                aos: vec![(Vec3::ZERO, Vec3::ZERO); n],
-            },
-        ];
+        let mut o = vec![Outs {
+            p: Points::zeros(n),
+            n: Points::zeros(n),
+            aos: vec![(Vec3::ZERO, Vec3::ZERO); n],
+        }];
         let o = &mut o[0];
         let o = std::cell::RefCell::new(o);
         let mut v: Vec<(String, Box<dyn FnMut() + '_>)> = Vec::new();
         let (d, o) = (&d, &o);
-        v.push(("lbs glam-aos-serial".into(), Box::new(move || {
-            let mut o = o.borrow_mut();
-            glam_lbs(&d.mats, &d.verts, &mut o.aos);
-        })));
-        v.push(("lbs glam-aos-parallel".into(), Box::new(move || {
-            let mut o = o.borrow_mut();
-            par_glam(|v, x| glam_lbs(&d.mats, v, x), &d.verts, &mut o.aos);
-        })));
-        v.push(("dqs glam-aos-serial".into(), Box::new(move || {
-            let mut o = o.borrow_mut();
-            glam_dqs(&d.qq, &d.verts, &mut o.aos);
-        })));
-        v.push(("dqs glam-aos-parallel".into(), Box::new(move || {
-            let mut o = o.borrow_mut();
-            par_glam(|v, x| glam_dqs(&d.qq, v, x), &d.verts, &mut o.aos);
-        })));
+        v.push((
+            "lbs glam-aos-serial".into(),
+            Box::new(move || {
+                let mut o = o.borrow_mut();
+                glam_lbs(&d.mats, &d.verts, &mut o.aos);
+            }),
+        ));
+        v.push((
+            "lbs glam-aos-parallel".into(),
+            Box::new(move || {
+                let mut o = o.borrow_mut();
+                par_glam(|v, x| glam_lbs(&d.mats, v, x), &d.verts, &mut o.aos);
+            }),
+        ));
+        v.push((
+            "dqs glam-aos-serial".into(),
+            Box::new(move || {
+                let mut o = o.borrow_mut();
+                glam_dqs(&d.qq, &d.verts, &mut o.aos);
+            }),
+        ));
+        v.push((
+            "dqs glam-aos-parallel".into(),
+            Box::new(move || {
+                let mut o = o.borrow_mut();
+                par_glam(|v, x| glam_dqs(&d.qq, v, x), &d.verts, &mut o.aos);
+            }),
+        ));
         for (name, e) in engines() {
-            v.push((format!("lbs {name}"), Box::new(move || {
-                let mut o = o.borrow_mut();
-                let o = &mut **o;
-                e.skin_lbs(&d.skin, &d.lbs, &mut o.p, Some(&mut o.n)).unwrap();
-            })));
-            v.push((format!("dqs {name}"), Box::new(move || {
-                let mut o = o.borrow_mut();
-                let o = &mut **o;
-                e.skin_dqs(&d.skin, &d.dqs, &mut o.p, Some(&mut o.n)).unwrap();
-            })));
+            v.push((
+                format!("lbs {name}"),
+                Box::new(move || {
+                    let mut o = o.borrow_mut();
+                    let o = &mut **o;
+                    e.skin_lbs(&d.skin, &d.lbs, &mut o.p, Some(&mut o.n))
+                        .unwrap();
+                }),
+            ));
+            v.push((
+                format!("dqs {name}"),
+                Box::new(move || {
+                    let mut o = o.borrow_mut();
+                    let o = &mut **o;
+                    e.skin_dqs(&d.skin, &d.dqs, &mut o.p, Some(&mut o.n))
+                        .unwrap();
+                }),
+            ));
         }
         let names: Vec<String> = v.iter().map(|x| x.0.clone()).collect();
         let s = rounds(n, nrounds, &mut v);
@@ -364,12 +405,20 @@ fn ratios() {
     let e = Engine::new().serial();
     let mut names = Vec::new();
     let mut v: Vec<(String, Box<dyn FnMut()>)> = Vec::new();
-    for (flips, den) in [(Flips::None, false), (Flips::Random, false), (Flips::All, false), (Flips::Random, true)] {
+    for (flips, den) in [
+        (Flips::None, false),
+        (Flips::Random, false),
+        (Flips::All, false),
+        (Flips::Random, true),
+    ] {
         let d = data(n, flips, den);
         let mut p = Points::zeros(n);
         let mut nn = Points::zeros(n);
         let mut aos = vec![(Vec3::ZERO, Vec3::ZERO); n];
-        let name = format!("{flips:?} flips{}", if den { ", denormal weights" } else { "" });
+        let name = format!(
+            "{flips:?} flips{}",
+            if den { ", denormal weights" } else { "" }
+        );
         names.push(format!("dqs {} {name}", e.backend()));
         names.push(format!("lbs {} {name}", e.backend()));
         names.push(format!("dqs glam-aos {name}"));
@@ -378,15 +427,30 @@ fn ratios() {
         let d3 = d.clone();
         let mut p2 = Points::zeros(n);
         let mut n2 = Points::zeros(n);
-        v.push((String::new(), Box::new(move || e.skin_dqs(&d.skin, &d.dqs, &mut p, Some(&mut nn)).unwrap())));
-        v.push((String::new(), Box::new(move || e.skin_lbs(&d2.skin, &d2.lbs, &mut p2, Some(&mut n2)).unwrap())));
-        v.push((String::new(), Box::new(move || glam_dqs(&d3.qq, &d3.verts, &mut aos))));
+        v.push((
+            String::new(),
+            Box::new(move || e.skin_dqs(&d.skin, &d.dqs, &mut p, Some(&mut nn)).unwrap()),
+        ));
+        v.push((
+            String::new(),
+            Box::new(move || {
+                e.skin_lbs(&d2.skin, &d2.lbs, &mut p2, Some(&mut n2))
+                    .unwrap()
+            }),
+        ));
+        v.push((
+            String::new(),
+            Box::new(move || glam_dqs(&d3.qq, &d3.verts, &mut aos)),
+        ));
     }
     for ftz in [false, true] {
         set_ftz_daz(ftz);
         let s = rounds(n, nrounds, &mut v);
         report(
-            &format!("N = {n}, one thread, FTZ/DAZ {}", if ftz { "on" } else { "off" }),
+            &format!(
+                "N = {n}, one thread, FTZ/DAZ {}",
+                if ftz { "on" } else { "off" }
+            ),
             &names,
             &s,
             &[],
@@ -404,7 +468,10 @@ fn one(a: &[String]) {
     let d = data(n, Flips::Random, false);
     let (mut p, mut nn) = (Points::zeros(n), Points::zeros(n));
     let mut aos = vec![(Vec3::ZERO, Vec3::ZERO); n];
-    let e = engines().into_iter().find(|(name, _)| name == variant).map(|x| x.1);
+    let e = engines()
+        .into_iter()
+        .find(|(name, _)| name == variant)
+        .map(|x| x.1);
     let t = Instant::now();
     for _ in 0..reps {
         match (method, &e) {
@@ -416,7 +483,10 @@ fn one(a: &[String]) {
         black_box((&p, &aos));
     }
     let s = t.elapsed().as_secs_f64();
-    println!("{method} {variant} N={n}: {:.1} M vtx/s wall", (n * reps) as f64 / s / 1e6);
+    println!(
+        "{method} {variant} N={n}: {:.1} M vtx/s wall",
+        (n * reps) as f64 / s / 1e6
+    );
 }
 
 fn main() {

@@ -41,7 +41,9 @@ fn parse() -> Result<Args, String> {
             "--animation" => a.animation = Some(val("--animation")?),
             "--time" => {
                 let v = val("--time")?;
-                a.time = v.parse().map_err(|_| format!("--time: `{v}` is not a number"))?;
+                a.time = v
+                    .parse()
+                    .map_err(|_| format!("--time: `{v}` is not a number"))?;
             }
             "--method" => a.method = Some(val("--method")?),
             "--obj" => a.obj = Some(val("--obj")?),
@@ -81,7 +83,11 @@ fn main() -> ExitCode {
 }
 
 /// Skins `skin` with `method`; the positions.
-fn skin_with(skin: &Skin, mats: &[Affine3A], method: &str) -> Result<Vec<Vec3>, Box<dyn std::error::Error>> {
+fn skin_with(
+    skin: &Skin,
+    mats: &[Affine3A],
+    method: &str,
+) -> Result<Vec<Vec3>, Box<dyn std::error::Error>> {
     let engine = Engine::new();
     let mut out = Points::zeros(skin.len());
     match method {
@@ -94,8 +100,14 @@ fn skin_with(skin: &Skin, mats: &[Affine3A], method: &str) -> Result<Vec<Vec3>, 
 
 fn run_model(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let path = a.model.as_deref().expect("checked");
-    let method = a.method.as_deref().ok_or("--method lbs|dqs is required with a MODEL")?;
-    let obj = a.obj.as_deref().ok_or("--obj OUT.obj is required with a MODEL")?;
+    let method = a
+        .method
+        .as_deref()
+        .ok_or("--method lbs|dqs is required with a MODEL")?;
+    let obj = a
+        .obj
+        .as_deref()
+        .ok_or("--obj OUT.obj is required with a MODEL")?;
     let model = Model::load(path)?;
     let anim = match a.animation.as_deref() {
         None => None,
@@ -127,7 +139,15 @@ fn run_model(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
         pm.fill(Color::from_rgba8(250, 250, 247, 255));
         let view = view_matrix(30.0, -15.0);
         let flat = vec![[200u8, 120, 70]; model.triangles().len()];
-        draw_mesh(&mut pm, &v, model.triangles(), &flat, view, fit(&v, view), (0.0, 0.0, 800.0, 800.0));
+        draw_mesh(
+            &mut pm,
+            &v,
+            model.triangles(),
+            &flat,
+            view,
+            fit(&v, view),
+            (0.0, 0.0, 800.0, 800.0),
+        );
         save_png(&pm, png)?;
         println!("picture -> {png}");
     }
@@ -162,14 +182,33 @@ fn run_cylinder(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let both: Vec<Vec3> = lbs.iter().chain(&dqs).copied().collect();
     let f = fit(&both, view);
     let half = w as f32 / 2.0;
-    draw_mesh(&mut pm, &lbs, &c.triangles, &colors, view, f, (0.0, 60.0, half, h as f32 - 60.0));
-    draw_mesh(&mut pm, &dqs, &c.triangles, &colors, view, f, (half, 60.0, half, h as f32 - 60.0));
+    draw_mesh(
+        &mut pm,
+        &lbs,
+        &c.triangles,
+        &colors,
+        view,
+        f,
+        (0.0, 60.0, half, h as f32 - 60.0),
+    );
+    draw_mesh(
+        &mut pm,
+        &dqs,
+        &c.triangles,
+        &colors,
+        view,
+        f,
+        (half, 60.0, half, h as f32 - 60.0),
+    );
     draw_label(&mut pm, "LBS", half / 2.0, 20.0, 8.0);
     draw_label(&mut pm, "DQS", half * 1.5, 20.0, 8.0);
     save_png(&pm, png)?;
     for (name, v) in [("LBS", &lbs), ("DQS", &dqs)] {
         let (lo, hi) = ring_radius_range(v, c.rings, c.segments);
-        println!("{name}: ring radius {lo:.3} .. {hi:.3} (bind pose {:.3})", demo::RADIUS);
+        println!(
+            "{name}: ring radius {lo:.3} .. {hi:.3} (bind pose {:.3})",
+            demo::RADIUS
+        );
     }
     println!("twisted cylinder (150° twist, 40° bend), LBS | DQS -> {png}");
     Ok(())
@@ -193,7 +232,11 @@ fn write_obj(path: &str, v: &[Vec3], tris: &[[u32; 3]]) -> std::io::Result<()> {
     let tmp = format!("{path}.tmp{}", std::process::id());
     {
         let mut f = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
-        writeln!(f, "# skinned by dualquat: {} vertices, world space", v.len())?;
+        writeln!(
+            f,
+            "# skinned by dualquat: {} vertices, world space",
+            v.len()
+        )?;
         for p in v {
             // `{}` on f32 prints the shortest digits that read back to the same float.
             writeln!(f, "v {} {} {}", p.x, p.y, p.z)?;
@@ -270,7 +313,13 @@ fn draw_mesh(
         pb.line_to(p2.0, p2.1);
         pb.close();
         if let Some(path) = pb.finish() {
-            pm.fill_path(&path, &paint, FillRule::Winding, Transform::identity(), None);
+            pm.fill_path(
+                &path,
+                &paint,
+                FillRule::Winding,
+                Transform::identity(),
+                None,
+            );
         }
     }
 }
@@ -303,4 +352,3 @@ fn draw_label(pm: &mut Pixmap, text: &str, cx: f32, y: f32, px: f32) {
         }
     }
 }
-

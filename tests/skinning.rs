@@ -100,7 +100,10 @@ fn random_mesh(rng: &mut Rng, n: usize, k: usize, joints: usize, u16_idx: bool, 
                 (w.clone(), b.weights_f32(&w))
             }
             WKind::U8 => {
-                let q: Vec<[u8; 4]> = raw.iter().map(|w| w.map(|x| (x * 255.0).round() as u8)).collect();
+                let q: Vec<[u8; 4]> = raw
+                    .iter()
+                    .map(|w| w.map(|x| (x * 255.0).round() as u8))
+                    .collect();
                 // keep at least one non-zero weight per vertex
                 let q: Vec<[u8; 4]> = q
                     .into_iter()
@@ -119,7 +122,10 @@ fn random_mesh(rng: &mut Rng, n: usize, k: usize, joints: usize, u16_idx: bool, 
                     .iter()
                     .map(|w| w.map(|x| (x * 65535.0).round() as u16))
                     .collect();
-                let w = q.iter().map(|c| c.map(|x| f32::from(x) / 65535.0)).collect();
+                let w = q
+                    .iter()
+                    .map(|c| c.map(|x| f32::from(x) / 65535.0))
+                    .collect();
                 (w, b.weights_unorm16(&q))
             }
         }
@@ -167,7 +173,10 @@ fn dqs64(m: &Mesh, pal: &DqPalette, i: usize, k: usize) -> (DVec3, DVec3) {
         .find(|&s| m.w[i][s] != 0.0)
         .map(|s| dq(m.joints[i][s] as usize).0)
         .unwrap();
-    let (mut br, mut bd) = (DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0), DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0));
+    let (mut br, mut bd) = (
+        DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0),
+        DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0),
+    );
     for s in 0..k {
         let (r, d) = dq(m.joints[i][s] as usize);
         let w = f64::from(m.w[i][s]) * if r.dot(pivot) < 0.0 { -1.0 } else { 1.0 };
@@ -216,9 +225,15 @@ fn every_backend_matches_reference_and_f64() {
                 let m = random_mesh(&mut rng, n, k, 64, u16_idx, wk);
                 for b in Backend::available() {
                     let r = validate::skin_lbs(b, &m.skin, &lp).unwrap();
-                    assert!(r.max_scaled <= 16.0 * f32::EPSILON, "lbs n={n} k={k} {wk:?}: {r}");
+                    assert!(
+                        r.max_scaled <= 16.0 * f32::EPSILON,
+                        "lbs n={n} k={k} {wk:?}: {r}"
+                    );
                     let r = validate::skin_dqs(b, &m.skin, &dp).unwrap();
-                    assert!(r.max_scaled <= 32.0 * f32::EPSILON, "dqs n={n} k={k} {wk:?}: {r}");
+                    assert!(
+                        r.max_scaled <= 32.0 * f32::EPSILON,
+                        "dqs n={n} k={k} {wk:?}: {r}"
+                    );
                     let e = Engine::new().serial().with_backend(b).unwrap();
                     let (p, nn) = run_lbs(&e, &m.skin, &lp);
                     let (q, qn) = run_dqs(&e, &m.skin, &dp);
@@ -284,7 +299,13 @@ fn one_joint_vertex_is_the_joints_rigid_transform() {
             check_close("lbs", p.get(i).unwrap(), want, sc, 1e-6);
             check_close("dqs", q.get(i).unwrap(), want, sc, 1e-6);
             check_close("lbs n", n.get(i).unwrap(), a * nrm[i].as_dvec3(), 1.0, 1e-6);
-            check_close("dqs n", qn.get(i).unwrap(), a * nrm[i].as_dvec3(), 1.0, 1e-6);
+            check_close(
+                "dqs n",
+                qn.get(i).unwrap(),
+                a * nrm[i].as_dvec3(),
+                1.0,
+                1e-6,
+            );
         }
     }
 }
@@ -339,8 +360,20 @@ fn antipodal_influences_are_the_same_motion() {
         let (c, cn) = run_dqs(&e, &skin, &anti);
         for i in 0..100 {
             let sc = f64::from(pos[i].length()) + 4.0;
-            check_close("p", c.get(i).unwrap(), a.get(i).unwrap().as_dvec3(), sc, 1e-6);
-            check_close("n", cn.get(i).unwrap(), an.get(i).unwrap().as_dvec3(), 1.0, 1e-6);
+            check_close(
+                "p",
+                c.get(i).unwrap(),
+                a.get(i).unwrap().as_dvec3(),
+                sc,
+                1e-6,
+            );
+            check_close(
+                "n",
+                cn.get(i).unwrap(),
+                an.get(i).unwrap().as_dvec3(),
+                1.0,
+                1e-6,
+            );
         }
     }
 }
@@ -373,7 +406,10 @@ fn twisted_cylinder_dqs_keeps_radius_lbs_does_not() {
         let lo = ring_radii(&p, c.rings, c.segments)
             .into_iter()
             .fold(f64::INFINITY, f64::min);
-        assert!(lo < 0.5, "{b}: LBS should collapse at 150° twist, smallest radius {lo}");
+        assert!(
+            lo < 0.5,
+            "{b}: LBS should collapse at 150° twist, smallest radius {lo}"
+        );
     }
     // With the bend of the example's picture too: DQS within 2 %, LBS far from it.
     let mats = demo::cylinder_pose(150.0, 40.0);
@@ -397,7 +433,10 @@ fn lbs_normals_rigid_by_matrix_else_inverse_transpose() {
     let pal = MatrixPalette::from_affines(&[s, Affine3A::IDENTITY]);
     assert!(!pal.is_rigid());
     assert!(MatrixPalette::from_affines(&[Affine3A::from_rotation_x(1.0)]).is_rigid());
-    let (t1, t2) = (Vec3::new(1.0, 1.0, 0.0).normalize(), Vec3::new(0.0, 1.0, 1.0).normalize());
+    let (t1, t2) = (
+        Vec3::new(1.0, 1.0, 0.0).normalize(),
+        Vec3::new(0.0, 1.0, 1.0).normalize(),
+    );
     let n = t1.cross(t2).normalize();
     let skin = Skin::builder(&[Vec3::ZERO])
         .normals(&[n])
@@ -415,7 +454,10 @@ fn lbs_normals_rigid_by_matrix_else_inverse_transpose() {
         let got = out.get(0).unwrap().as_dvec3();
         for t in [t1, t2] {
             let tt = blended * t.as_dvec3();
-            assert!(got.dot(tt).abs() < 1e-6 * got.length() * tt.length(), "{b}: {got}");
+            assert!(
+                got.dot(tt).abs() < 1e-6 * got.length() * tt.length(),
+                "{b}: {got}"
+            );
         }
         let want = blended.inverse().transpose() * n.as_dvec3() * blended.determinant();
         check_close("cofactor", out.get(0).unwrap(), want, 1.0, 1e-6);
@@ -424,8 +466,16 @@ fn lbs_normals_rigid_by_matrix_else_inverse_transpose() {
 
 #[test]
 fn dqs_uniform_scale_is_blended_and_applied_first() {
-    let a = Affine3A::from_scale_rotation_translation(Vec3::splat(2.0), Quat::from_rotation_y(0.5), Vec3::Y);
-    let b = Affine3A::from_scale_rotation_translation(Vec3::splat(0.5), Quat::from_rotation_y(0.5), Vec3::Y);
+    let a = Affine3A::from_scale_rotation_translation(
+        Vec3::splat(2.0),
+        Quat::from_rotation_y(0.5),
+        Vec3::Y,
+    );
+    let b = Affine3A::from_scale_rotation_translation(
+        Vec3::splat(0.5),
+        Quat::from_rotation_y(0.5),
+        Vec3::Y,
+    );
     let pal = DqPalette::from_affines(&[a, b]).unwrap();
     assert!((pal.scales()[0] - 2.0).abs() < 1e-5 && (pal.scales()[1] - 0.5).abs() < 1e-5);
     let p = Vec3::new(1.0, 2.0, 3.0);
@@ -439,7 +489,11 @@ fn dqs_uniform_scale_is_blended_and_applied_first() {
     let want = DQuat::from_rotation_y(0.5) * (p.as_dvec3() * 0.875) + DVec3::Y;
     for be in Backend::available() {
         let mut out = Points::zeros(1);
-        Engine::new().with_backend(be).unwrap().skin_dqs(&skin, &pal, &mut out, None).unwrap();
+        Engine::new()
+            .with_backend(be)
+            .unwrap()
+            .skin_dqs(&skin, &pal, &mut out, None)
+            .unwrap();
         check_close("scaled dqs", out.get(0).unwrap(), want, 4.0, 1e-6);
     }
 }
@@ -453,9 +507,11 @@ fn weights_are_used_as_stored_unless_renormalised() {
         .influences(2);
     let mut out = Points::zeros(1);
     let e = Engine::new();
-    e.skin_lbs(&b.clone().build(2).unwrap(), &pal, &mut out, None).unwrap();
+    e.skin_lbs(&b.clone().build(2).unwrap(), &pal, &mut out, None)
+        .unwrap();
     assert_eq!(out.get(0).unwrap(), Vec3::splat(2.0));
-    e.skin_lbs(&b.renormalize(true).build(2).unwrap(), &pal, &mut out, None).unwrap();
+    e.skin_lbs(&b.renormalize(true).build(2).unwrap(), &pal, &mut out, None)
+        .unwrap();
     assert_eq!(out.get(0).unwrap(), Vec3::ONE);
 }
 
@@ -496,7 +552,13 @@ fn interleaved_in_place_matches_f64() {
             }
         }
         let rd = |b: &[u8], i: usize, o: usize| {
-            let f = |k: usize| f32::from_le_bytes(b[i * 64 + o + 4 * k..i * 64 + o + 4 * k + 4].try_into().unwrap());
+            let f = |k: usize| {
+                f32::from_le_bytes(
+                    b[i * 64 + o + 4 * k..i * 64 + o + 4 * k + 4]
+                        .try_into()
+                        .unwrap(),
+                )
+            };
             Vec3::new(f(0), f(1), f(2))
         };
         for be in Backend::available() {
@@ -542,22 +604,51 @@ fn interleaved_bad_layouts_are_refused_without_writing() {
     let e = Engine::new();
     let orig = buf.clone();
     // 11 vertices do not fit in 10 * 32 bytes (the 11th would run past the end).
-    assert!(matches!(e.skin_lbs_interleaved(&mut buf, &layout, 11, &pal), Err(Error::InvalidSkin(_))));
+    assert!(matches!(
+        e.skin_lbs_interleaved(&mut buf, &layout, 11, &pal),
+        Err(Error::InvalidSkin(_))
+    ));
     // A huge count: no overflow, an error.
-    assert!(matches!(e.skin_lbs_interleaved(&mut buf, &layout, usize::MAX, &pal), Err(Error::InvalidSkin(_))));
+    assert!(matches!(
+        e.skin_lbs_interleaved(&mut buf, &layout, usize::MAX, &pal),
+        Err(Error::InvalidSkin(_))
+    ));
     // A field past the stride.
-    let wide = VertexLayout { weights: 20, ..layout };
-    assert!(matches!(e.skin_lbs_interleaved(&mut buf, &wide, 1, &pal), Err(Error::InvalidSkin(_))));
-    let off = VertexLayout { out_position: usize::MAX - 4, ..layout };
-    assert!(matches!(e.skin_lbs_interleaved(&mut buf, &off, 1, &pal), Err(Error::InvalidSkin(_))));
+    let wide = VertexLayout {
+        weights: 20,
+        ..layout
+    };
+    assert!(matches!(
+        e.skin_lbs_interleaved(&mut buf, &wide, 1, &pal),
+        Err(Error::InvalidSkin(_))
+    ));
+    let off = VertexLayout {
+        out_position: usize::MAX - 4,
+        ..layout
+    };
+    assert!(matches!(
+        e.skin_lbs_interleaved(&mut buf, &off, 1, &pal),
+        Err(Error::InvalidSkin(_))
+    ));
     // An index past the palette, a NaN weight: refused, nothing written.
     buf[5 * 32 + 13] = 4;
     buf[5 * 32 + 20..5 * 32 + 24].copy_from_slice(&0.5f32.to_le_bytes());
-    let err = e.skin_lbs_interleaved(&mut buf, &layout, 10, &pal).unwrap_err();
-    assert_eq!(err, Error::JointOutOfRange { joint: 4, palette_len: 4 });
+    let err = e
+        .skin_lbs_interleaved(&mut buf, &layout, 10, &pal)
+        .unwrap_err();
+    assert_eq!(
+        err,
+        Error::JointOutOfRange {
+            joint: 4,
+            palette_len: 4
+        }
+    );
     buf[5 * 32 + 13] = 0;
     buf[7 * 32 + 16..7 * 32 + 20].copy_from_slice(&f32::NAN.to_le_bytes());
-    assert!(matches!(e.skin_lbs_interleaved(&mut buf, &layout, 10, &pal), Err(Error::BadWeights { vertex: 7, .. })));
+    assert!(matches!(
+        e.skin_lbs_interleaved(&mut buf, &layout, 10, &pal),
+        Err(Error::BadWeights { vertex: 7, .. })
+    ));
     buf[5 * 32 + 20..5 * 32 + 24].copy_from_slice(&0.0f32.to_le_bytes());
     buf[7 * 32 + 16..7 * 32 + 20].copy_from_slice(&1.0f32.to_le_bytes());
     assert_eq!(buf, orig);
@@ -573,7 +664,10 @@ fn bad_skins_are_refused() {
     let b = || Skin::builder(&p).joints_u8(&j).influences(2);
     assert_eq!(
         b().weights_f32(&ok_w).build(2).unwrap_err(),
-        Error::JointOutOfRange { joint: 2, palette_len: 2 }
+        Error::JointOutOfRange {
+            joint: 2,
+            palette_len: 2
+        }
     );
     let skin = b().weights_f32(&ok_w).build(3).unwrap();
     assert_eq!(skin.joint_bound(), 3);
@@ -584,35 +678,66 @@ fn bad_skins_are_refused() {
         ([[0.5, f32::INFINITY, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]], 0),
     ] {
         let e = b().weights_f32(&w).build(3).unwrap_err();
-        assert!(matches!(e, Error::BadWeights { vertex: v, .. } if v == vertex), "{e}");
+        assert!(
+            matches!(e, Error::BadWeights { vertex: v, .. } if v == vertex),
+            "{e}"
+        );
     }
-    assert!(matches!(b().weights_f32(&ok_w).influences(5).build(3), Err(Error::InvalidSkin(_))));
-    assert!(matches!(b().weights_f32(&ok_w[..1]).build(3), Err(Error::InvalidSkin(_))));
+    assert!(matches!(
+        b().weights_f32(&ok_w).influences(5).build(3),
+        Err(Error::InvalidSkin(_))
+    ));
+    assert!(matches!(
+        b().weights_f32(&ok_w[..1]).build(3),
+        Err(Error::InvalidSkin(_))
+    ));
     // A palette shorter than the skin needs, at call time: refused, output untouched.
     let small = MatrixPalette::from_affines(&[Affine3A::IDENTITY; 2]);
     let mut out = Points::from_vec3s(&[Vec3::splat(7.0); 2]);
     assert_eq!(
-        Engine::new().skin_lbs(&skin, &small, &mut out, None).unwrap_err(),
-        Error::JointOutOfRange { joint: 2, palette_len: 2 }
+        Engine::new()
+            .skin_lbs(&skin, &small, &mut out, None)
+            .unwrap_err(),
+        Error::JointOutOfRange {
+            joint: 2,
+            palette_len: 2
+        }
     );
     let dsmall = DqPalette::from_dual_quats(&[DualQuat::IDENTITY; 2]).unwrap();
-    assert!(Engine::new().skin_dqs(&skin, &dsmall, &mut out, None).is_err());
+    assert!(Engine::new()
+        .skin_dqs(&skin, &dsmall, &mut out, None)
+        .is_err());
     assert_eq!(out.to_vec3s(), vec![Vec3::splat(7.0); 2]);
     // Wrong output length; normals asked of a skin without them.
     let pal = MatrixPalette::from_affines(&[Affine3A::IDENTITY; 3]);
     let mut short = Points::zeros(1);
-    assert!(matches!(Engine::new().skin_lbs(&skin, &pal, &mut short, None), Err(Error::LengthMismatch { .. })));
+    assert!(matches!(
+        Engine::new().skin_lbs(&skin, &pal, &mut short, None),
+        Err(Error::LengthMismatch { .. })
+    ));
     let mut n = Points::zeros(2);
-    assert!(matches!(Engine::new().skin_lbs(&skin, &pal, &mut out, Some(&mut n)), Err(Error::InvalidSkin(_))));
+    assert!(matches!(
+        Engine::new().skin_lbs(&skin, &pal, &mut out, Some(&mut n)),
+        Err(Error::InvalidSkin(_))
+    ));
 }
 
 #[test]
 fn dqs_refuses_non_uniform_scale_shear_and_reflection_naming_the_joint() {
     let good = Affine3A::from_rotation_translation(Quat::from_rotation_x(0.4), Vec3::ONE);
     let cases = [
-        (Affine3A::from_scale(Vec3::new(1.0, 2.0, 1.0)), "non-uniform"),
-        (Affine3A::from_mat3(Mat3::from_cols(Vec3::X, Vec3::new(0.3, 1.0, 0.0), Vec3::Z)), "non-uniform"),
-        (Affine3A::from_scale(Vec3::new(-1.0, 1.0, 1.0)), "reflection"),
+        (
+            Affine3A::from_scale(Vec3::new(1.0, 2.0, 1.0)),
+            "non-uniform",
+        ),
+        (
+            Affine3A::from_mat3(Mat3::from_cols(Vec3::X, Vec3::new(0.3, 1.0, 0.0), Vec3::Z)),
+            "non-uniform",
+        ),
+        (
+            Affine3A::from_scale(Vec3::new(-1.0, 1.0, 1.0)),
+            "reflection",
+        ),
         (Affine3A::from_scale(Vec3::ZERO), "singular"),
         (Affine3A::from_translation(Vec3::NAN), "non-finite"),
     ];
@@ -633,15 +758,20 @@ fn skin_all(model: &Model, anim: Option<usize>, t: f32) -> (Vec<Vec3>, Vec<Vec3>
     let s = model.skin();
     let (mut a, mut b) = (Points::zeros(s.len()), Points::zeros(s.len()));
     let e = Engine::new();
-    e.skin_lbs(s, &MatrixPalette::from_affines(&mats), &mut a, None).unwrap();
-    e.skin_dqs(s, &DqPalette::from_affines(&mats).unwrap(), &mut b, None).unwrap();
+    e.skin_lbs(s, &MatrixPalette::from_affines(&mats), &mut a, None)
+        .unwrap();
+    e.skin_dqs(s, &DqPalette::from_affines(&mats).unwrap(), &mut b, None)
+        .unwrap();
     (a.to_vec3s(), b.to_vec3s())
 }
 
 #[test]
 fn simple_skin_loads_animates_and_skins() {
     let m = Model::load("tests/data/simple_skin_assimp.gltf").unwrap();
-    assert_eq!((m.skin().len(), m.joint_count(), m.animations().len()), (10, 2, 1));
+    assert_eq!(
+        (m.skin().len(), m.joint_count(), m.animations().len()),
+        (10, 2, 1)
+    );
     assert_eq!(m.triangles().len(), 8);
     assert_eq!(m.find_animation("0"), Some(0));
     assert_eq!(m.find_animation("1"), None);
@@ -658,7 +788,9 @@ fn simple_skin_loads_animates_and_skins() {
     // The bind pose (M_j = IBM_j⁻¹ · IBM_j = I) reproduces the mesh.
     let ident = MatrixPalette::from_affines(&[Affine3A::IDENTITY; 2]);
     let mut out = Points::zeros(10);
-    Engine::new().skin_lbs(m.skin(), &ident, &mut out, None).unwrap();
+    Engine::new()
+        .skin_lbs(m.skin(), &ident, &mut out, None)
+        .unwrap();
     assert_eq!(out.to_vec3s(), bind);
     // Joint 1 (node 2, child of node 1 at (0,1,0)) rotates about z. Vertex 9 (1, 2, 0) has
     // weight 1 on joint 1: p' = T(0,1,0) R (p + (-0.5, -1, 0)).
@@ -689,7 +821,11 @@ fn fox_loads_bind_pose_reproduces_mesh_and_stays_finite() {
     let m = Model::load("tests/data/Fox.glb").unwrap();
     assert_eq!((m.skin().len(), m.joint_count()), (1728, 24));
     assert!(m.skin().normals().is_none());
-    let names: Vec<_> = m.animations().iter().map(|a| a.name.clone().unwrap()).collect();
+    let names: Vec<_> = m
+        .animations()
+        .iter()
+        .map(|a| a.name.clone().unwrap())
+        .collect();
     assert_eq!(names, ["Survey", "Walk", "Run"]);
     assert_eq!(m.find_animation("Walk"), Some(1));
     assert_eq!(m.find_animation("2"), Some(2));
@@ -697,21 +833,42 @@ fn fox_loads_bind_pose_reproduces_mesh_and_stays_finite() {
     let size = bind.iter().map(|p| p.length()).fold(0.0f32, f32::max);
     let (l, d) = skin_all(&m, None, 0.0);
     for i in 0..bind.len() {
-        check_close("fox rest lbs", l[i], bind[i].as_dvec3(), f64::from(size), 1e-5);
-        check_close("fox rest dqs", d[i], bind[i].as_dvec3(), f64::from(size), 1e-5);
+        check_close(
+            "fox rest lbs",
+            l[i],
+            bind[i].as_dvec3(),
+            f64::from(size),
+            1e-5,
+        );
+        check_close(
+            "fox rest dqs",
+            d[i],
+            bind[i].as_dvec3(),
+            f64::from(size),
+            1e-5,
+        );
     }
     for a in 0..3 {
         let (t0, t1) = m.animations()[a].time_range();
         for k in 0..=20 {
             let t = t0 + (t1 - t0) * k as f32 / 20.0;
             let (l, d) = skin_all(&m, Some(a), t);
-            assert!(l.iter().chain(&d).all(|p| p.is_finite()), "animation {a} t {t}");
+            assert!(
+                l.iter().chain(&d).all(|p| p.is_finite()),
+                "animation {a} t {t}"
+            );
             // The skinned fox stays about its size (no vertex thrown away).
-            assert!(d.iter().all(|p| p.length() < 4.0 * size), "animation {a} t {t}");
+            assert!(
+                d.iter().all(|p| p.length() < 4.0 * size),
+                "animation {a} t {t}"
+            );
         }
         // Animated is not the rest pose.
         let (_, d) = skin_all(&m, Some(a), (t0 + t1) / 2.0);
-        assert!(d.iter().zip(&bind).any(|(x, y)| x.distance(*y) > 0.01 * size));
+        assert!(d
+            .iter()
+            .zip(&bind)
+            .any(|(x, y)| x.distance(*y) > 0.01 * size));
     }
 }
 
@@ -729,7 +886,10 @@ fn broken_gltf_files_are_errors_not_panics() {
     }
     let text = std::fs::read_to_string("tests/data/simple_skin_assimp.gltf").unwrap();
     for c in [0, 1, 10, text.len() / 2, text.len() - 2] {
-        assert!(matches!(Model::from_slice(&text.as_bytes()[..c], None), Err(Error::Gltf(_))));
+        assert!(matches!(
+            Model::from_slice(&text.as_bytes()[..c], None),
+            Err(Error::Gltf(_))
+        ));
     }
     // Garbage, a data URI cut short, buffers shorter than declared.
     assert!(Model::from_slice(b"glTF\x02\0\0\0garbage", None).is_err());
@@ -737,7 +897,11 @@ fn broken_gltf_files_are_errors_not_panics() {
     let e = Model::from_slice(short.as_bytes(), None).unwrap_err();
     assert!(e.to_string().contains("truncated"), "{e}");
     // Morph targets and sparse accessors: refused with a clear message.
-    let morph = text.replacen("\"indices\" : 0", "\"indices\" : 0, \"targets\" : [ { \"POSITION\" : 1 } ]", 1);
+    let morph = text.replacen(
+        "\"indices\" : 0",
+        "\"indices\" : 0, \"targets\" : [ { \"POSITION\" : 1 } ]",
+        1,
+    );
     let e = Model::from_slice(morph.as_bytes(), None).unwrap_err();
     assert!(e.to_string().contains("morph"), "{e}");
     let sparse = text.replacen(
@@ -752,7 +916,16 @@ fn broken_gltf_files_are_errors_not_panics() {
     let bad_joint = text.replacen("\"joints\" : [ 1, 2 ]", "\"joints\" : [ 1 ]", 1);
     let bad_ibm = bad_joint.replacen("\"count\" : 2,", "\"count\" : 1,", 1);
     let e = Model::from_slice(bad_ibm.as_bytes(), None).unwrap_err();
-    assert!(matches!(e, Error::JointOutOfRange { joint: 1, palette_len: 1 }), "{e}");
+    assert!(
+        matches!(
+            e,
+            Error::JointOutOfRange {
+                joint: 1,
+                palette_len: 1
+            }
+        ),
+        "{e}"
+    );
 }
 
 #[test]
@@ -832,13 +1005,23 @@ fn spline_model(a0: Vec3, v0: Vec3, b0: Vec3, a1: Vec3, v1: Vec3, b1: Vec3) -> M
 
 #[test]
 fn cubic_spline_and_step_sampling_follow_gltf() {
-    let (a0, v0, b0) = (Vec3::new(9.0, 9.0, 9.0), Vec3::new(0.0, 0.0, 0.0), Vec3::new(3.0, 0.0, -1.0));
-    let (a1, v1, b1) = (Vec3::new(0.0, 6.0, 2.0), Vec3::new(1.0, 2.0, 3.0), Vec3::new(7.0, 7.0, 7.0));
+    let (a0, v0, b0) = (
+        Vec3::new(9.0, 9.0, 9.0),
+        Vec3::new(0.0, 0.0, 0.0),
+        Vec3::new(3.0, 0.0, -1.0),
+    );
+    let (a1, v1, b1) = (
+        Vec3::new(0.0, 6.0, 2.0),
+        Vec3::new(1.0, 2.0, 3.0),
+        Vec3::new(7.0, 7.0, 7.0),
+    );
     let m = spline_model(a0, v0, b0, a1, v1, b1);
     let at = |anim: usize, t: f32| {
         let mut out = Points::zeros(1);
         let pal = MatrixPalette::from_affines(&m.joint_matrices(Some(anim), t));
-        Engine::new().skin_lbs(m.skin(), &pal, &mut out, None).unwrap();
+        Engine::new()
+            .skin_lbs(m.skin(), &pal, &mut out, None)
+            .unwrap();
         out.get(0).unwrap()
     };
     // Hermite with tangents scaled by the key interval (1 s), written out in f64.
@@ -870,9 +1053,15 @@ fn subnormal_weights_are_stored_as_zero() {
     };
     let s = b([1.0, 1e-40, 0.0, 0.0]).unwrap();
     assert_eq!(s.influence(0, 1), (1, 0.0));
-    assert!(matches!(b([1e-40, 1e-41, 0.0, 0.0]), Err(Error::BadWeights { vertex: 0, .. })));
+    assert!(matches!(
+        b([1e-40, 1e-41, 0.0, 0.0]),
+        Err(Error::BadWeights { vertex: 0, .. })
+    ));
     // The result is that of the weight 1 alone: joint 0's translation.
-    let pal = MatrixPalette::from_affines(&[Affine3A::from_translation(Vec3::X), Affine3A::from_translation(Vec3::Y * 1e30)]);
+    let pal = MatrixPalette::from_affines(&[
+        Affine3A::from_translation(Vec3::X),
+        Affine3A::from_translation(Vec3::Y * 1e30),
+    ]);
     let mut out = Points::zeros(1);
     Engine::new().skin_lbs(&s, &pal, &mut out, None).unwrap();
     assert_eq!(out.get(0).unwrap(), Vec3::new(2.0, 1.0, 1.0));

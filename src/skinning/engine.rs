@@ -99,7 +99,9 @@ impl Engine {
         let out_nrm = normals.map(|o| o.columns_mut());
         let out_pos = positions.columns_mut();
         match (&skin.joints, &skin.weights) {
-            (JointIndices::U8(j), Weights::F32(w)) => self.skin_run(skin, pal, j, w, out_pos, out_nrm),
+            (JointIndices::U8(j), Weights::F32(w)) => {
+                self.skin_run(skin, pal, j, w, out_pos, out_nrm)
+            }
             (JointIndices::U8(j), Weights::Unorm8(w)) => {
                 self.skin_run(skin, pal, j, w, out_pos, out_nrm)
             }

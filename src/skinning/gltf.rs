@@ -123,10 +123,12 @@ impl Model {
         let mut buffers: Vec<Vec<u8>> = Vec::new();
         for b in doc.buffers() {
             let data = match b.source() {
-                gltf::buffer::Source::Bin => g
-                    .blob
-                    .clone()
-                    .ok_or_else(|| err(format!("buffer {} needs the GLB BIN chunk, which is missing", b.index())))?,
+                gltf::buffer::Source::Bin => g.blob.clone().ok_or_else(|| {
+                    err(format!(
+                        "buffer {} needs the GLB BIN chunk, which is missing",
+                        b.index()
+                    ))
+                })?,
                 gltf::buffer::Source::Uri(uri) => read_uri(uri, base)?,
             };
             if data.len() < b.length() {
@@ -219,12 +221,18 @@ impl Model {
         let mut tris = Vec::new();
         for (pi, p) in mesh.primitives().enumerate() {
             if p.morph_targets().len() > 0 {
-                return Err(err(format!("primitive {pi} has morph targets (not supported)")));
+                return Err(err(format!(
+                    "primitive {pi} has morph targets (not supported)"
+                )));
             }
             let r = p.reader(get);
             let ppos: Vec<Vec3> = r
                 .read_positions()
-                .ok_or_else(|| err(format!("primitive {pi}: no POSITION (or outside its buffer)")))?
+                .ok_or_else(|| {
+                    err(format!(
+                        "primitive {pi}: no POSITION (or outside its buffer)"
+                    ))
+                })?
                 .map(Vec3::from)
                 .collect();
             let n = ppos.len();
@@ -233,7 +241,10 @@ impl Model {
                 Some(it) if all_normals => {
                     let v: Vec<Vec3> = it.map(Vec3::from).collect();
                     if v.len() != n {
-                        return Err(err(format!("primitive {pi}: {} normals for {n} positions", v.len())));
+                        return Err(err(format!(
+                            "primitive {pi}: {} normals for {n} positions",
+                            v.len()
+                        )));
                     }
                     nrm.extend(v);
                 }
@@ -247,23 +258,26 @@ impl Model {
                     u16_indices = true;
                 }
                 let jv: Vec<[u16; 4]> = jr.into_u16().collect();
-                let kind = weight_kind(&p, set)
-                    .ok_or_else(|| err(format!("primitive {pi}: JOINTS_{set} without WEIGHTS_{set}")))?;
+                let kind = weight_kind(&p, set).ok_or_else(|| {
+                    err(format!(
+                        "primitive {pi}: JOINTS_{set} without WEIGHTS_{set}"
+                    ))
+                })?;
                 wkind = Some(match wkind {
                     None => kind,
                     Some(k) if k == kind => k,
                     Some(_) => 3,
                 });
-                let wr = r
-                    .read_weights(set)
-                    .ok_or_else(|| err(format!("primitive {pi}: WEIGHTS_{set} outside its buffer")))?;
+                let wr = r.read_weights(set).ok_or_else(|| {
+                    err(format!("primitive {pi}: WEIGHTS_{set} outside its buffer"))
+                })?;
                 let (wv, raw): (Vec<[f32; 4]>, Vec<[u16; 4]>) = match wr {
                     gltf::mesh::util::ReadWeights::U8(it) => it
                         .map(|w| (w.map(|c| f32::from(c) / 255.0), w.map(u16::from)))
                         .unzip(),
-                    gltf::mesh::util::ReadWeights::U16(it) => it
-                        .map(|w| (w.map(|c| f32::from(c) / 65535.0), w))
-                        .unzip(),
+                    gltf::mesh::util::ReadWeights::U16(it) => {
+                        it.map(|w| (w.map(|c| f32::from(c) / 65535.0), w)).unzip()
+                    }
                     gltf::mesh::util::ReadWeights::F32(it) => it.map(|w| (w, [0; 4])).unzip(),
                 };
                 if jv.len() != n || wv.len() != n {
@@ -319,7 +333,9 @@ impl Model {
                     if t.iter().all(|&k| (k as usize) < n) {
                         tris.push([t[0], t[1], t[2]].map(|k| k + first as u32));
                     } else {
-                        return Err(err(format!("primitive {pi}: a vertex index is out of range")));
+                        return Err(err(format!(
+                            "primitive {pi}: a vertex index is out of range"
+                        )));
                     }
                 }
             }
@@ -357,12 +373,16 @@ impl Model {
                 let r = c.reader(get);
                 let times: Vec<f32> = r
                     .read_inputs()
-                    .ok_or_else(|| err(format!("animation {} channel {ci}: no key times", a.index())))?
+                    .ok_or_else(|| {
+                        err(format!(
+                            "animation {} channel {ci}: no key times",
+                            a.index()
+                        ))
+                    })?
                     .collect();
-                let values = match r
-                    .read_outputs()
-                    .ok_or_else(|| err(format!("animation {} channel {ci}: no values", a.index())))?
-                {
+                let values = match r.read_outputs().ok_or_else(|| {
+                    err(format!("animation {} channel {ci}: no values", a.index()))
+                })? {
                     ReadOutputs::Translations(it) => Values::Vec3(it.map(Vec3::from).collect()),
                     ReadOutputs::Scales(it) => Values::Vec3(it.map(Vec3::from).collect()),
                     ReadOutputs::Rotations(it) => {
@@ -371,7 +391,11 @@ impl Model {
                     ReadOutputs::MorphTargetWeights(_) => continue,
                 };
                 let interpolation = c.sampler().interpolation();
-                let per = if interpolation == Interpolation::CubicSpline { 3 } else { 1 };
+                let per = if interpolation == Interpolation::CubicSpline {
+                    3
+                } else {
+                    1
+                };
                 let nv = match &values {
                     Values::Vec3(v) => v.len(),
                     Values::Quat(v) => v.len(),
@@ -451,7 +475,11 @@ impl Model {
         self.animations
             .iter()
             .position(|a| a.name.as_deref() == Some(key))
-            .or_else(|| key.parse::<usize>().ok().filter(|&i| i < self.animations.len()))
+            .or_else(|| {
+                key.parse::<usize>()
+                    .ok()
+                    .filter(|&i| i < self.animations.len())
+            })
     }
 
     /// The joint matrices `M_j = G_j · IBM_j` with the nodes at rest (their own TRS) or, with
@@ -512,20 +540,31 @@ fn sample(c: &Channel, time: f32, trs: &mut Trs) {
     let last = times.len() - 1;
     let t = time.clamp(times[0], times[last]);
     // k: the last key at or before t (0 when t is at the start).
-    let k = times.partition_point(|&x| x <= t).saturating_sub(1).min(last);
+    let k = times
+        .partition_point(|&x| x <= t)
+        .saturating_sub(1)
+        .min(last);
     let (k1, u, dt) = if k == last || c.interpolation == Interpolation::Step {
         (k, 0.0, 0.0)
     } else {
         let dt = times[k + 1] - times[k];
-        let u = if dt > 0.0 { ((t - times[k]) / dt).clamp(0.0, 1.0) } else { 0.0 };
+        let u = if dt > 0.0 {
+            ((t - times[k]) / dt).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         (k + 1, u, dt)
     };
     match &c.values {
         Values::Vec3(v) => {
             let val = match c.interpolation {
-                Interpolation::CubicSpline => {
-                    hermite(v[3 * k + 1], v[3 * k + 2] * dt, v[3 * k1 + 1], v[3 * k1] * dt, u)
-                }
+                Interpolation::CubicSpline => hermite(
+                    v[3 * k + 1],
+                    v[3 * k + 2] * dt,
+                    v[3 * k1 + 1],
+                    v[3 * k1] * dt,
+                    u,
+                ),
                 _ => v[k].lerp(v[k1], u),
             };
             if c.path == Property::Translation {
@@ -538,7 +577,13 @@ fn sample(c: &Channel, time: f32, trs: &mut Trs) {
             let q = match c.interpolation {
                 Interpolation::CubicSpline => {
                     let h = |i: usize| glam::Vec4::from(v[i]);
-                    let r = hermite4(h(3 * k + 1), h(3 * k + 2) * dt, h(3 * k1 + 1), h(3 * k1) * dt, u);
+                    let r = hermite4(
+                        h(3 * k + 1),
+                        h(3 * k + 2) * dt,
+                        h(3 * k1 + 1),
+                        h(3 * k1) * dt,
+                        u,
+                    );
                     Quat::from_vec4(r).normalize()
                 }
                 Interpolation::Step => v[k].normalize(),
@@ -551,13 +596,17 @@ fn sample(c: &Channel, time: f32, trs: &mut Trs) {
 
 fn hermite(p0: Vec3, m0: Vec3, p1: Vec3, m1: Vec3, s: f32) -> Vec3 {
     let (s2, s3) = (s * s, s * s * s);
-    p0 * (2.0 * s3 - 3.0 * s2 + 1.0) + m0 * (s3 - 2.0 * s2 + s) + p1 * (-2.0 * s3 + 3.0 * s2)
+    p0 * (2.0 * s3 - 3.0 * s2 + 1.0)
+        + m0 * (s3 - 2.0 * s2 + s)
+        + p1 * (-2.0 * s3 + 3.0 * s2)
         + m1 * (s3 - s2)
 }
 
 fn hermite4(p0: glam::Vec4, m0: glam::Vec4, p1: glam::Vec4, m1: glam::Vec4, s: f32) -> glam::Vec4 {
     let (s2, s3) = (s * s, s * s * s);
-    p0 * (2.0 * s3 - 3.0 * s2 + 1.0) + m0 * (s3 - 2.0 * s2 + s) + p1 * (-2.0 * s3 + 3.0 * s2)
+    p0 * (2.0 * s3 - 3.0 * s2 + 1.0)
+        + m0 * (s3 - 2.0 * s2 + s)
+        + p1 * (-2.0 * s3 + 3.0 * s2)
         + m1 * (s3 - s2)
 }
 
@@ -581,11 +630,12 @@ fn jr_is_u16(p: &gltf::Primitive<'_>, set: u32) -> bool {
 
 /// 0 f32, 1 unorm8, 2 unorm16.
 fn weight_kind(p: &gltf::Primitive<'_>, set: u32) -> Option<u8> {
-    p.get(&gltf::Semantic::Weights(set)).map(|a| match a.data_type() {
-        gltf::accessor::DataType::U8 => 1,
-        gltf::accessor::DataType::U16 => 2,
-        _ => 0,
-    })
+    p.get(&gltf::Semantic::Weights(set))
+        .map(|a| match a.data_type() {
+            gltf::accessor::DataType::U8 => 1,
+            gltf::accessor::DataType::U16 => 2,
+            _ => 0,
+        })
 }
 
 fn read_uri(uri: &str, base: Option<&Path>) -> Result<Vec<u8>, Error> {
@@ -598,7 +648,8 @@ fn read_uri(uri: &str, base: Option<&Path>) -> Result<Vec<u8>, Error> {
             .decode(data.trim())
             .map_err(|e| err(format!("bad base64 in a data URI: {e}")));
     }
-    let base = base.ok_or_else(|| err(format!("external buffer `{uri}` with no base directory")))?;
+    let base =
+        base.ok_or_else(|| err(format!("external buffer `{uri}` with no base directory")))?;
     let path = base.join(percent_decode(uri));
     std::fs::read(&path).map_err(|e| err(format!("cannot read buffer {}: {e}", path.display())))
 }
@@ -628,7 +679,10 @@ fn check_accessors(doc: &gltf::Document) -> Result<(), Error> {
     for v in doc.views() {
         let end = v.offset().checked_add(v.length());
         if end.is_none_or(|e| e > v.buffer().length()) {
-            return Err(err(format!("buffer view {} runs past its buffer", v.index())));
+            return Err(err(format!(
+                "buffer view {} runs past its buffer",
+                v.index()
+            )));
         }
     }
     for a in doc.accessors() {
@@ -643,7 +697,10 @@ fn check_accessors(doc: &gltf::Document) -> Result<(), Error> {
                 .and_then(|x| x.checked_add(size))
                 .and_then(|x| x.checked_add(a.offset()));
             if end.is_none_or(|e| e > v.length()) {
-                return Err(err(format!("accessor {} runs past its buffer view", a.index())));
+                return Err(err(format!(
+                    "accessor {} runs past its buffer view",
+                    a.index()
+                )));
             }
         }
     }

@@ -170,7 +170,11 @@ impl Split for Verts<'_> {
         let (a, b) = self.buf.split_at_mut(at);
         let stride = self.stride;
         (
-            Verts { buf: a, stride, n: mid },
+            Verts {
+                buf: a,
+                stride,
+                n: mid,
+            },
             Verts {
                 buf: b,
                 stride,
@@ -296,11 +300,23 @@ struct Blocks<'a> {
 
 impl Workload for Blocks<'_> {
     fn reference(self) {
-        blocks(&|w: Work<'_, u16, f32>| w.reference(), self.pal, &self.l, self.v.buf, self.v.n);
+        blocks(
+            &|w: Work<'_, u16, f32>| w.reference(),
+            self.pal,
+            &self.l,
+            self.v.buf,
+            self.v.n,
+        );
     }
     #[inline(always)]
     fn simd<L: crate::kernel::lanes::Lanes>(self) {
-        blocks(&|w: Work<'_, u16, f32>| w.simd::<L>(), self.pal, &self.l, self.v.buf, self.v.n);
+        blocks(
+            &|w: Work<'_, u16, f32>| w.simd::<L>(),
+            self.pal,
+            &self.l,
+            self.v.buf,
+            self.v.n,
+        );
     }
 }
 

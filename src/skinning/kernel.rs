@@ -285,7 +285,11 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, const K: usize, const DQ: bool>(
             }
         }
         let f = L::transpose_rows(&rows);
-        let p = [ld(c.pos[0], i, end), ld(c.pos[1], i, end), ld(c.pos[2], i, end)];
+        let p = [
+            ld(c.pos[0], i, end),
+            ld(c.pos[1], i, end),
+            ld(c.pos[2], i, end),
+        ];
         let nv = match (nrm, c.nrm) {
             (true, Some(s)) => [ld(s[0], i, end), ld(s[1], i, end), ld(s[2], i, end)],
             _ => [L::zero(); 3],
@@ -318,7 +322,13 @@ fn store_out<L: Lanes>(o: &mut [&mut [f32]; 3], v: [L; 3], i: usize, end: usize)
 /// LBS of one vector from the blended rows `a` (`A = Σ wᵢ Mᵢ`, row-major 3x4): `p' = A p`,
 /// `n' = A n` (rigid palette) or `cof(A) n`.
 #[inline(always)]
-fn lbs_vector<L: Lanes>(a: &[L; ROW], rigid: bool, v: [L; 3], vn: [L; 3], nrm: bool) -> ([L; 3], [L; 3]) {
+fn lbs_vector<L: Lanes>(
+    a: &[L; ROW],
+    rigid: bool,
+    v: [L; 3],
+    vn: [L; 3],
+    nrm: bool,
+) -> ([L; 3], [L; 3]) {
     let [x, y, z] = v;
     let mut p = [L::zero(); 3];
     for (r, o) in p.iter_mut().enumerate() {
@@ -360,7 +370,13 @@ fn cross<L: Lanes>(a: [L; 3], b: [L; 3]) -> [L; 3] {
 /// pivot, `b[8] = Σ wᵢ sᵢ`, `b[9] = Σ wᵢ`): `c = b / |real(b)|`, `p' = c(s p)` with
 /// `s = b[8] / b[9]`, `n' = real(c) n`.
 #[inline(always)]
-fn dqs_vector<L: Lanes>(b: &[L; ROW], unit_scale: bool, v: [L; 3], vn: [L; 3], nrm: bool) -> ([L; 3], [L; 3]) {
+fn dqs_vector<L: Lanes>(
+    b: &[L; ROW],
+    unit_scale: bool,
+    v: [L; 3],
+    vn: [L; 3],
+    nrm: bool,
+) -> ([L; 3], [L; 3]) {
     let n2 = b[3].mul_add(b[3], b[2].mul_add(b[2], b[1].mul_add(b[1], b[0].mul(b[0]))));
     let inv = L::splat(1.0).div(n2.sqrt());
     let r = [b[0].mul(inv), b[1].mul(inv), b[2].mul(inv), b[3].mul(inv)];
@@ -379,7 +395,11 @@ fn dqs_vector<L: Lanes>(b: &[L; ROW], unit_scale: bool, v: [L; 3], vn: [L; 3], n
         let t = r[3].mul_add(d[c], d[3].neg().mul_add(rv[c], rxd[c]));
         out[c] = t.mul_add(two, out[c]);
     }
-    let n = if nrm { rotate(rv, r[3], vn) } else { [L::zero(); 3] };
+    let n = if nrm {
+        rotate(rv, r[3], vn)
+    } else {
+        [L::zero(); 3]
+    };
     (out, n)
 }
 

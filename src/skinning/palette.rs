@@ -42,7 +42,12 @@ impl MatrixPalette {
             let (c, t) = (m.matrix3, m.translation);
             let mut row = [0.0f32; STRIDE];
             for r in 0..3 {
-                row[4 * r..4 * r + 4].copy_from_slice(&[c.x_axis[r], c.y_axis[r], c.z_axis[r], t[r]]);
+                row[4 * r..4 * r + 4].copy_from_slice(&[
+                    c.x_axis[r],
+                    c.y_axis[r],
+                    c.z_axis[r],
+                    t[r],
+                ]);
             }
             table.push(row);
             rigid &= is_rotation(m);
@@ -93,9 +98,8 @@ fn is_rotation(m: &Affine3A) -> bool {
         m.matrix3.z_axis.as_dvec3(),
     );
     let e = a.transpose() * a - DMat3::IDENTITY;
-    let err = e.x_axis.abs().max_element()
-        + e.y_axis.abs().max_element()
-        + e.z_axis.abs().max_element();
+    let err =
+        e.x_axis.abs().max_element() + e.y_axis.abs().max_element() + e.z_axis.abs().max_element();
     err <= JOINT_TOLERANCE && a.determinant() > 0.0
 }
 
@@ -136,10 +140,8 @@ impl DqPalette {
         let mut dqs = Vec::with_capacity(mats.len());
         let mut scales = Vec::with_capacity(mats.len());
         for (j, m) in mats.iter().enumerate() {
-            let (r, s) = polar_rotation_scale(m).map_err(|reason| Error::UnsupportedJoint {
-                joint: j,
-                reason,
-            })?;
+            let (r, s) = polar_rotation_scale(m)
+                .map_err(|reason| Error::UnsupportedJoint { joint: j, reason })?;
             dqs.push(DualQuat::from_rotation_translation(
                 r,
                 Vec3::from(m.translation),
@@ -217,8 +219,7 @@ pub(crate) fn polar_rotation_scale(m: &Affine3A) -> Result<(Quat, f32), &'static
         let next = (x + x.inverse().transpose()) * 0.5;
         let d = next - x;
         x = next;
-        if d.x_axis.length_squared() + d.y_axis.length_squared() + d.z_axis.length_squared()
-            < 1e-30
+        if d.x_axis.length_squared() + d.y_axis.length_squared() + d.z_axis.length_squared() < 1e-30
         {
             break;
         }
@@ -226,9 +227,8 @@ pub(crate) fn polar_rotation_scale(m: &Affine3A) -> Result<(Quat, f32), &'static
     let s_mat = x.transpose() * a; // symmetric, positive definite: the stretch
     let s = (s_mat.x_axis.x + s_mat.y_axis.y + s_mat.z_axis.z) / 3.0;
     let e = s_mat - DMat3::from_diagonal(DVec3::splat(s));
-    let off = e.x_axis.abs().max_element()
-        + e.y_axis.abs().max_element()
-        + e.z_axis.abs().max_element();
+    let off =
+        e.x_axis.abs().max_element() + e.y_axis.abs().max_element() + e.z_axis.abs().max_element();
     if off > JOINT_TOLERANCE * s {
         return Err("non-uniform scale or shear");
     }

@@ -67,8 +67,5 @@ pub(crate) fn dqs_vertex(
         return (Vec3::NAN, n.map(|_| Vec3::NAN));
     };
     let scale = if pal.unit_scale { 1.0 } else { ss / ws };
-    (
-        c.transform_point3(p * scale),
-        n.map(|n| c.real * n),
-    )
+    (c.transform_point3(p * scale), n.map(|n| c.real * n))
 }

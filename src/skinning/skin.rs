@@ -347,7 +347,9 @@ impl SkinBuilder {
             Weights::F32(col)
         } else {
             match weights {
-                WeightsIn::F32(v) => Weights::F32(slot_major(&v, k).into_iter().map(flush).collect()),
+                WeightsIn::F32(v) => {
+                    Weights::F32(slot_major(&v, k).into_iter().map(flush).collect())
+                }
                 WeightsIn::Unorm8(v) => Weights::Unorm8(slot_major(&v, k)),
                 WeightsIn::Unorm16(v) => Weights::Unorm16(slot_major(&v, k)),
             }

@@ -154,7 +154,13 @@ pub(crate) trait Lanes: Copy {
     /// row), in `ROW / N` vectors of this width (`mul_add`, slot order). Panics when a `j[s]`
     /// is past the table (indexing: never an out-of-bounds read).
     #[inline(always)]
-    fn blend_row(table: &[[f32; ROW]], off: &[usize; 4], w: &[f32; 4], k: usize, out: &mut [f32; ROW]) {
+    fn blend_row(
+        table: &[[f32; ROW]],
+        off: &[usize; 4],
+        w: &[f32; 4],
+        k: usize,
+        out: &mut [f32; ROW],
+    ) {
         let mut acc = [Self::zero(); ROW];
         let v = ROW / Self::N;
         for s in 0..k {
