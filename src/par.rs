@@ -168,6 +168,28 @@ impl Policy {
         self.threshold_ns
             .unwrap_or_else(|| AUTO_MIN_NS.max(2 * join_ns()))
     }
+
+    /// Whether a call of estimated serial time `est` ns goes parallel. A call that the
+    /// automatic threshold keeps serial only because of a high measured join latency lowers
+    /// that measurement by 1/16: a latency measured while the machine was busy is forgotten
+    /// after some dozens of such calls, and the next team measures it afresh.
+    #[cfg_attr(not(feature = "parallel"), allow(dead_code))]
+    fn splits(self, est: f64) -> bool {
+        match self.threshold_ns {
+            Some(t) => est >= t as f64,
+            None => {
+                let join = join_ns();
+                if est >= AUTO_MIN_NS.max(2 * join) as f64 {
+                    true
+                } else {
+                    if est >= AUTO_MIN_NS as f64 {
+                        JOIN_NS.store(join - join / 16, Ordering::Relaxed);
+                    }
+                    false
+                }
+            }
+        }
+    }
 }
 
 /// How long, in nanoseconds, recent workers took from being asked to join a team to starting
@@ -202,7 +224,7 @@ pub(crate) fn run<S: Split, F: Fn(S) + Sync>(
     if policy.parallel {
         let est = cost.serial_ns(len);
         let threads = rayon::current_num_threads();
-        if threads > 1 && est >= policy.threshold_ns() as f64 && len >= 2 * crate::batch::LANES {
+        if threads > 1 && len >= 2 * crate::batch::LANES && policy.splits(est) {
             let blocks = ((est / BLOCK_NS) as usize).clamp(2, threads * BLOCKS_PER_THREAD);
             let block = len.div_ceil(blocks).div_ceil(crate::batch::LANES) * crate::batch::LANES;
             team::run(parts, len, block, threads - 1, f);
