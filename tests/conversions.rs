@@ -52,7 +52,7 @@ macro_rules! conversion_tests {
                 }
                 fn motion(&mut self) -> ($quat, $vec) {
                     let axis = self.unit();
-                    let angle = self.range(-3.14159, 3.14159) as $t;
+                    let angle = self.range(-core::f64::consts::PI, core::f64::consts::PI) as $t;
                     let t = self.unit() * self.range(0.0, 50.0) as $t;
                     ($quat::from_axis_angle(axis, angle), t)
                 }

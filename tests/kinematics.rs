@@ -345,7 +345,7 @@ fn ur5() -> ([DTwist; 6], DMat4) {
 #[test]
 fn ur5_forward_kinematics_matches_the_textbook_and_the_matrix_product() {
     let (axes, m) = ur5();
-    let home = DDualQuat::try_from_mat4(&m).expect("the UR5 home pose is rigid");
+    let home = DDualQuat::try_from_mat4(m).expect("the UR5 home pose is rigid");
     // The book's case: θ2 = −π/2, θ5 = π/2, the rest 0, gives
     // T = [[0, −1, 0, 0.095], [1, 0, 0, 0.109], [0, 0, 1, 0.988], [0, 0, 0, 1]].
     let half = core::f64::consts::FRAC_PI_2;
@@ -408,7 +408,7 @@ fn chain_with_prismatic_and_helical_joints() {
         ),
     ];
     let m = DMat4::from_translation(DVec3::new(0.5, 0.3, 1.0));
-    let home = DDualQuat::from_mat4(&m);
+    let home = DDualQuat::from_mat4(m);
     let mut rng = Rng(26);
     for _ in 0..300 {
         let th = [

@@ -236,8 +236,8 @@ macro_rules! impl_dual_quat_interpolation {
                 let mut wsum: $t = 0.0;
                 for &(w, q) in influences {
                     let sw = if q.real.dot(pivot) < 0.0 { -w } else { w };
-                    r = r + q.real * sw;
-                    d = d + q.dual * sw;
+                    r += q.real * sw;
+                    d += q.dual * sw;
                     wsum += w;
                 }
                 // A NaN or infinite weight shows in their sum (as does a sum that overflows),

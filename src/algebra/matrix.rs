@@ -66,7 +66,7 @@ macro_rules! impl_polar {
             // (‖m‖_F / √3)³: equal to |det m| exactly when all singular values are equal.
             let cube = (f2 / 3.0) * (f2 / 3.0).sqrt();
             let det = m.determinant();
-            if !(cube > 0.0) || det.abs() <= eps * cube {
+            if cube.is_nan() || cube <= 0.0 || det.abs() <= eps * cube {
                 return Err(MatrixError::Singular);
             }
             if det < 0.0 {
@@ -91,7 +91,7 @@ macro_rules! impl_polar {
         pub(crate) fn $polar(m: &$mat3) -> $mat3 {
             let nan = $mat3::from_cols_array(&[$t::NAN; 9]);
             let det = m.determinant();
-            if !(det > 0.0) || !m.is_finite() {
+            if det.is_nan() || det <= 0.0 || !m.is_finite() {
                 return nan;
             }
             let mut x = *m;
@@ -116,7 +116,7 @@ macro_rules! impl_polar {
                 x = next;
                 // Quadratic convergence: a step that changed less than √ε leaves an error
                 // below ε (and NaN stops too).
-                if !(change > $t::EPSILON.sqrt()) {
+                if change.is_nan() || change <= $t::EPSILON.sqrt() {
                     break;
                 }
             }

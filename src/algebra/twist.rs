@@ -342,7 +342,7 @@ macro_rules! impl_twist {
                 );
                 let mut q = Self::IDENTITY;
                 for (s, &theta) in twists.iter().zip(angles) {
-                    q = q * s.exp(theta);
+                    q *= s.exp(theta);
                 }
                 q * home
             }
@@ -367,7 +367,7 @@ macro_rules! impl_twist {
                 );
                 let mut q = home;
                 for (s, &theta) in twists.iter().zip(angles) {
-                    q = q * s.exp(theta);
+                    q *= s.exp(theta);
                 }
                 q
             }
