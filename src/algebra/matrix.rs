@@ -49,7 +49,6 @@ impl core::fmt::Display for MatrixError {
     }
 }
 
-#[cfg(feature = "std")]
 impl std::error::Error for MatrixError {}
 
 macro_rules! impl_polar {
