@@ -435,3 +435,72 @@ fn product_of_exponentials_checks_lengths() {
     let s = [DTwist::revolute(DVec3::ZERO, DVec3::Z); 2];
     let _ = DDualQuat::product_of_exponentials(&s, &[1.0], DDualQuat::IDENTITY);
 }
+
+/// The f32 types against the f64 matrix computation of the same (f32) inputs: twist exp / ln,
+/// the screw constructors and the adjoint, within f32 rounding of the sizes involved.
+#[test]
+fn f32_twists_screws_and_adjoint_against_f64_matrices() {
+    use dualquat::Screw;
+    let mut rng = Rng(27);
+    for i in 0..600 {
+        let (c, n) = (point(&mut rng, 5.0).as_vec3(), unit(&mut rng).as_vec3());
+        let h = match i % 3 {
+            0 => 0.0f32,
+            1 => rng.range(-2.0, 2.0) as f32,
+            _ => f32::INFINITY,
+        };
+        let theta = rng.range(-3.0, 3.0) as f32;
+        let s = Twist::from_point_direction_pitch(c, n, h);
+        // The f64 matrix of the f32 twist's own components.
+        let (w, v) = (s.angular.as_dvec3(), s.linear.as_dvec3());
+        let want = if h.is_infinite() {
+            exp_matrix(DVec3::ZERO, v.normalize(), f64::from(theta))
+        } else {
+            exp_matrix(w.normalize(), v / w.length(), f64::from(theta))
+        };
+        let q = s.exp(theta);
+        let scale = 1.0 + v.length() * f64::from(theta.abs());
+        assert!(
+            mat_err(q.to_mat4().as_dmat4(), want) < 64.0 * f64::from(f32::EPSILON) * scale,
+            "h {h}"
+        );
+        let sc = Screw::from_point_direction_pitch(c, n, theta, h);
+        let qs = DualQuat::from_screw(sc);
+        assert!(mat_err(qs.to_mat4().as_dmat4(), want) < 64.0 * f64::from(f32::EPSILON) * scale);
+        let p = Screw::from_plucker_angle_translation(n * 2.0, c.cross(n) * 2.0, theta, 0.0);
+        // The Plücker pair divided by |direction| (2 here): the line through c along n.
+        assert!(p.axis.direction().abs_diff_eq(n, 4.0 * f32::EPSILON));
+        assert!(p
+            .axis
+            .moment()
+            .abs_diff_eq(c.cross(n), 64.0 * f32::EPSILON * 5.0));
+        assert_eq!(p.angle, dualquat::Dual::new(theta, 0.0));
+        // ln back, for |θ| < π: ξ θ.
+        if h.is_finite() {
+            let l = Twist::ln(q);
+            let e = (l - s * theta)
+                .to_array()
+                .iter()
+                .fold(0.0f32, |m, x| m.max(x.abs()));
+            assert!(
+                f64::from(e) < 256.0 * f64::from(f32::EPSILON) * scale,
+                "ln: {e}"
+            );
+        }
+        // The f32 adjoint against the f64 adjoint of the same motion.
+        let m = DualQuat::from_rotation_translation(
+            glam::Quat::from_axis_angle(unit(&mut rng).as_vec3(), rng.range(-3.0, 3.0) as f32),
+            point(&mut rng, 20.0).as_vec3(),
+        );
+        let (a32, a64) = (m.adjoint(), m.as_ddualquat().adjoint());
+        for r in 0..6 {
+            for k in 0..6 {
+                assert!(
+                    (f64::from(a32[r][k]) - a64[r][k]).abs()
+                        < 64.0 * f64::from(f32::EPSILON) * 35.0
+                );
+            }
+        }
+    }
+    let _ = Vec3::ZERO;
+}
