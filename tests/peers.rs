@@ -317,4 +317,33 @@ fn f32_sclerp_and_powf_match_nalgebra() {
         );
         compared += 1;
     }
+    // The degenerate ends nalgebra computes: angle 0 (its translation-only path) and 3.0
+    // (nalgebra refuses closer to π, where w → 0). (Tiny non-zero angles and π are checked
+    // against the f64 closed forms in algebra_props.rs: nalgebra's acos loses digits there.)
+    for angle in [0.0, 3.0] {
+        for _ in 0..50 {
+            let (_, t) = rng.isometry();
+            let axis = rng.unit_vec();
+            let q64 = DDualQuat::from_rotation_translation(DQuat::from_axis_angle(axis, angle), t);
+            let q = q64.as_dualquat();
+            let tau = rng.range(-1.5, 1.5);
+            let qq = q.as_ddualquat();
+            let want = from_na(
+                &na::UnitDualQuaternion::identity()
+                    .sclerp(&to_na(qq.real.normalize(), qq.translation()), tau),
+            )
+            .as_dualquat();
+            let got = q.powf(tau as f32);
+            let tol = 8.0 * f32::EPSILON * (1.0 + t.length()) as f32;
+            assert!(
+                got.same_motion(want, tol),
+                "angle {angle} τ {tau}: {got} vs nalgebra {want}"
+            );
+            let got = DualQuat::IDENTITY.sclerp(q, tau as f32);
+            assert!(
+                got.same_motion(want, tol),
+                "sclerp, angle {angle} τ {tau}: {got} vs {want}"
+            );
+        }
+    }
 }
