@@ -241,13 +241,18 @@ macro_rules! impl_dual_quat_interpolation {
                     wsum += w;
                 }
                 // A NaN or infinite weight shows in their sum (as does a sum that overflows),
-                // a NaN or infinite real part in |r|², a dual part in the result.
+                // a NaN or infinite real part in |r|², a dual part (or an |r| so small that
+                // 1/|r|³ overflows) in the normalised dual part. The normalisation is
+                // `normalize`'s, with |r|² reused.
                 let n2 = r.length_squared();
                 if !wsum.is_finite() || wsum == 0.0 || !(n2 > 0.0 && n2.is_finite()) {
                     return None;
                 }
-                let out = Self::from_real_dual(r, d).normalize();
-                out.is_finite().then_some(out)
+                let inv = 1.0 / n2.sqrt();
+                let rd = r.dot(d);
+                let dual = d * inv - r * (rd * inv * inv * inv);
+                dual.is_finite()
+                    .then(|| Self::from_real_dual(r * inv, dual))
             }
         }
 

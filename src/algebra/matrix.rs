@@ -31,9 +31,6 @@ pub enum MatrixError {
     Reflection,
     /// The 3x3 part is not a rotation times a uniform scale: a non-uniform scale or a shear.
     NotUniform,
-    /// The 3x3 part is a rotation times a uniform scale other than 1, where a rigid motion
-    /// was asked for.
-    Scaled,
 }
 
 impl core::fmt::Display for MatrixError {
@@ -44,7 +41,6 @@ impl core::fmt::Display for MatrixError {
             MatrixError::Singular => "the matrix's 3x3 part is singular",
             MatrixError::Reflection => "the matrix's 3x3 part is a reflection (determinant < 0)",
             MatrixError::NotUniform => "the matrix's 3x3 part has a non-uniform scale or a shear",
-            MatrixError::Scaled => "the matrix's 3x3 part has a scale other than 1",
         })
     }
 }
