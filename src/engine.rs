@@ -378,8 +378,9 @@ impl Engine {
     /// `out[i] = a[i].sclerp(b[i], t)` (shortest path, see [`DualQuat::sclerp`]), for unit
     /// dual quaternions.
     ///
-    /// The SIMD backends follow the algebra step by step (hemisphere flip, `conj(a) b`,
-    /// dual-norm normalisation, the screw `ln` and `exp` with the same series below φ = 0.1)
+    /// The SIMD backends follow the algebra's steps (hemisphere flip, `conj(a) b`, the screw
+    /// `ln` and `exp` with the same series below φ = 0.1; they also divide `conj(a) b` by its
+    /// dual norm, which the scalar path leaves out for unit inputs)
     /// with polynomial `sin`/`cos` (Cody-Waite reduction, Cephes polynomials, ~2 ULP) and
     /// `atan2` (Cephes `atanf`); they agree with the reference to a few f32 ULPs of the
     /// result's size. The reference backend runs [`DualQuat::sclerp`] per element.

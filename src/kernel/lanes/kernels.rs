@@ -139,10 +139,10 @@ impl<L: Lanes> Kernel<L, 8, 8> for InverseK {
     }
 }
 
-/// `a (a* b)^t` on the shortest path, mirroring [`DualQuat::sclerp`](crate::DualQuat::sclerp)
-/// step by step (hemisphere flip, dual-norm normalisation, screw `ln` with its series below
-/// φ = 0.1, scale by `t`, `exp` with its series, compose), with polynomial `sin`, `cos` and
-/// `atan2`.
+/// `a (a* b)^t` on the shortest path, following [`DualQuat::sclerp`](crate::DualQuat::sclerp)
+/// (hemisphere flip, screw `ln` with its series below φ = 0.1, scale by `t`, `exp` with its
+/// series, compose) plus a division of `a* b` by its dual norm (which the scalar path leaves
+/// out for unit inputs), with polynomial `sin`, `cos` and `atan2`.
 struct SclerpK<L> {
     t: L,
 }
