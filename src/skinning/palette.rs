@@ -203,7 +203,7 @@ pub(crate) fn polar_rotation_scale(m: &Affine3A) -> Result<(Quat, f32), &'static
         m.matrix3.y_axis.as_dvec3(),
         m.matrix3.z_axis.as_dvec3(),
     );
-    if !a.is_finite() || !DVec3::from(m.translation.as_dvec3()).is_finite() {
+    if !a.is_finite() || !m.translation.as_dvec3().is_finite() {
         return Err("non-finite matrix");
     }
     let det = a.determinant();

@@ -82,7 +82,6 @@ pub struct Skin {
 
 impl Skin {
     /// A builder for a skin over these bind-pose positions.
-    #[must_use]
     pub fn builder(positions: &[Vec3]) -> SkinBuilder {
         SkinBuilder {
             positions: positions.to_vec(),

@@ -23,11 +23,10 @@ use crate::error::Error;
 use crate::validate::{ulp_distance, Report};
 use crate::{Backend, Engine};
 
-fn compare(
-    backend: Backend,
-    skin: &Skin,
-    run: &dyn Fn(&Engine, &mut Points, Option<&mut Points>) -> Result<(), Error>,
-) -> Result<Report, Error> {
+/// One skinning call on an engine: positions out, optional normals out.
+type SkinCall<'a> = &'a dyn Fn(&Engine, &mut Points, Option<&mut Points>) -> Result<(), Error>;
+
+fn compare(backend: Backend, skin: &Skin, run: SkinCall<'_>) -> Result<Report, Error> {
     let n = skin.len();
     let e = Engine::new().serial();
     let (r, f) = (
