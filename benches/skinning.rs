@@ -272,12 +272,11 @@ impl Series {
     }
 }
 
+/// A named call to time.
+type Variant<'a> = (String, Box<dyn FnMut() + 'a>);
+
 /// Runs every variant once per round, rounds interleaved, and returns each one's rates.
-fn rounds(
-    n: usize,
-    rounds: usize,
-    variants: &mut [(String, Box<dyn FnMut() + '_>)],
-) -> Vec<Series> {
+fn rounds(n: usize, rounds: usize, variants: &mut [Variant<'_>]) -> Vec<Series> {
     let reps = (2_000_000 / n).max(1);
     let mut out: Vec<Series> = variants.iter().map(|_| Series(Vec::new())).collect();
     for (_, f) in variants.iter_mut() {
@@ -339,14 +338,12 @@ fn ratios() {
     println!("skinning, same-run ratios: {nrounds} interleaved rounds, median and spread; 4 influences (u8 indices, f32 weights), position + normal, {JOINTS} joints, random sign flips");
     for &n in sizes {
         let d = data(n, Flips::Random, false);
-        let mut o = vec![Outs {
+        let o = std::cell::RefCell::new(Outs {
             p: Points::zeros(n),
             n: Points::zeros(n),
             aos: vec![(Vec3::ZERO, Vec3::ZERO); n],
-        }];
-        let o = &mut o[0];
-        let o = std::cell::RefCell::new(o);
-        let mut v: Vec<(String, Box<dyn FnMut() + '_>)> = Vec::new();
+        });
+        let mut v: Vec<Variant<'_>> = Vec::new();
         let (d, o) = (&d, &o);
         v.push((
             "lbs glam-aos-serial".into(),
@@ -381,7 +378,7 @@ fn ratios() {
                 format!("lbs {name}"),
                 Box::new(move || {
                     let mut o = o.borrow_mut();
-                    let o = &mut **o;
+                    let o = &mut *o;
                     e.skin_lbs(&d.skin, &d.lbs, &mut o.p, Some(&mut o.n))
                         .unwrap();
                 }),
@@ -390,7 +387,7 @@ fn ratios() {
                 format!("dqs {name}"),
                 Box::new(move || {
                     let mut o = o.borrow_mut();
-                    let o = &mut **o;
+                    let o = &mut *o;
                     e.skin_dqs(&d.skin, &d.dqs, &mut o.p, Some(&mut o.n))
                         .unwrap();
                 }),
@@ -404,7 +401,7 @@ fn ratios() {
     let n = 20_000;
     let e = Engine::new().serial();
     let mut names = Vec::new();
-    let mut v: Vec<(String, Box<dyn FnMut()>)> = Vec::new();
+    let mut v: Vec<Variant<'static>> = Vec::new();
     for (flips, den) in [
         (Flips::None, false),
         (Flips::Random, false),

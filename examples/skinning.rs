@@ -168,7 +168,7 @@ fn run_cylinder(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let colors: Vec<[u8; 3]> = (0..c.triangles.len())
         .map(|t| {
             let seg = (t / 2) % c.segments;
-            if (seg / 4) % 2 == 0 {
+            if (seg / 4).is_multiple_of(2) {
                 [70, 120, 200]
             } else {
                 [230, 190, 80]

@@ -2,6 +2,8 @@
 //! written here, the properties of LBS and DQS, the twisted cylinder, the glTF assets, and
 //! bad input.
 
+#![allow(clippy::needless_range_loop)] // index loops over parallel arrays read best in tests
+
 mod rng;
 
 use dualquat::skinning::gltf::Model;
@@ -180,8 +182,8 @@ fn dqs64(m: &Mesh, pal: &DqPalette, i: usize, k: usize) -> (DVec3, DVec3) {
     for s in 0..k {
         let (r, d) = dq(m.joints[i][s] as usize);
         let w = f64::from(m.w[i][s]) * if r.dot(pivot) < 0.0 { -1.0 } else { 1.0 };
-        br = br + r * w;
-        bd = bd + d * w;
+        br += r * w;
+        bd += d * w;
     }
     let len = br.length();
     let (r, d) = (br * (1.0 / len), bd * (1.0 / len));
@@ -932,7 +934,7 @@ fn broken_gltf_files_are_errors_not_panics() {
 fn non_uniformly_scaled_joint_under_dqs_is_an_error() {
     // A glTF-shaped case: joint 1 of the cylinder scaled non-uniformly.
     let mut mats = demo::cylinder_pose(30.0, 10.0);
-    mats[1] = mats[1] * Affine3A::from_scale(Vec3::new(1.0, 1.5, 1.0));
+    mats[1] *= Affine3A::from_scale(Vec3::new(1.0, 1.5, 1.0));
     let e = DqPalette::from_affines(&mats).unwrap_err();
     assert!(matches!(e, Error::UnsupportedJoint { joint: 1, .. }), "{e}");
     // LBS takes it (normals then go by the inverse transpose).
