@@ -6,6 +6,7 @@
 
 mod rng;
 
+#[cfg(feature = "gltf")]
 use dualquat::skinning::gltf::Model;
 use dualquat::skinning::{
     demo, validate, DqPalette, IndexFormat, MatrixPalette, Skin, VertexLayout, WeightFormat,
@@ -755,6 +756,7 @@ fn dqs_refuses_non_uniform_scale_shear_and_reflection_naming_the_joint() {
     DqPalette::from_affines(&[Affine3A::from_scale(Vec3::splat(3.0))]).unwrap();
 }
 
+#[cfg(feature = "gltf")]
 fn skin_all(model: &Model, anim: Option<usize>, t: f32) -> (Vec<Vec3>, Vec<Vec3>) {
     let mats = model.joint_matrices(anim, t);
     let s = model.skin();
@@ -767,6 +769,7 @@ fn skin_all(model: &Model, anim: Option<usize>, t: f32) -> (Vec<Vec3>, Vec<Vec3>
     (a.to_vec3s(), b.to_vec3s())
 }
 
+#[cfg(feature = "gltf")]
 #[test]
 fn simple_skin_loads_animates_and_skins() {
     let m = Model::load("tests/data/simple_skin_assimp.gltf").unwrap();
@@ -818,6 +821,7 @@ fn simple_skin_loads_animates_and_skins() {
     check_close("t>end", d1[9], at(DQuat::IDENTITY), 2.0, 1e-6);
 }
 
+#[cfg(feature = "gltf")]
 #[test]
 fn fox_loads_bind_pose_reproduces_mesh_and_stays_finite() {
     let m = Model::load("tests/data/Fox.glb").unwrap();
@@ -874,6 +878,7 @@ fn fox_loads_bind_pose_reproduces_mesh_and_stays_finite() {
     }
 }
 
+#[cfg(feature = "gltf")]
 #[test]
 fn broken_gltf_files_are_errors_not_panics() {
     let glb = std::fs::read("tests/data/Fox.glb").unwrap();
@@ -942,6 +947,7 @@ fn non_uniformly_scaled_joint_under_dqs_is_an_error() {
     assert!(!p.is_rigid());
 }
 
+#[cfg(feature = "gltf")]
 fn base64(data: &[u8]) -> String {
     const T: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
     let mut s = String::new();
@@ -961,6 +967,7 @@ fn base64(data: &[u8]) -> String {
 
 /// A one-vertex glTF whose joint's translation is animated with CUBICSPLINE (animation 0) and
 /// STEP (animation 1) samplers, keys at t = 0 and 1.
+#[cfg(feature = "gltf")]
 fn spline_model(a0: Vec3, v0: Vec3, b0: Vec3, a1: Vec3, v1: Vec3, b1: Vec3) -> Model {
     let mut bin = Vec::new();
     for f in [0.0f32, 1.0] {
@@ -1005,6 +1012,7 @@ fn spline_model(a0: Vec3, v0: Vec3, b0: Vec3, a1: Vec3, v1: Vec3, b1: Vec3) -> M
     Model::from_slice(json.as_bytes(), None).unwrap()
 }
 
+#[cfg(feature = "gltf")]
 #[test]
 fn cubic_spline_and_step_sampling_follow_gltf() {
     let (a0, v0, b0) = (
