@@ -263,13 +263,17 @@ fn parallel_is_bit_identical_to_serial() {
     let dp = DqPalette::from_affines(&mats).unwrap();
     let m = random_mesh(&mut rng, 40_000 + 13, 4, 64, false, WKind::F32);
     for b in Backend::available() {
-        let e = Engine::new().with_backend(b).unwrap();
+        // Threshold 0: every call long enough to split is shared by the team.
+        let e = Engine::new()
+            .with_backend(b)
+            .unwrap()
+            .with_parallel_threshold(std::time::Duration::ZERO);
         let (a, an) = run_lbs(&e.serial(), &m.skin, &lp);
-        let (c, cn) = run_lbs(&e.parallel(), &m.skin, &lp);
+        let (c, cn) = run_lbs(&e, &m.skin, &lp);
         assert_eq!(a.to_vec3s(), c.to_vec3s());
         assert_eq!(an.to_vec3s(), cn.to_vec3s());
         let (a, an) = run_dqs(&e.serial(), &m.skin, &dp);
-        let (c, cn) = run_dqs(&e.parallel(), &m.skin, &dp);
+        let (c, cn) = run_dqs(&e, &m.skin, &dp);
         assert_eq!(a.to_vec3s(), c.to_vec3s());
         assert_eq!(an.to_vec3s(), cn.to_vec3s());
     }
@@ -570,6 +574,15 @@ fn interleaved_in_place_matches_f64() {
             e.skin_lbs_interleaved(&mut b1, &layout, n, &lp).unwrap();
             let mut b2 = buf.clone();
             e.skin_dqs_interleaved(&mut b2, &layout, n, &dp).unwrap();
+            // Shared by the team (threshold 0) or serial: the same bytes.
+            let team = e.with_parallel_threshold(std::time::Duration::ZERO);
+            let (mut b3, mut b4) = (buf.clone(), buf.clone());
+            team.skin_lbs_interleaved(&mut b3, &layout, n, &lp).unwrap();
+            e.serial()
+                .skin_lbs_interleaved(&mut b4, &layout, n, &lp)
+                .unwrap();
+            assert_eq!(b3, b4);
+            assert_eq!(b3, b1);
             for i in 0..n {
                 let sc = f64::from(m.pos[i].length()) + 4.0;
                 let (wp, wn) = lbs64(&m, &mats, i, 4);
