@@ -932,6 +932,25 @@ fn broken_gltf_files_are_errors_not_panics() {
     assert_ne!(sparse, text);
     let e = Model::from_slice(sparse.as_bytes(), None).unwrap_err();
     assert!(e.to_string().contains("sparse"), "{e}");
+    // Key times that go backwards: an error, not a panic when sampling.
+    let back = text.replacen("\"input\" : 5", "\"input\" : 6", 1);
+    assert!(Model::from_slice(back.as_bytes(), None).is_err());
+    // Accessors of the wrong shape (POSITION as VEC4 u16, JOINTS as VEC3 f32, IBMs as
+    // SCALAR): errors naming them, not a panic in the reader.
+    for (from, to, what) in [
+        ("\"POSITION\" : 1", "\"POSITION\" : 2", "POSITION"),
+        ("\"JOINTS_0\" : 2", "\"JOINTS_0\" : 1", "JOINTS"),
+        (
+            "\"inverseBindMatrices\" : 4",
+            "\"inverseBindMatrices\" : 5",
+            "inverseBindMatrices",
+        ),
+    ] {
+        let bad = text.replacen(from, to, 1);
+        assert_ne!(bad, text);
+        let e = Model::from_slice(bad.as_bytes(), None).unwrap_err();
+        assert!(e.to_string().contains(what), "{e}");
+    }
     // An index past the palette in the file: the skin refuses it.
     let bad_joint = text.replacen("\"joints\" : [ 1, 2 ]", "\"joints\" : [ 1 ]", 1);
     let bad_ibm = bad_joint.replacen("\"count\" : 2,", "\"count\" : 1,", 1);

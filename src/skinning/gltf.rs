@@ -15,8 +15,10 @@
 use super::Skin;
 use crate::error::Error;
 use glam::{Affine3A, Mat4, Quat, Vec3};
+use gltf::accessor::{DataType, Dimensions};
 use gltf::animation::util::ReadOutputs;
 use gltf::animation::{Interpolation, Property};
+use gltf::Semantic;
 use std::path::Path;
 
 fn err(m: impl Into<String>) -> Error {
@@ -188,7 +190,13 @@ impl Model {
         }
         let ibms: Vec<Affine3A> = match gskin.inverse_bind_matrices() {
             None => vec![Affine3A::IDENTITY; joints.len()],
-            Some(_) => {
+            Some(a) => {
+                check_type(
+                    Some(a),
+                    "inverseBindMatrices",
+                    Dimensions::Mat4,
+                    &[DataType::F32],
+                )?;
                 let it = gskin
                     .reader(get)
                     .read_inverse_bind_matrices()
@@ -224,6 +232,36 @@ impl Model {
                 return Err(err(format!(
                     "primitive {pi} has morph targets (not supported)"
                 )));
+            }
+            let f32s = [DataType::F32];
+            check_type(
+                p.get(&Semantic::Positions),
+                "POSITION",
+                Dimensions::Vec3,
+                &f32s,
+            )?;
+            check_type(p.get(&Semantic::Normals), "NORMAL", Dimensions::Vec3, &f32s)?;
+            check_type(
+                p.indices(),
+                "indices",
+                Dimensions::Scalar,
+                &[DataType::U8, DataType::U16, DataType::U32],
+            )?;
+            let mut k = 0;
+            while p.get(&Semantic::Joints(k)).is_some() || p.get(&Semantic::Weights(k)).is_some() {
+                check_type(
+                    p.get(&Semantic::Joints(k)),
+                    "JOINTS_n",
+                    Dimensions::Vec4,
+                    &[DataType::U8, DataType::U16],
+                )?;
+                check_type(
+                    p.get(&Semantic::Weights(k)),
+                    "WEIGHTS_n",
+                    Dimensions::Vec4,
+                    &[DataType::F32, DataType::U8, DataType::U16],
+                )?;
+                k += 1;
             }
             let r = p.reader(get);
             let ppos: Vec<Vec3> = r
@@ -370,6 +408,28 @@ impl Model {
                 if path == Property::MorphTargetWeights {
                     continue;
                 }
+                let smp = c.sampler();
+                check_type(
+                    Some(smp.input()),
+                    "animation input",
+                    Dimensions::Scalar,
+                    &[DataType::F32],
+                )?;
+                let (odims, otypes): (Dimensions, &[DataType]) = if path == Property::Rotation {
+                    (
+                        Dimensions::Vec4,
+                        &[
+                            DataType::F32,
+                            DataType::I8,
+                            DataType::U8,
+                            DataType::I16,
+                            DataType::U16,
+                        ],
+                    )
+                } else {
+                    (Dimensions::Vec3, &[DataType::F32])
+                };
+                check_type(Some(smp.output()), "animation output", odims, otypes)?;
                 let r = c.reader(get);
                 let times: Vec<f32> = r
                     .read_inputs()
@@ -400,6 +460,12 @@ impl Model {
                     Values::Vec3(v) => v.len(),
                     Values::Quat(v) => v.len(),
                 };
+                if !times.iter().all(|t| t.is_finite()) || times.windows(2).any(|w| w[1] < w[0]) {
+                    return Err(err(format!(
+                        "animation {} channel {ci}: key times not finite and increasing",
+                        a.index()
+                    )));
+                }
                 if times.is_empty() || nv != per * times.len() {
                     return Err(err(format!(
                         "animation {} channel {ci}: {nv} values for {} key times",
@@ -671,6 +737,27 @@ fn percent_decode(s: &str) -> String {
         i += 1;
     }
     String::from_utf8_lossy(&out).into_owned()
+}
+
+/// `a` has the shape the gltf readers will read it as (they assume it: a mismatch would be a
+/// panic or garbage there), else an error naming `what`.
+fn check_type(
+    a: Option<gltf::Accessor<'_>>,
+    what: &str,
+    dims: gltf::accessor::Dimensions,
+    types: &[gltf::accessor::DataType],
+) -> Result<(), Error> {
+    if let Some(a) = a {
+        if a.dimensions() != dims || !types.contains(&a.data_type()) {
+            return Err(err(format!(
+                "{what} (accessor {}) is {:?} {:?}, expected {dims:?} of {types:?}",
+                a.index(),
+                a.dimensions(),
+                a.data_type()
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// Every accessor inside its buffer view and every view inside its buffer (checked
