@@ -226,15 +226,20 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, const K: usize, const DQ: bool>(
     n: usize,
 ) {
     let mut rows = [[0.0f32; ROW]; MAX_LANES];
+    // Rows and weights of a whole vector (loops LLVM vectorises: widen, clamp). Padding
+    // lanes of the last vector keep these: joint 0 with weight 1 (a valid vertex).
+    let mut offs = [[0usize; MAX_LANES]; 4];
+    let mut ws = [[0.0f32; MAX_LANES]; 4];
+    ws[0] = [1.0; MAX_LANES];
     let mut i = 0;
     while i < n {
         let end = (i + L::N).min(n);
         let m = end - i;
-        // Rows and weights of the whole vector first (loops LLVM vectorises: widen, clamp);
-        // padding lanes of the last vector: joint 0 with weight 1 (a valid vertex).
-        let mut offs = [[0usize; MAX_LANES]; 4];
-        let mut ws = [[0.0f32; MAX_LANES]; 4];
-        ws[0] = [1.0; MAX_LANES];
+        if m < L::N {
+            offs = [[0usize; MAX_LANES]; 4];
+            ws = [[0.0f32; MAX_LANES]; 4];
+            ws[0] = [1.0; MAX_LANES];
+        }
         for s in 0..K {
             let (ix, wx) = (&c.idx[s][i..end], &c.w[s][i..end]);
             for l in 0..m {

@@ -163,8 +163,11 @@ pub(crate) trait Lanes: Copy {
     ) {
         let mut acc = [Self::zero(); ROW];
         let v = ROW / Self::N;
+        // The clamp makes the index provably in range (no panic path; callers pass rows
+        // inside the table already).
+        let last = table.len().saturating_sub(1);
         for s in 0..k {
-            let row = &table[off[s]];
+            let row = &table[off[s].min(last)];
             let ws = Self::splat(w[s]);
             for c in 0..v {
                 acc[c] = Self::load(&row[c * Self::N..]).mul_add(ws, acc[c]);
@@ -194,8 +197,9 @@ pub(crate) trait Lanes: Copy {
         let low = Self::load(&first).lt(Self::splat(8.0));
         let mut acc = [Self::zero(); ROW];
         let v = ROW / Self::N;
+        let last = table.len().saturating_sub(1);
         for s in 0..k {
-            let r = &table[off[s]];
+            let r = &table[off[s].min(last)];
             let (ws, wu) = (Self::splat(sw[s]), Self::splat(w[s]));
             for c in 0..v {
                 let wc = if c * Self::N >= 8 {
