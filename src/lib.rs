@@ -24,8 +24,11 @@
 
 pub mod algebra;
 pub mod batch;
+#[cfg(feature = "cloud")]
+pub mod cloud;
 mod engine;
 mod error;
+mod geo;
 pub mod kernel;
 pub mod par;
 pub mod validate;

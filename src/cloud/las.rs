@@ -1,0 +1,223 @@
+//! LAS and LAZ through the `las` crate (with `laz`): raw point records in chunks, only their
+//! X, Y, Z integers rewritten.
+//!
+//! This file provides `transform`: header kept (version, point format, scale, VLRs, EVLRs,
+//! padding), bounds and counts recomputed by the writer, offsets changed only when needed so
+//! that no coordinate overflows i32; records streamed through `las::PointData` slabs (the
+//! crate's byte-level bulk path), so every attribute after the coordinates is copied byte for
+//! byte.
+
+use super::{CloudError, Counts, Job};
+use glam::DVec3;
+use las::{Builder, Header, PointDataBuilder, Reader, Transform, Writer};
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::Path;
+
+/// Leave this much of the i32 range free when keeping an offset (the header's bounds may be
+/// stale by a few units).
+const I32_MARGIN: f64 = 1024.0;
+
+pub(super) fn transform(job: Job<'_>, file: File, compress: bool) -> Result<Counts, CloudError> {
+    let Job {
+        input,
+        output,
+        tmp,
+        motion,
+        progress,
+    } = job;
+    let mut reader = Reader::from_path(input).map_err(|e| las_error(input, e, "header"))?;
+    let in_header = reader.header().clone();
+    let total = in_header.number_of_points();
+    let in_tf = *in_header.transforms();
+    let out_header = output_header(&in_header, &motion.q, compress, input)?;
+    let out_tf = *out_header.transforms();
+    let mut writer = Writer::new(BufWriter::new(file), out_header)
+        .map_err(|e| las_error(output, e, "writing the header"))?;
+
+    // Read with the input's format but the output's transforms: `fill_points` keeps the slab
+    // (its format matches) and `write_points` accepts it (format and transforms match).
+    let mut slab = PointDataBuilder::new()
+        .with_format(*in_header.point_format())
+        .with_transforms(out_tf)
+        .build();
+    let chunk = motion.chunk.min(usize::try_from(total).unwrap_or(usize::MAX)).max(1);
+    let (mut x, mut y, mut z) = (
+        Vec::with_capacity(chunk),
+        Vec::with_capacity(chunk),
+        Vec::with_capacity(chunk),
+    );
+    let (mut done, mut chunks) = (0u64, 0u64);
+    while done < total {
+        let want = (total - done).min(chunk as u64);
+        let got = reader
+            .fill_points(want, &mut slab)
+            .map_err(|e| read_error(input, e, done, total))?;
+        if got == 0 {
+            return Err(CloudError::truncated(
+                input,
+                format!("the header promises {total} points, the data ends after {done}"),
+            ));
+        }
+        let n = usize::try_from(got).unwrap_or(usize::MAX);
+        let rl = slab.record_len();
+        let bytes = slab.resize_for(n);
+        x.clear();
+        y.clear();
+        z.clear();
+        for rec in bytes.chunks_exact(rl) {
+            x.push(coord(rec, 0, &in_tf.x));
+            y.push(coord(rec, 4, &in_tf.y));
+            z.push(coord(rec, 8, &in_tf.z));
+        }
+        motion.points_f64(&mut x, &mut y, &mut z)?;
+        for (i, rec) in bytes.chunks_exact_mut(rl).enumerate() {
+            let at = done + i as u64;
+            put(rec, 0, x[i], &out_tf.x, output, at, 'X')?;
+            put(rec, 4, y[i], &out_tf.y, output, at, 'Y')?;
+            put(rec, 8, z[i], &out_tf.z, output, at, 'Z')?;
+        }
+        writer
+            .write_points(&slab)
+            .map_err(|e| las_error(output, e, "writing points"))?;
+        done += got;
+        chunks += 1;
+        progress(done, total);
+    }
+    let inner = writer
+        .into_inner()
+        .map_err(|e| las_error(output, e, "closing"))?;
+    let file = inner
+        .into_inner()
+        .map_err(|e| CloudError::io(tmp, e.into_error()))?;
+    file.sync_all().map_err(|e| CloudError::io(tmp, e))?;
+    Ok(Counts {
+        points: done,
+        chunks,
+        normals: false,
+    })
+}
+
+/// The output header: the input's with the compression bit of the output's extension (the
+/// laszip VLR dropped for LAS; the writer adds its own for LAZ) and offsets moved where the
+/// transformed bounds would not fit i32 at the file's scale.
+fn output_header(
+    h: &Header,
+    q: &crate::DDualQuat,
+    compress: bool,
+    input: &Path,
+) -> Result<Header, CloudError> {
+    let mut b = Builder::from(h.clone());
+    b.point_format.is_compressed = compress;
+    b.vlrs.retain(|v| !las::laz::is_laszip_vlr(v));
+    if h.number_of_points() > 0 {
+        let bounds = h.bounds();
+        let (lo, hi) = (
+            DVec3::new(bounds.min.x, bounds.min.y, bounds.min.z),
+            DVec3::new(bounds.max.x, bounds.max.y, bounds.max.z),
+        );
+        // The transformed box's corners bound every transformed point (a rigid motion maps
+        // the box onto a box whose corners these are).
+        let (mut tlo, mut thi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+        for i in 0..8 {
+            let c = DVec3::new(
+                if i & 1 == 0 { lo.x } else { hi.x },
+                if i & 2 == 0 { lo.y } else { hi.y },
+                if i & 4 == 0 { lo.z } else { hi.z },
+            );
+            let t = q.transform_point3(c);
+            tlo = tlo.min(t);
+            thi = thi.max(t);
+        }
+        if tlo.is_finite() && thi.is_finite() {
+            let t = &mut b.transforms;
+            t.x = fit(t.x, tlo.x, thi.x);
+            t.y = fit(t.y, tlo.y, thi.y);
+            t.z = fit(t.z, tlo.z, thi.z);
+        }
+    }
+    b.into_header()
+        .map_err(|e| CloudError::malformed(input, format!("header: {e}")))
+}
+
+/// `t` when `[lo, hi]` fits the i32 range at its scale and offset, else the same scale with
+/// the offset at the range's centre (a multiple of the scale, so "nice" values stay nice).
+fn fit(t: Transform, lo: f64, hi: f64) -> Transform {
+    let limit = f64::from(i32::MAX) - I32_MARGIN;
+    let inside = |off: f64| ((lo - off) / t.scale).abs() <= limit && ((hi - off) / t.scale).abs() <= limit;
+    if inside(t.offset) {
+        return t;
+    }
+    let centre = 0.5 * (lo + hi);
+    Transform {
+        scale: t.scale,
+        offset: (centre / t.scale).round() * t.scale,
+    }
+}
+
+/// The coordinate of the i32 at byte `at` of a record.
+#[inline]
+fn coord(rec: &[u8], at: usize, t: &Transform) -> f64 {
+    let v = i32::from_le_bytes([rec[at], rec[at + 1], rec[at + 2], rec[at + 3]]);
+    t.scale * f64::from(v) + t.offset
+}
+
+/// Writes the correctly rounded integer of `v` at byte `at`, or [`CloudError::Overflow`].
+#[inline]
+fn put(
+    rec: &mut [u8],
+    at: usize,
+    v: f64,
+    t: &Transform,
+    output: &Path,
+    index: u64,
+    axis: char,
+) -> Result<(), CloudError> {
+    let r = ((v - t.offset) / t.scale).round();
+    if !(r >= f64::from(i32::MIN) && r <= f64::from(i32::MAX)) {
+        return Err(CloudError::Overflow {
+            path: output.to_path_buf(),
+            what: format!(
+                "point {index}: {axis} = {v} is outside the i32 range at scale {} and offset {}",
+                t.scale, t.offset
+            ),
+        });
+    }
+    rec[at..at + 4].copy_from_slice(&(r as i32).to_le_bytes());
+    Ok(())
+}
+
+/// A `las` error while reading the points, told as truncation when the data ran out.
+fn read_error(input: &Path, e: las::Error, done: u64, total: u64) -> CloudError {
+    if is_eof(&e) {
+        CloudError::truncated(
+            input,
+            format!("the header promises {total} points, the data ends within the chunk after point {done}"),
+        )
+    } else {
+        CloudError::malformed(input, format!("reading points after point {done} of {total}: {e}"))
+    }
+}
+
+fn is_eof(e: &las::Error) -> bool {
+    match e {
+        las::Error::Io(io) => io.kind() == std::io::ErrorKind::UnexpectedEof,
+        _ => {
+            let s = e.to_string().to_ascii_lowercase();
+            s.contains("unexpected end") || s.contains("failed to fill whole buffer")
+        }
+    }
+}
+
+/// A `las` error, as a [`CloudError`] naming `path`.
+fn las_error(path: &Path, e: las::Error, during: &str) -> CloudError {
+    match e {
+        las::Error::Io(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
+            CloudError::truncated(path, format!("{during}: {io}"))
+        }
+        las::Error::Io(io) if io.kind() != std::io::ErrorKind::InvalidData => {
+            CloudError::io(path, io)
+        }
+        e => CloudError::malformed(path, format!("{during}: {e}")),
+    }
+}

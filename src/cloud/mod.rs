@@ -1,0 +1,304 @@
+//! Point-cloud files through the engine (feature `cloud`): a streaming, lossless rigid
+//! transform of LAS/LAZ, PLY and PCD files.
+//!
+//! This module provides [`transform_file`] / [`transform_file_with_progress`] (input path,
+//! output path, motion, [`Options`]) returning a [`Summary`] or a [`CloudError`] naming the
+//! file and what is wrong, and [`Format`] (from a file's extension).
+//!
+//! - **Streaming.** Points are read in chunks of [`Options::chunk_points`] (default
+//!   [`DEFAULT_CHUNK`], about 1 M points) into SoA columns, transformed by the
+//!   [`Engine`]'s public column entry points, and written out before the next chunk is read:
+//!   memory stays bounded whatever the file's size.
+//! - **Precision.** LAS/LAZ coordinates are integers times a scale plus an offset, in f64:
+//!   they go through [`Engine::transform_dvec3_columns_in_place`] (a local frame per block
+//!   over the f32 kernel, see `src/geo.rs`), and each output integer is the correctly
+//!   rounded `(x' - offset) / scale`. f32 coordinates of PLY and PCD go through
+//!   [`Engine::transform_xyz_columns_in_place`] (DESIGN's f32 budget, `4 ε · max(1, |p|, |t|)`
+//!   in the worst case, about an ulp in practice); f64 ones through the local-frame path.
+//! - **Lossless.** Every attribute other than the position (and the normal, which becomes
+//!   `R n`, not renormalised) is copied unchanged: LAS records are edited in place (bytes 0-11
+//!   of each record, the X, Y, Z integers; everything after them untouched), PLY elements
+//!   keep every property, PCD rows keep their other fields byte for byte (ASCII: the other
+//!   tokens as they were written). LAS headers keep version, point format, scale, VLRs and
+//!   EVLRs; bounds and counts are recomputed; an offset changes only when the transformed
+//!   bounds would overflow the i32 range with the old one.
+//! - **Nothing is lost.** The output is written to a temporary file beside it and renamed
+//!   only when complete; on any error the temporary file is removed, an existing output is
+//!   untouched, and the input equal to the output is refused before anything is opened for
+//!   writing.
+//!
+//! Formats: OUTPUT's format comes from its extension; `.las` <-> `.laz` converts, other pairs
+//! must match (`.ply` -> `.ply`, `.pcd` -> `.pcd`; a PLY or PCD keeps its encoding). Normals
+//! are `nx, ny, nz` or PCL's `normal_x, normal_y, normal_z` (PLY or PCD).
+//!
+//! ```no_run
+//! use dualquat::cloud::{transform_file, Options};
+//! use dualquat::DDualQuat;
+//! use glam::{DQuat, DVec3};
+//!
+//! let q = DDualQuat::from_rotation_translation(DQuat::from_rotation_z(0.5), DVec3::new(10.0, 0.0, 0.0));
+//! let summary = transform_file("in.laz", "out.laz", &q, &Options::default())?;
+//! println!("{} points in {:.2} s", summary.points, summary.seconds);
+//! # Ok::<(), dualquat::cloud::CloudError>(())
+//! ```
+
+mod error;
+mod las;
+mod output;
+mod pcd;
+mod ply;
+
+pub use error::CloudError;
+
+use crate::{DDualQuat, DualQuat, Engine};
+use glam::Vec3;
+use std::path::Path;
+use std::time::Instant;
+
+/// Points a chunk by default: 2^20 (about 1 M). A LAS chunk then holds its records
+/// (20-67 bytes a point) and three f64 columns (24 bytes a point): under 100 MB.
+pub const DEFAULT_CHUNK: usize = 1 << 20;
+
+/// A point-cloud file format, from a file's extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// ASPRS LAS (`.las`).
+    Las,
+    /// LASzip-compressed LAS (`.laz`).
+    Laz,
+    /// Stanford PLY (`.ply`), ASCII or binary.
+    Ply,
+    /// PCL's PCD (`.pcd`), ASCII or binary.
+    Pcd,
+}
+
+impl Format {
+    /// The format named by `path`'s extension (any case), or [`CloudError::UnknownFormat`].
+    ///
+    /// ```
+    /// use dualquat::cloud::Format;
+    /// assert_eq!(Format::from_path("a/b.LAZ").unwrap(), Format::Laz);
+    /// assert!(Format::from_path("b.xyz").is_err());
+    /// ```
+    pub fn from_path(path: impl AsRef<Path>) -> Result<Self, CloudError> {
+        let path = path.as_ref();
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        match ext.as_deref() {
+            Some("las") => Ok(Format::Las),
+            Some("laz") => Ok(Format::Laz),
+            Some("ply") => Ok(Format::Ply),
+            Some("pcd") => Ok(Format::Pcd),
+            _ => Err(CloudError::UnknownFormat {
+                path: path.to_path_buf(),
+            }),
+        }
+    }
+}
+
+impl core::fmt::Display for Format {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            Format::Las => "LAS",
+            Format::Laz => "LAZ",
+            Format::Ply => "PLY",
+            Format::Pcd => "PCD",
+        })
+    }
+}
+
+/// How [`transform_file`] runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Options {
+    /// Points read, transformed and written at a time (at least 1; default
+    /// [`DEFAULT_CHUNK`]). Memory is proportional to it, not to the file.
+    pub chunk_points: usize,
+    /// The engine that transforms each chunk (backend, parallelism).
+    pub engine: Engine,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            chunk_points: DEFAULT_CHUNK,
+            engine: Engine::new(),
+        }
+    }
+}
+
+impl Options {
+    /// The same options with chunks of `points` points (at least 1).
+    #[must_use]
+    pub fn with_chunk_points(self, points: usize) -> Self {
+        Self {
+            chunk_points: points.max(1),
+            ..self
+        }
+    }
+}
+
+/// What [`transform_file`] did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Summary {
+    /// The input's format.
+    pub input_format: Format,
+    /// The output's format.
+    pub output_format: Format,
+    /// Points transformed.
+    pub points: u64,
+    /// Whether normals were found and rotated.
+    pub normals: bool,
+    /// Chunks the points went through.
+    pub chunks: u64,
+    /// Wall-clock seconds, from opening the input to renaming the output.
+    pub seconds: f64,
+}
+
+impl Summary {
+    /// Millions of points a second.
+    #[must_use]
+    pub fn mpoints_per_second(&self) -> f64 {
+        if self.seconds > 0.0 {
+            self.points as f64 / self.seconds / 1e6
+        } else {
+            0.0
+        }
+    }
+}
+
+/// Transforms every point of `input` by `motion` (a unit dual quaternion, `p' = R p + t`)
+/// into `output`; see the [module docs](self) for what is kept and how.
+///
+/// Errors: [`CloudError`], naming the file; nothing is then left in `output`'s folder.
+pub fn transform_file(
+    input: impl AsRef<Path>,
+    output: impl AsRef<Path>,
+    motion: &DDualQuat,
+    options: &Options,
+) -> Result<Summary, CloudError> {
+    transform_file_with_progress(input, output, motion, options, &mut |_, _| {})
+}
+
+/// [`transform_file`], calling `progress(points_done, points_total)` after each chunk.
+pub fn transform_file_with_progress(
+    input: impl AsRef<Path>,
+    output: impl AsRef<Path>,
+    motion: &DDualQuat,
+    options: &Options,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<Summary, CloudError> {
+    let (input, output) = (input.as_ref(), output.as_ref());
+    let start = Instant::now();
+    let from = Format::from_path(input)?;
+    let to = Format::from_path(output)?;
+    let compatible = matches!(
+        (from, to),
+        (Format::Las | Format::Laz, Format::Las | Format::Laz)
+            | (Format::Ply, Format::Ply)
+            | (Format::Pcd, Format::Pcd)
+    );
+    if !compatible {
+        return Err(CloudError::Conversion {
+            input: input.to_path_buf(),
+            from,
+            output: output.to_path_buf(),
+            to,
+        });
+    }
+    let motion = Motion::new(motion, options)?;
+    output::check_distinct(input, output)?;
+    let (tmp, file) = output::TempOutput::create(output)?;
+    let job = Job {
+        input,
+        output,
+        tmp: tmp.path(),
+        motion,
+        progress,
+    };
+    let counts = match from {
+        Format::Las | Format::Laz => las::transform(job, file, to == Format::Laz)?,
+        Format::Ply => ply::transform(job, file)?,
+        Format::Pcd => pcd::transform(job, file)?,
+    };
+    tmp.commit()?;
+    Ok(Summary {
+        input_format: from,
+        output_format: to,
+        points: counts.points,
+        normals: counts.normals,
+        chunks: counts.chunks,
+        seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// What a format's transform reports.
+struct Counts {
+    points: u64,
+    chunks: u64,
+    normals: bool,
+}
+
+/// One run: the files, the motion, the progress callback.
+struct Job<'a> {
+    input: &'a Path,
+    output: &'a Path,
+    tmp: &'a Path,
+    motion: Motion,
+    progress: &'a mut dyn FnMut(u64, u64),
+}
+
+/// The motion as each path needs it, and the engine that applies it.
+struct Motion {
+    q: DDualQuat,
+    q32: DualQuat,
+    engine: Engine,
+    chunk: usize,
+}
+
+impl Motion {
+    fn new(q: &DDualQuat, options: &Options) -> Result<Self, CloudError> {
+        let a = q.to_wxyz();
+        if a.iter().any(|v| !v.is_finite()) {
+            return Err(CloudError::NotRigid {
+                what: format!("non-finite component in {a:?}"),
+            });
+        }
+        let norm = q.real.length();
+        let rd = q.real.dot(q.dual);
+        if (norm - 1.0).abs() > 1e-9 || rd.abs() > 1e-9 * q.dual.length().max(1.0) {
+            return Err(CloudError::NotRigid {
+                what: format!(
+                    "|real| = {norm} and real·dual = {rd}; a rigid motion has 1 and 0 \
+                     (normalize() it first)"
+                ),
+            });
+        }
+        Ok(Self {
+            q: *q,
+            q32: q.as_dualquat(),
+            engine: options.engine,
+            chunk: options.chunk_points.max(1),
+        })
+    }
+
+    /// f32 positions in three columns, through the engine.
+    fn points_f32(&self, x: &mut [f32], y: &mut [f32], z: &mut [f32]) -> Result<(), CloudError> {
+        Ok(self
+            .engine
+            .transform_xyz_columns_in_place(&self.q32, x, y, z)?)
+    }
+
+    /// f64 positions in three columns, through the engine in local frames.
+    fn points_f64(&self, x: &mut [f64], y: &mut [f64], z: &mut [f64]) -> Result<(), CloudError> {
+        Ok(self
+            .engine
+            .transform_dvec3_columns_in_place(&self.q, x, y, z)?)
+    }
+
+    /// Normals (or any directions): `R n`, not renormalised.
+    fn vectors_f32(&self, v: &mut [Vec3]) -> Result<(), CloudError> {
+        Ok(self.engine.transform_vec3s_vectors_in_place(&self.q32, v)?)
+    }
+}
