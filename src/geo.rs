@@ -1,61 +1,122 @@
 //! Georeferenced precision: rigid motions of f64 coordinates (UTM, state plane: 1e5 to 1e7
-//! metres) through the engine's f32 kernels, in a local frame.
+//! metres), for point clouds whose files store millimetres at millions of metres.
 //!
-//! This file provides [`Engine::transform_dvec3_columns_in_place`] (three f64 columns),
-//! [`Engine::transform_dvec3s_in_place`] (`&mut [DVec3]`) and [`GEO_BLOCK`].
+//! This file provides, on [`Engine`]:
 //!
-//! # Method: a local frame per block, not a native f64 kernel
+//! - [`Engine::transform_dvec3_columns_in_place`] (three f64 columns),
+//!   [`Engine::transform_dvec3s_in_place`] (`&mut [DVec3]`) and
+//!   [`Engine::transform_dvec3_vector_columns_in_place`] (directions): a **native f64
+//!   kernel**. The motion becomes a 3x4 f64 matrix once per call; each point costs 9
+//!   multiplies and 9 adds in f64 (LLVM vectorises the column loop), split across cores by
+//!   the engine's own policy ([`par::for_each`](crate::par::for_each)). Its error is f64
+//!   rounding: a few ulps of max(|p|, |t|), 1e-10 m at 1e6 m. This is what the `cloud`
+//!   module uses by default, so LAS integers are the correctly rounded values of the motion.
+//! - [`Engine::transform_dvec3_columns_local_f32_in_place`]: the same through the engine's
+//!   f32 SIMD kernel in a **local frame** per block of [`GEO_BLOCK`] points: `c` = the centre
+//!   of the block's bounding box, the offsets `p - c` rounded to f32 and rotated by
+//!   [`Engine::transform_xyz_columns_in_place`], then `p' = (R (p - c))_f32 + (R c + t)` in
+//!   f64. Its error is f64 rounding plus what the f32 kernel adds to the local offsets:
+//!   about `2 ε₃₂ · r` in practice, DESIGN's `4 ε₃₂ · max(1, r)` at worst, with `r` the
+//!   block's half-diagonal, independent of the distance from the origin.
 //!
-//! A plain f32 pipeline rounds a coordinate of 5e6 m to 0.5 m: an order of magnitude worse
-//! than a lidar file's centimetres. Here the points go through the engine in blocks of
-//! [`GEO_BLOCK`] points; for each block, in f64:
+//! Measured on `autzen_trim.laz` (110,000 points at 6.4e5 / 8.5e5 m; 37° about (1, -2, 0.5)
+//! and a translation of (1000.25, -2000.5, 30.125) m; test `geo_error_on_autzen` in
+//! `tests/cloud.rs`): native f64 kernel 2e-10 m, local frame over the f32 kernel about
+//! 7e-5 m, a plain f32 pipeline about 0.1 m. The local-frame error is below a centimetre
+//! scale's half unit but shifts about 1 % of the rounded integers by one unit, hence the
+//! native kernel as the default (BENCHMARKS.md, "Point-cloud files").
 //!
-//! 1. `c` = the centre of the block's bounding box;
-//! 2. the local offsets `p - c` are rounded to f32 and rotated by the engine's f32 kernel
-//!    ([`Engine::transform_xyz_columns_in_place`] with the rotation of `q` alone);
-//! 3. `p' = (R (p - c))_f32 + q(c)`, with `q(c) = R c + t` computed in f64.
-//!
-//! So the error is the f64 rounding of the exact motion plus what the f32 kernel adds to the
-//! local offsets: at most about `8 ε₃₂ · max(1, r)` with `r` the half-diagonal of the block's
-//! bounding box (`ε₃₂ / 2` for rounding `p - c` to f32, the rotation rounded to f32 and the
-//! kernel's `4 ε₃₂`, DESIGN's budget), independent of how far the cloud is from the origin.
-//! Consecutive points of a lidar file are close, so `r` is metres to hundreds of metres, not
-//! the survey's extent. Measured on `autzen_trim.laz` (110,000 points at 6.4e5 / 8.5e5 m,
-//! 90° about +Z then a translation of (1000, -2000, 30) m, `tests/cloud.rs`): the largest
-//! difference from the f64 motion is reported by the test `geo_error_on_autzen` and recorded
-//! in BENCHMARKS.md ("Point-cloud files").
-//!
-//! NaN in a coordinate propagates to that point only (the block's centre ignores it).
+//! NaN in a coordinate propagates to that point only.
 
 use crate::error::check_len;
+use crate::par::{self, Split};
 use crate::{DDualQuat, DualQuat, Engine, Error};
-use glam::{DVec3, Quat};
+use glam::{DMat3, DVec3, Quat};
 
-/// Points a block of the georeferenced entry points: each block gets its own local frame.
-/// Small enough that consecutive lidar points stay within metres to hundreds of metres of the
-/// centre, large enough that the engine's per-call cost (a few tens of nanoseconds) is
-/// nothing beside the block's work.
+/// Points a block of [`Engine::transform_dvec3_columns_local_f32_in_place`]: each block gets
+/// its own local frame. Small enough that consecutive lidar points stay within metres to
+/// hundreds of metres of the centre, large enough that the engine's per-call cost is nothing
+/// beside the block's work.
 pub const GEO_BLOCK: usize = 4096;
 
 impl Engine {
     /// `p = q.transform_point3(p)` on three f64 columns the caller owns (equal lengths, else
-    /// [`Error::LengthMismatch`] and nothing is touched), through the f32 kernel in a local
-    /// frame per block of [`GEO_BLOCK`] points (see the module docs of `geo.rs` for the
-    /// error bound). `q` should be a unit dual quaternion.
+    /// [`Error::LengthMismatch`] and nothing is touched), in f64 (module docs of `geo.rs`:
+    /// error a few f64 ulps of max(|p|, |t|)). `q` should be a unit dual quaternion.
     ///
     /// ```
     /// use dualquat::{DDualQuat, Engine};
     /// use glam::{DQuat, DVec3};
-    /// // A UTM-sized coordinate keeps its millimetres: f32 alone would round it to 0.5 m.
+    /// // A UTM-sized coordinate keeps its millimetres: f32 alone would round it to 0.06 m.
     /// let q = DDualQuat::from_rotation_translation(DQuat::from_rotation_z(0.3), DVec3::new(10.0, 0.0, 0.0));
     /// let p = DVec3::new(637_012.345, 851_234.567, 412.5);
     /// let (mut x, mut y, mut z) = (vec![p.x], vec![p.y], vec![p.z]);
     /// Engine::new().transform_dvec3_columns_in_place(&q, &mut x, &mut y, &mut z)?;
     /// let exact = q.transform_point3(p);
-    /// assert!((DVec3::new(x[0], y[0], z[0]) - exact).abs().max_element() < 1e-6);
+    /// assert!((DVec3::new(x[0], y[0], z[0]) - exact).abs().max_element() < 1e-9);
     /// # Ok::<(), dualquat::Error>(())
     /// ```
     pub fn transform_dvec3_columns_in_place(
+        &self,
+        q: &DDualQuat,
+        x: &mut [f64],
+        y: &mut [f64],
+        z: &mut [f64],
+    ) -> Result<(), Error> {
+        self.f64_columns(q, x, y, z, false)
+    }
+
+    /// [`transform_dvec3_columns_in_place`](Self::transform_dvec3_columns_in_place) for
+    /// directions or normals: `v = R v` (rotation only, not renormalised).
+    pub fn transform_dvec3_vector_columns_in_place(
+        &self,
+        q: &DDualQuat,
+        x: &mut [f64],
+        y: &mut [f64],
+        z: &mut [f64],
+    ) -> Result<(), Error> {
+        self.f64_columns(q, x, y, z, true)
+    }
+
+    /// [`transform_dvec3_columns_in_place`](Self::transform_dvec3_columns_in_place) on
+    /// `&mut [DVec3]` (AoS), with the same f64 kernel and error.
+    ///
+    /// ```
+    /// use dualquat::{DDualQuat, Engine};
+    /// use glam::DVec3;
+    /// let mut v = vec![DVec3::new(5.0e6, 1.0e5, 0.25); 3];
+    /// Engine::new().transform_dvec3s_in_place(&DDualQuat::from_translation(DVec3::X), &mut v)?;
+    /// assert!(v.iter().all(|p| *p == DVec3::new(5.0e6 + 1.0, 1.0e5, 0.25)));
+    /// # Ok::<(), dualquat::Error>(())
+    /// ```
+    pub fn transform_dvec3s_in_place(&self, q: &DDualQuat, p: &mut [DVec3]) -> Result<(), Error> {
+        let a = Affine64::new(q);
+        let n = p.len();
+        par::for_each(Vec3s(p), n, self.is_parallel(), &|c: Vec3s<'_>| {
+            for v in c.0.iter_mut() {
+                *v = a.point(*v);
+            }
+        });
+        Ok(())
+    }
+
+    /// `p = q.transform_point3(p)` on three f64 columns through the engine's f32 kernel in a
+    /// local frame per block of [`GEO_BLOCK`] points (module docs of `geo.rs` for the error:
+    /// about `2 ε₃₂` times the block's half-diagonal). Lengths as
+    /// [`transform_dvec3_columns_in_place`](Self::transform_dvec3_columns_in_place).
+    ///
+    /// ```
+    /// use dualquat::{DDualQuat, Engine};
+    /// use glam::{DQuat, DVec3};
+    /// let q = DDualQuat::from_rotation_translation(DQuat::from_rotation_z(0.3), DVec3::new(10.0, 0.0, 0.0));
+    /// let p = DVec3::new(637_012.345, 851_234.567, 412.5);
+    /// let (mut x, mut y, mut z) = (vec![p.x], vec![p.y], vec![p.z]);
+    /// Engine::new().transform_dvec3_columns_local_f32_in_place(&q, &mut x, &mut y, &mut z)?;
+    /// let exact = q.transform_point3(p);
+    /// assert!((DVec3::new(x[0], y[0], z[0]) - exact).abs().max_element() < 1e-6);
+    /// # Ok::<(), dualquat::Error>(())
+    /// ```
+    pub fn transform_dvec3_columns_local_f32_in_place(
         &self,
         q: &DDualQuat,
         x: &mut [f64],
@@ -77,36 +138,83 @@ impl Engine {
         Ok(())
     }
 
-    /// [`transform_dvec3_columns_in_place`](Self::transform_dvec3_columns_in_place) on
-    /// `&mut [DVec3]` (AoS), with the same local frames and error bound.
-    ///
-    /// ```
-    /// use dualquat::{DDualQuat, Engine};
-    /// use glam::DVec3;
-    /// let mut v = vec![DVec3::new(5.0e6, 1.0e5, 0.25); 3];
-    /// Engine::new().transform_dvec3s_in_place(&DDualQuat::from_translation(DVec3::X), &mut v)?;
-    /// assert!(v.iter().all(|p| (*p - DVec3::new(5.0e6 + 1.0, 1.0e5, 0.25)).length() < 1e-9));
-    /// # Ok::<(), dualquat::Error>(())
-    /// ```
-    pub fn transform_dvec3s_in_place(&self, q: &DDualQuat, p: &mut [DVec3]) -> Result<(), Error> {
-        let rot = rotation_f32(q);
-        let m = p.len().min(GEO_BLOCK);
-        let mut local = LocalBlock::new(m);
-        let mut cols = [vec![0.0f64; m], vec![0.0f64; m], vec![0.0f64; m]];
-        for block in p.chunks_mut(GEO_BLOCK) {
-            let k = block.len();
-            for (i, v) in block.iter().enumerate() {
-                cols[0][i] = v.x;
-                cols[1][i] = v.y;
-                cols[2][i] = v.z;
-            }
-            let [cx, cy, cz] = &mut cols;
-            local.run(self, q, &rot, [&mut cx[..k], &mut cy[..k], &mut cz[..k]])?;
-            for (i, v) in block.iter_mut().enumerate() {
-                *v = DVec3::new(cols[0][i], cols[1][i], cols[2][i]);
-            }
+    fn f64_columns(
+        &self,
+        q: &DDualQuat,
+        x: &mut [f64],
+        y: &mut [f64],
+        z: &mut [f64],
+        rotate_only: bool,
+    ) -> Result<(), Error> {
+        let n = x.len();
+        check_len(n, y.len())?;
+        check_len(n, z.len())?;
+        let mut a = Affine64::new(q);
+        if rotate_only {
+            a.t = DVec3::ZERO;
         }
+        par::for_each(Cols64([x, y, z]), n, self.is_parallel(), &|c: Cols64<'_>| {
+            let [x, y, z] = c.0;
+            a.columns(x, y, z);
+        });
         Ok(())
+    }
+}
+
+/// A rigid motion as an f64 3x3 matrix (columns) and a translation.
+#[derive(Clone, Copy)]
+struct Affine64 {
+    m: DMat3,
+    t: DVec3,
+}
+
+impl Affine64 {
+    fn new(q: &DDualQuat) -> Self {
+        Self {
+            m: DMat3::from_quat(q.real),
+            t: q.translation(),
+        }
+    }
+
+    #[inline]
+    fn point(&self, p: DVec3) -> DVec3 {
+        self.m.x_axis * p.x + self.m.y_axis * p.y + self.m.z_axis * p.z + self.t
+    }
+
+    /// The column loop, written so that LLVM vectorises it (no FMA calls: without the `fma`
+    /// target feature `mul_add` is a library call).
+    #[inline]
+    fn columns(&self, x: &mut [f64], y: &mut [f64], z: &mut [f64]) {
+        let (c0, c1, c2, t) = (self.m.x_axis, self.m.y_axis, self.m.z_axis, self.t);
+        for ((x, y), z) in x.iter_mut().zip(y.iter_mut()).zip(z.iter_mut()) {
+            let (a, b, c) = (*x, *y, *z);
+            *x = c0.x * a + c1.x * b + c2.x * c + t.x;
+            *y = c0.y * a + c1.y * b + c2.y * c + t.y;
+            *z = c0.z * a + c1.z * b + c2.z * c + t.z;
+        }
+    }
+}
+
+/// Three f64 columns, cut together for the engine's parallel split.
+struct Cols64<'a>([&'a mut [f64]; 3]);
+
+impl Split for Cols64<'_> {
+    fn split_at(self, mid: usize) -> (Self, Self) {
+        let [x, y, z] = self.0;
+        let (x0, x1) = x.split_at_mut(mid);
+        let (y0, y1) = y.split_at_mut(mid);
+        let (z0, z1) = z.split_at_mut(mid);
+        (Cols64([x0, y0, z0]), Cols64([x1, y1, z1]))
+    }
+}
+
+/// `&mut [DVec3]`, cut for the engine's parallel split.
+struct Vec3s<'a>(&'a mut [DVec3]);
+
+impl Split for Vec3s<'_> {
+    fn split_at(self, mid: usize) -> (Self, Self) {
+        let (a, b) = self.0.split_at_mut(mid);
+        (Vec3s(a), Vec3s(b))
     }
 }
 

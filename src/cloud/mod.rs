@@ -9,12 +9,13 @@
 //!   [`DEFAULT_CHUNK`], about 1 M points) into SoA columns, transformed by the
 //!   [`Engine`]'s public column entry points, and written out before the next chunk is read:
 //!   memory stays bounded whatever the file's size.
-//! - **Precision.** LAS/LAZ coordinates are integers times a scale plus an offset, in f64:
-//!   they go through [`Engine::transform_dvec3_columns_in_place`] (a local frame per block
-//!   over the f32 kernel, see `src/geo.rs`), and each output integer is the correctly
-//!   rounded `(x' - offset) / scale`. f32 coordinates of PLY and PCD go through
-//!   [`Engine::transform_xyz_columns_in_place`] (DESIGN's f32 budget, `4 ε · max(1, |p|, |t|)`
-//!   in the worst case, about an ulp in practice); f64 ones through the local-frame path.
+//! - **Precision.** By default ([`Kernel::F64`]) every coordinate goes through the engine's
+//!   f64 entry points ([`Engine::transform_dvec3_columns_in_place`], `src/geo.rs`): LAS/LAZ
+//!   integers become f64 (`X · scale + offset`), move, and each output integer is the
+//!   correctly rounded `(x' - offset) / scale` (within half the scale of the exact motion);
+//!   f32 values of PLY and PCD are widened, moved and rounded once (within half an f32 ulp).
+//!   [`Kernel::F32`] uses the f32 SIMD kernels instead (DESIGN's f32 budget; for LAS a local
+//!   frame per block): faster in memory, not measurably faster on files, and less exact.
 //! - **Lossless.** Every attribute other than the position (and the normal, which becomes
 //!   `R n`, not renormalised) is copied unchanged: LAS records are edited in place (bytes 0-11
 //!   of each record, the X, Y, Z integers; everything after them untouched), PLY elements
@@ -109,6 +110,21 @@ impl core::fmt::Display for Format {
     }
 }
 
+/// Which kernel moves the points.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Kernel {
+    /// The engine's native f64 kernel ([`Engine::transform_dvec3_columns_in_place`]) for
+    /// every format: f32 values widened, moved in f64, rounded once (within half an f32 ulp
+    /// of the exact motion); LAS integers correctly rounded (within half the scale).
+    #[default]
+    F64,
+    /// The engine's f32 SIMD kernels: [`Engine::transform_xyz_columns_in_place`] for f32
+    /// positions and [`Engine::transform_vec3s_vectors_in_place`] for normals (DESIGN's
+    /// budget, `4 ε · max(1, |p|, |t|)`), the local frame over the f32 kernel
+    /// ([`Engine::transform_dvec3_columns_local_f32_in_place`]) for f64 and LAS coordinates.
+    F32,
+}
+
 /// How [`transform_file`] runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Options {
@@ -117,6 +133,8 @@ pub struct Options {
     pub chunk_points: usize,
     /// The engine that transforms each chunk (backend, parallelism).
     pub engine: Engine,
+    /// The kernel (default [`Kernel::F64`]).
+    pub kernel: Kernel,
 }
 
 impl Default for Options {
@@ -124,6 +142,7 @@ impl Default for Options {
         Self {
             chunk_points: DEFAULT_CHUNK,
             engine: Engine::new(),
+            kernel: Kernel::F64,
         }
     }
 }
@@ -136,6 +155,12 @@ impl Options {
             chunk_points: points.max(1),
             ..self
         }
+    }
+
+    /// The same options with `kernel`.
+    #[must_use]
+    pub fn with_kernel(self, kernel: Kernel) -> Self {
+        Self { kernel, ..self }
     }
 }
 
@@ -254,6 +279,7 @@ struct Motion {
     q: DDualQuat,
     q32: DualQuat,
     engine: Engine,
+    kernel: Kernel,
     chunk: usize,
 }
 
@@ -279,26 +305,66 @@ impl Motion {
             q: *q,
             q32: q.as_dualquat(),
             engine: options.engine,
+            kernel: options.kernel,
             chunk: options.chunk_points.max(1),
         })
     }
 
     /// f32 positions in three columns, through the engine.
     fn points_f32(&self, x: &mut [f32], y: &mut [f32], z: &mut [f32]) -> Result<(), CloudError> {
-        Ok(self
-            .engine
-            .transform_xyz_columns_in_place(&self.q32, x, y, z)?)
+        match self.kernel {
+            Kernel::F32 => Ok(self
+                .engine
+                .transform_xyz_columns_in_place(&self.q32, x, y, z)?),
+            Kernel::F64 => {
+                let (mut a, mut b, mut c) = (widen(x), widen(y), widen(z));
+                self.engine
+                    .transform_dvec3_columns_in_place(&self.q, &mut a, &mut b, &mut c)?;
+                narrow(&a, x);
+                narrow(&b, y);
+                narrow(&c, z);
+                Ok(())
+            }
+        }
     }
 
-    /// f64 positions in three columns, through the engine in local frames.
+    /// f64 positions in three columns, through the engine.
     fn points_f64(&self, x: &mut [f64], y: &mut [f64], z: &mut [f64]) -> Result<(), CloudError> {
-        Ok(self
-            .engine
-            .transform_dvec3_columns_in_place(&self.q, x, y, z)?)
+        Ok(match self.kernel {
+            Kernel::F64 => self
+                .engine
+                .transform_dvec3_columns_in_place(&self.q, x, y, z)?,
+            Kernel::F32 => self
+                .engine
+                .transform_dvec3_columns_local_f32_in_place(&self.q, x, y, z)?,
+        })
     }
 
     /// Normals (or any directions): `R n`, not renormalised.
     fn vectors_f32(&self, v: &mut [Vec3]) -> Result<(), CloudError> {
-        Ok(self.engine.transform_vec3s_vectors_in_place(&self.q32, v)?)
+        match self.kernel {
+            Kernel::F32 => Ok(self.engine.transform_vec3s_vectors_in_place(&self.q32, v)?),
+            Kernel::F64 => {
+                let mut a: Vec<f64> = v.iter().map(|p| f64::from(p.x)).collect();
+                let mut b: Vec<f64> = v.iter().map(|p| f64::from(p.y)).collect();
+                let mut c: Vec<f64> = v.iter().map(|p| f64::from(p.z)).collect();
+                self.engine
+                    .transform_dvec3_vector_columns_in_place(&self.q, &mut a, &mut b, &mut c)?;
+                for (i, p) in v.iter_mut().enumerate() {
+                    *p = Vec3::new(a[i] as f32, b[i] as f32, c[i] as f32);
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+fn widen(v: &[f32]) -> Vec<f64> {
+    v.iter().map(|&a| f64::from(a)).collect()
+}
+
+fn narrow(src: &[f64], dst: &mut [f32]) {
+    for (d, &s) in dst.iter_mut().zip(src) {
+        *d = s as f32;
     }
 }
