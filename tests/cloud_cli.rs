@@ -1,0 +1,120 @@
+//! The `transform_cloud` example as a user runs it: exit codes, the summary line, plain
+//! progress lines when stderr is not a terminal, the rotation convention (90° about +Z takes
+//! +X to +Y), `--screw`. `cargo test` builds the examples first; when the binary is not
+//! there (`cargo test --test cloud_cli` alone), the test says so and passes.
+
+mod cloud_common;
+
+use cloud_common::Scratch;
+use std::path::PathBuf;
+use std::process::Command;
+
+fn example() -> Option<PathBuf> {
+    let exe = std::env::current_exe().ok()?;
+    let dir = exe.parent()?.parent()?; // target/<profile>/deps -> target/<profile>
+    let p = dir
+        .join("examples")
+        .join(format!("transform_cloud{}", std::env::consts::EXE_SUFFIX));
+    p.exists().then_some(p)
+}
+
+/// An ASCII PCD of the given points (x y z) with a label field.
+fn pcd(points: &[[f64; 3]]) -> String {
+    let mut s = format!(
+        "VERSION 0.7\nFIELDS x y z label\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\n\
+         WIDTH {n}\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS {n}\nDATA ascii\n",
+        n = points.len()
+    );
+    for (i, p) in points.iter().enumerate() {
+        s += &format!("{} {} {} {i}\n", p[0], p[1], p[2]);
+    }
+    s
+}
+
+fn rows(path: &std::path::Path) -> Vec<Vec<f64>> {
+    let t = std::fs::read_to_string(path).unwrap();
+    let body = t.split_once("DATA ascii\n").unwrap().1;
+    body.lines()
+        .map(|l| l.split_whitespace().map(|v| v.parse().unwrap()).collect())
+        .collect()
+}
+
+#[test]
+fn the_command_line() {
+    let Some(exe) = example() else {
+        eprintln!("transform_cloud example not built: run `cargo test` (builds examples)");
+        return;
+    };
+    let dir = Scratch::new("cli");
+    let src = dir.path("in.pcd");
+    std::fs::write(&src, pcd(&[[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 3.0]])).unwrap();
+
+    // 90° about +Z takes +X to +Y; then the translation.
+    let out = dir.path("rot.pcd");
+    let r = Command::new(&exe)
+        .args([src.to_str().unwrap(), out.to_str().unwrap()])
+        .args(["--rotate", "0,0,2,90", "--translate", "10,20,30"])
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(stdout.contains("3 points") && stdout.contains("M points/s"), "{stdout}");
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert!(!stderr.contains('\u{1b}'), "no terminal escapes when stderr is a pipe: {stderr:?}");
+    let expect = [[10.0, 21.0, 30.0, 0.0], [8.0, 20.0, 30.0, 1.0], [10.0, 20.0, 33.0, 2.0]];
+    for (g, e) in rows(&out).iter().zip(expect) {
+        for k in 0..4 {
+            assert!((g[k] - e[k]).abs() < 1e-5, "{g:?} vs {e:?}");
+        }
+    }
+
+    // The same motion as a screw: 90° about the z axis through the point c with R c + t = c
+    // (c = (-5, 15, 0)), plus 30 along it.
+    let out2 = dir.path("screw.pcd");
+    let r = Command::new(&exe)
+        .args([src.to_str().unwrap(), out2.to_str().unwrap()])
+        .args(["--screw", "dir=0,0,1,point=-5,15,0,deg=90,d=30"])
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    for (g, e) in rows(&out2).iter().zip(expect) {
+        for k in 0..4 {
+            assert!((g[k] - e[k]).abs() < 1e-5, "screw: {g:?} vs {e:?}");
+        }
+    }
+    // ...and with the Plücker moment of that axis: m = point × dir = (15, 5, 0).
+    let out3 = dir.path("moment.pcd");
+    let r = Command::new(&exe)
+        .args([src.to_str().unwrap(), out3.to_str().unwrap()])
+        .args(["--screw", "dir=0,0,1,moment=15,5,0,deg=90,d=30"])
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert_eq!(rows(&out3), rows(&out2));
+
+    // Failures: a truncated input (non-zero, names the file, leaves nothing), bad usage (2).
+    let short = dir.path("short.pcd");
+    let text = pcd(&[[1.0, 0.0, 0.0], [0.0, 2.0, 0.0]]).replace("POINTS 2", "POINTS 3").replace("WIDTH 2", "WIDTH 3");
+    std::fs::write(&short, text).unwrap();
+    let before = dir.names();
+    let r = Command::new(&exe)
+        .args([short.to_str().unwrap(), dir.path("x.pcd").to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert!(stderr.contains("short.pcd") && stderr.contains("truncated"), "{stderr}");
+    assert_eq!(dir.names(), before);
+    for bad in [
+        vec!["only_one.pcd"],
+        vec!["a.pcd", "b.pcd", "--rotate", "0,0,0,90"],
+        vec!["a.pcd", "b.pcd", "--rotate", "1,2,3"],
+        vec!["a.pcd", "b.pcd", "--screw", "dir=0,0,1,deg=1", "--translate", "1,2,3"],
+        vec!["a.pcd", "b.pcd", "--spin"],
+    ] {
+        let r = Command::new(&exe).args(&bad).output().unwrap();
+        assert_eq!(r.status.code(), Some(2), "{bad:?}");
+        assert!(String::from_utf8_lossy(&r.stderr).contains("usage"), "{bad:?}");
+    }
+    assert_eq!(dir.names(), before);
+}
