@@ -162,7 +162,8 @@ fn coord(rec: &[u8], at: usize, t: &Transform) -> f64 {
     t.scale * f64::from(v) + t.offset
 }
 
-/// Writes the correctly rounded integer of `v` at byte `at`, or [`CloudError::Overflow`].
+/// Writes the correctly rounded integer of `(v - offset) / scale` at byte `at` (ties to
+/// even), or [`CloudError::Overflow`].
 #[inline]
 fn put(
     rec: &mut [u8],
@@ -173,18 +174,36 @@ fn put(
     index: u64,
     axis: char,
 ) -> Result<(), CloudError> {
-    let r = ((v - t.offset) / t.scale).round();
+    let r = round_even((v - t.offset) / t.scale);
     if !(r >= f64::from(i32::MIN) && r <= f64::from(i32::MAX)) {
-        return Err(CloudError::Overflow {
-            path: output.to_path_buf(),
-            what: format!(
-                "point {index}: {axis} = {v} is outside the i32 range at scale {} and offset {}",
-                t.scale, t.offset
-            ),
-        });
+        return Err(overflow(output, index, axis, v, t));
     }
     rec[at..at + 4].copy_from_slice(&(r as i32).to_le_bytes());
     Ok(())
+}
+
+/// `v` rounded to the nearest integer, ties to even, for |v| < 2^51 (others, NaN included,
+/// pass through unchanged or stay out of the i32 range): the sum with 1.5 · 2^52 rounds in
+/// the FPU, no library call (`f64::round` is one without SSE4.1 at compile time).
+#[inline]
+fn round_even(v: f64) -> f64 {
+    const M: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
+    if v.abs() < 2_251_799_813_685_248.0 {
+        (v + M) - M
+    } else {
+        v
+    }
+}
+
+#[cold]
+fn overflow(output: &Path, index: u64, axis: char, v: f64, t: &Transform) -> CloudError {
+    CloudError::Overflow {
+        path: output.to_path_buf(),
+        what: format!(
+            "point {index}: {axis} = {v} is outside the i32 range at scale {} and offset {}",
+            t.scale, t.offset
+        ),
+    }
 }
 
 /// A `las` error while reading the points, told as truncation when the data ran out.

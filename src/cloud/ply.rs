@@ -1,32 +1,74 @@
-//! PLY (ASCII, binary little- and big-endian) through the `ply-rs-bw` crate, element by
-//! element.
+//! PLY (ASCII, binary little- and big-endian): the header parsed by the `ply-rs-bw` crate,
+//! the body streamed here.
 //!
-//! This file provides `transform`: the header is parsed and written back by the crate
-//! (comments, obj_info, element and property order kept), the `vertex` element is read in
-//! chunks, its `x y z` (float or double) transformed and `nx ny nz` / `normal_x normal_y
-//! normal_z` rotated; every other property and every other element (faces, edges, ...) is
-//! written back as it was read, in the input's encoding.
+//! This file provides `transform`. The header is validated by `ply-rs-bw`'s grammar and
+//! written back byte for byte. The body is streamed element by element in the header's
+//! order: the `vertex` element in chunks, its `x y z` (float or double) transformed and
+//! `nx ny nz` / `normal_x normal_y normal_z` (float or double) rotated; every other property
+//! and every other element (faces, edges, ...) is copied as it is, bytes for binary files,
+//! text for ASCII ones (an ASCII vertex row keeps its other tokens as written, values joined
+//! by one space). The crate's own element reader keeps each element in a hash map (about
+//! 700 bytes a vertex), which would make a 1 M-point chunk 0.7 GB and the body 5x slower
+//! than its bytes: hence the body here (BENCHMARKS.md, "Point-cloud files").
 
+use super::pcd::{write_f32, write_f64};
 use super::{CloudError, Counts, Job, Motion};
 use glam::Vec3;
 use ply_rs_bw::parser::{Parser, Reader};
-use ply_rs_bw::ply::{DefaultElement, ElementDef, Encoding, Property, PropertyType, ScalarType};
-use ply_rs_bw::writer::Writer;
+use ply_rs_bw::ply::{DefaultElement, ElementDef, Encoding, PropertyType, ScalarType};
 use std::fs::File;
-use std::io::{BufRead, BufReader, BufWriter, Write};
+use std::io::{BufRead, BufReader, BufWriter, Read, Write};
 use std::path::Path;
 
-/// Which scalar type the positions are stored in.
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Precision {
-    F32,
-    F64,
+/// A reader that keeps a copy of every byte consumed through it (the header's bytes).
+struct Tee<R> {
+    inner: R,
+    log: Vec<u8>,
 }
 
-/// The vertex element's layout, as far as the transform needs it.
-struct Layout {
-    precision: Precision,
-    normal: Option<[String; 3]>,
+impl<R: BufRead> Read for Tee<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        self.log.extend_from_slice(&buf[..n]);
+        Ok(n)
+    }
+}
+
+impl<R: BufRead> BufRead for Tee<R> {
+    fn fill_buf(&mut self) -> std::io::Result<&[u8]> {
+        self.inner.fill_buf()
+    }
+
+    fn consume(&mut self, amt: usize) {
+        if let Ok(b) = self.inner.fill_buf() {
+            let k = amt.min(b.len());
+            self.log.extend_from_slice(&b[..k]);
+        }
+        self.inner.consume(amt);
+    }
+}
+
+/// One property of an element: a scalar of `size` bytes, or a list (count, items).
+#[derive(Clone, Copy, Debug)]
+enum Prop {
+    Scalar { size: usize, float: bool },
+    List { count: usize, item: usize },
+}
+
+fn size_of(t: &ScalarType) -> usize {
+    match t {
+        ScalarType::Char | ScalarType::UChar => 1,
+        ScalarType::Short | ScalarType::UShort => 2,
+        ScalarType::Int | ScalarType::UInt | ScalarType::Float => 4,
+        ScalarType::Double => 8,
+    }
+}
+
+/// The vertex element's transformed properties: indices into the element's properties.
+#[derive(Clone, Copy)]
+struct Targets {
+    xyz: [usize; 3],
+    normal: Option<[usize; 3]>,
 }
 
 pub(super) fn transform(job: Job<'_>, file: File) -> Result<Counts, CloudError> {
@@ -38,265 +80,495 @@ pub(super) fn transform(job: Job<'_>, file: File) -> Result<Counts, CloudError> 
         ..
     } = job;
     let f = File::open(input).map_err(|e| CloudError::io(input, e))?;
-    let mut reader = Reader::new(BufReader::with_capacity(1 << 16, f));
-    let parser = Parser::<DefaultElement>::new();
-    let header = parser
-        .read_header(&mut reader)
-        .map_err(|e| CloudError::malformed(input, format!("PLY header: {e}")))?;
+    let mut tee = Tee {
+        inner: BufReader::with_capacity(1 << 16, f),
+        log: Vec::new(),
+    };
+    let header = {
+        let mut reader = Reader::new(&mut tee);
+        Parser::<DefaultElement>::new()
+            .read_header(&mut reader)
+            .map_err(|e| CloudError::malformed(input, format!("PLY header: {e}")))?
+    };
+    let Tee { inner: mut r, log } = tee;
+    let mut w = BufWriter::with_capacity(1 << 16, file);
+    w.write_all(&log).map_err(|e| CloudError::io(tmp, e))?;
     let vertex = header
         .elements
         .get("vertex")
         .ok_or_else(|| CloudError::malformed(input, "no `vertex` element"))?;
-    let layout = layout(vertex, input)?;
+    let targets = targets(vertex, input)?;
     let total = vertex.count as u64;
-    let writer = Writer::<DefaultElement>::new();
-    let mut w = BufWriter::with_capacity(1 << 16, file);
-    writer
-        .write_header(&mut w, &header)
-        .map_err(|e| CloudError::io(tmp, e))?;
-    let mut io = ElementIo {
-        parser: &parser,
-        writer: &writer,
+    let mut body = Body {
+        input,
+        tmp,
+        motion: &motion,
         encoding: header.encoding,
-        line: String::new(),
+        progress,
+        total,
+        done: 0,
+        chunks: 0,
     };
-    let (mut done, mut chunks) = (0u64, 0u64);
     for (name, def) in &header.elements {
-        if name != "vertex" {
-            for i in 0..def.count {
-                let e = io.read(&mut reader, def, input, i)?;
-                io.write(&mut w, &e, def, tmp)?;
-            }
-            continue;
-        }
-        let chunk = motion.chunk.min(def.count).max(1);
-        let mut rows: Vec<DefaultElement> = Vec::with_capacity(chunk);
-        let mut cols = Columns::default();
-        let mut i = 0;
-        while i < def.count {
-            let n = chunk.min(def.count - i);
-            rows.clear();
-            for k in 0..n {
-                rows.push(io.read(&mut reader, def, input, i + k)?);
-            }
-            cols.transform(&mut rows, &layout, &motion, input, i)?;
-            for e in &rows {
-                io.write(&mut w, e, def, tmp)?;
-            }
-            i += n;
-            done += n as u64;
-            chunks += 1;
-            progress(done, total);
+        let props: Vec<Prop> = def
+            .properties
+            .values()
+            .map(|p| match &p.data_type {
+                PropertyType::Scalar(t) => Prop::Scalar {
+                    size: size_of(t),
+                    float: matches!(t, ScalarType::Float | ScalarType::Double),
+                },
+                PropertyType::List(c, t) => Prop::List {
+                    count: size_of(c),
+                    item: size_of(t),
+                },
+            })
+            .collect();
+        let t = (name == "vertex").then_some(targets);
+        match header.encoding {
+            Encoding::Ascii => body.ascii(&mut r, &mut w, def, &props, t)?,
+            _ => body.binary(&mut r, &mut w, def, &props, t)?,
         }
     }
     // Whatever follows the declared elements is copied as it is.
-    std::io::copy(reader.get_mut(), &mut w).map_err(|e| CloudError::io(input, e))?;
+    std::io::copy(&mut r, &mut w).map_err(|e| CloudError::io(input, e))?;
     let file = w
         .into_inner()
         .map_err(|e| CloudError::io(tmp, e.into_error()))?;
     file.sync_all().map_err(|e| CloudError::io(tmp, e))?;
     Ok(Counts {
-        points: done,
-        chunks,
-        normals: layout.normal.is_some(),
+        points: body.done,
+        chunks: body.chunks,
+        normals: targets.normal.is_some(),
     })
 }
 
-/// Finds `x y z` (all float or all double) and the normals, if any.
-fn layout(vertex: &ElementDef, path: &Path) -> Result<Layout, CloudError> {
-    let scalar = |name: &str| -> Option<ScalarType> {
-        match vertex.properties.get(name).map(|p| &p.data_type) {
-            Some(PropertyType::Scalar(t)) => Some(t.clone()),
-            _ => None,
+/// Finds `x y z` (scalar floats or doubles) and the normals, if any.
+fn targets(vertex: &ElementDef, path: &Path) -> Result<Targets, CloudError> {
+    let find = |name: &str| -> Result<Option<usize>, CloudError> {
+        match vertex.properties.get_full(name) {
+            None => Ok(None),
+            Some((i, _, p)) => match &p.data_type {
+                PropertyType::Scalar(ScalarType::Float | ScalarType::Double) => Ok(Some(i)),
+                t => Err(CloudError::unsupported(
+                    path,
+                    format!("vertex property {name} is {t:?}: expected float or double"),
+                )),
+            },
         }
     };
-    let precision = match (scalar("x"), scalar("y"), scalar("z")) {
-        (Some(ScalarType::Float), Some(ScalarType::Float), Some(ScalarType::Float)) => {
-            Precision::F32
+    let three = |names: [&str; 3]| -> Result<Option<[usize; 3]>, CloudError> {
+        match (find(names[0])?, find(names[1])?, find(names[2])?) {
+            (Some(a), Some(b), Some(c)) => Ok(Some([a, b, c])),
+            (None, None, None) => Ok(None),
+            _ => Err(CloudError::malformed(
+                path,
+                format!("only some of the vertex properties {names:?} are present"),
+            )),
         }
-        (Some(ScalarType::Double), Some(ScalarType::Double), Some(ScalarType::Double)) => {
-            Precision::F64
+    };
+    let xyz = three(["x", "y", "z"])?
+        .ok_or_else(|| CloudError::malformed(path, "the vertex element has no x, y, z"))?;
+    let kinds: Vec<&PropertyType> = xyz
+        .iter()
+        .filter_map(|&i| vertex.properties.get_index(i).map(|(_, p)| &p.data_type))
+        .collect();
+    if kinds.windows(2).any(|w| w[0] != w[1]) {
+        return Err(CloudError::unsupported(path, "vertex x, y, z of different types"));
+    }
+    let normal = match three(["nx", "ny", "nz"])? {
+        Some(n) => Some(n),
+        None => three(["normal_x", "normal_y", "normal_z"])?,
+    };
+    Ok(Targets { xyz, normal })
+}
+
+/// The streaming state shared by the elements.
+struct Body<'a> {
+    input: &'a Path,
+    tmp: &'a Path,
+    motion: &'a Motion,
+    encoding: Encoding,
+    progress: &'a mut dyn FnMut(u64, u64),
+    total: u64,
+    done: u64,
+    chunks: u64,
+}
+
+/// Where one row's transformed values sit: byte offsets (binary) or token indices (ASCII),
+/// with whether each is a double.
+type Spots = [(usize, bool); 6];
+
+impl Body<'_> {
+    fn short(&self, def: &ElementDef, index: usize) -> CloudError {
+        CloudError::truncated(
+            self.input,
+            format!(
+                "the header promises {} `{}` elements, the body ends at element {index}",
+                def.count, def.name
+            ),
+        )
+    }
+
+    fn binary(
+        &mut self,
+        r: &mut impl BufRead,
+        w: &mut impl Write,
+        def: &ElementDef,
+        props: &[Prop],
+        targets: Option<Targets>,
+    ) -> Result<(), CloudError> {
+        let fixed: Option<usize> = props
+            .iter()
+            .map(|p| match p {
+                Prop::Scalar { size, .. } => Some(*size),
+                Prop::List { .. } => None,
+            })
+            .sum();
+        let chunk = match targets {
+            Some(_) => self.motion.chunk.min(def.count).max(1),
+            None => 1 << 16,
+        };
+        let big = self.encoding == Encoding::BinaryBigEndian;
+        let mut buf: Vec<u8> = Vec::new();
+        let mut spots: Vec<Spots> = Vec::new();
+        let mut i = 0;
+        while i < def.count {
+            let n = chunk.min(def.count - i);
+            buf.clear();
+            spots.clear();
+            match fixed {
+                Some(rs) => {
+                    buf.resize(n * rs, 0);
+                    let got = fill(r, &mut buf).map_err(|e| CloudError::io(self.input, e))?;
+                    if got < buf.len() {
+                        return Err(self.short(def, i + got / rs.max(1)));
+                    }
+                    if let Some(t) = targets {
+                        let starts: Vec<usize> = props
+                            .iter()
+                            .scan(0, |acc, p| {
+                                let at = *acc;
+                                if let Prop::Scalar { size, .. } = p {
+                                    *acc += size;
+                                }
+                                Some(at)
+                            })
+                            .collect();
+                        let row = offsets(props, |j| starts[j], t);
+                        spots.extend((0..n).map(|k| row.map(|(o, d)| (o + k * rs, d))));
+                    }
+                }
+                None => {
+                    for k in 0..n {
+                        let start = buf.len();
+                        let mut ends = Vec::with_capacity(props.len());
+                        for p in props {
+                            let at = buf.len();
+                            let (head, items) = match *p {
+                                Prop::Scalar { size, .. } => (size, None),
+                                Prop::List { count, item } => (count, Some(item)),
+                            };
+                            buf.resize(at + head, 0);
+                            let got = fill(r, &mut buf[at..]).map_err(|e| CloudError::io(self.input, e))?;
+                            if got < head {
+                                return Err(self.short(def, i + k));
+                            }
+                            if let Some(item) = items {
+                                let len = uint(&buf[at..at + head], big).saturating_mul(item as u64);
+                                // grows only as far as the data goes: a lying count cannot
+                                // allocate past the end of the file
+                                let got = r
+                                    .by_ref()
+                                    .take(len)
+                                    .read_to_end(&mut buf)
+                                    .map_err(|e| CloudError::io(self.input, e))?;
+                                if (got as u64) < len {
+                                    return Err(self.short(def, i + k));
+                                }
+                            }
+                            ends.push(at - start);
+                        }
+                        if let Some(t) = targets {
+                            spots.push(offsets(props, |j| ends[j], t).map(|(o, d)| (o + start, d)));
+                        }
+                    }
+                }
+            }
+            if targets.is_some() {
+                self.move_binary(&mut buf, &spots, big)?;
+            }
+            w.write_all(&buf).map_err(|e| CloudError::io(self.tmp, e))?;
+            i += n;
+            if targets.is_some() {
+                self.rows_done(n);
+            }
         }
-        (None, None, None) => {
-            return Err(CloudError::malformed(path, "the vertex element has no x, y, z"))
+        Ok(())
+    }
+
+    fn rows_done(&mut self, n: usize) {
+        self.done += n as u64;
+        self.chunks += 1;
+        (self.progress)(self.done, self.total);
+    }
+
+    /// Decodes the chunk's positions and normals, moves them, encodes them back in place.
+    fn move_binary(&self, buf: &mut [u8], spots: &[Spots], big: bool) -> Result<(), CloudError> {
+        let get = |b: &[u8], (o, d): (usize, bool)| -> f64 {
+            if d {
+                let a: [u8; 8] = b[o..o + 8].try_into().unwrap_or_default();
+                if big { f64::from_be_bytes(a) } else { f64::from_le_bytes(a) }
+            } else {
+                let a: [u8; 4] = b[o..o + 4].try_into().unwrap_or_default();
+                f64::from(if big { f32::from_be_bytes(a) } else { f32::from_le_bytes(a) })
+            }
+        };
+        let set = |b: &mut [u8], (o, d): (usize, bool), v: f64| {
+            if d {
+                let a = if big { v.to_be_bytes() } else { v.to_le_bytes() };
+                b[o..o + 8].copy_from_slice(&a);
+            } else {
+                let v = v as f32;
+                let a = if big { v.to_be_bytes() } else { v.to_le_bytes() };
+                b[o..o + 4].copy_from_slice(&a);
+            }
+        };
+        let mut cols = Cols::default();
+        for s in spots {
+            cols.push(
+                [get(buf, s[0]), get(buf, s[1]), get(buf, s[2])],
+                [get(buf, s[3]), get(buf, s[4]), get(buf, s[5])],
+            );
+        }
+        let double = spots.first().is_some_and(|s| s[0].1);
+        let has_normals = spots.first().is_some_and(|s| s[3] != s[0]);
+        cols.apply(self.motion, double, has_normals)?;
+        for (k, s) in spots.iter().enumerate() {
+            let (p, n) = cols.get(k);
+            for j in 0..3 {
+                set(buf, s[j], p[j]);
+                if has_normals {
+                    set(buf, s[3 + j], n[j]);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn ascii(
+        &mut self,
+        r: &mut impl BufRead,
+        w: &mut impl Write,
+        def: &ElementDef,
+        props: &[Prop],
+        targets: Option<Targets>,
+    ) -> Result<(), CloudError> {
+        let mut line = Vec::new();
+        let Some(t) = targets else {
+            for i in 0..def.count {
+                line.clear();
+                if r.read_until(b'\n', &mut line).map_err(|e| CloudError::io(self.input, e))? == 0 {
+                    return Err(self.short(def, i));
+                }
+                w.write_all(&line).map_err(|e| CloudError::io(self.tmp, e))?;
+            }
+            return Ok(());
+        };
+        let chunk = self.motion.chunk.min(def.count).max(1);
+        let mut text = Vec::new();
+        let mut rows: Vec<(usize, usize, Spots)> = Vec::new();
+        let mut i = 0;
+        while i < def.count {
+            let n = chunk.min(def.count - i);
+            text.clear();
+            rows.clear();
+            let mut cols = Cols::default();
+            while rows.len() < n {
+                let start = text.len();
+                if r.read_until(b'\n', &mut text).map_err(|e| CloudError::io(self.input, e))? == 0 {
+                    return Err(self.short(def, i + rows.len()));
+                }
+                let s = std::str::from_utf8(&text[start..]).map_err(|_| {
+                    CloudError::malformed(self.input, format!("vertex {}: not text", i + rows.len()))
+                })?;
+                if s.trim().is_empty() {
+                    continue;
+                }
+                let toks: Vec<&str> = s.split_ascii_whitespace().collect();
+                let bad = |what: String| {
+                    CloudError::malformed(self.input, format!("vertex {}: {what}", i + rows.len()))
+                };
+                // token index of each property (lists: count then items)
+                let mut at = Vec::with_capacity(props.len());
+                let mut k = 0;
+                for p in props {
+                    at.push(k);
+                    k += match p {
+                        Prop::Scalar { .. } => 1,
+                        Prop::List { .. } => {
+                            let c: usize = toks
+                                .get(k)
+                                .and_then(|v| v.parse().ok())
+                                .ok_or_else(|| bad("bad list count".into()))?;
+                            1 + c
+                        }
+                    };
+                }
+                if k != toks.len() {
+                    return Err(bad(format!("expected {k} values, found {}", toks.len())));
+                }
+                let sp = offsets(props, |j| at[j], t);
+                // float properties are read as f32, double ones as f64: the file's values
+                let val = |(o, d): (usize, bool)| -> Result<f64, CloudError> {
+                    let nan = || bad(format!("{:?} is not a number", toks[o]));
+                    if d {
+                        toks[o].parse::<f64>().map_err(|_| nan())
+                    } else {
+                        toks[o].parse::<f32>().map(f64::from).map_err(|_| nan())
+                    }
+                };
+                cols.push(
+                    [val(sp[0])?, val(sp[1])?, val(sp[2])?],
+                    [val(sp[3])?, val(sp[4])?, val(sp[5])?],
+                );
+                rows.push((start, text.len(), sp));
+            }
+            let double = rows.first().is_some_and(|r| r.2[0].1);
+            let has_normals = t.normal.is_some();
+            cols.apply(self.motion, double, has_normals)?;
+            let mut out = Vec::with_capacity(text.len() + text.len() / 4);
+            let mut prev = 0;
+            for (k, &(a, b, sp)) in rows.iter().enumerate() {
+                out.extend_from_slice(&text[prev..a]);
+                let s = std::str::from_utf8(&text[a..b]).unwrap_or("");
+                let body = s.trim_end_matches(['\r', '\n']);
+                let (p, nv) = cols.get(k);
+                for (j, tok) in body.split_ascii_whitespace().enumerate() {
+                    if j > 0 {
+                        out.push(b' ');
+                    }
+                    match sp.iter().position(|&(o, _)| o == j) {
+                        Some(m) if m < 3 || has_normals => {
+                            let v = if m < 3 { p[m] } else { nv[m - 3] };
+                            if sp[m].1 {
+                                write_f64(&mut out, v, tok);
+                            } else {
+                                write_f32(&mut out, v as f32, tok);
+                            }
+                        }
+                        _ => out.extend_from_slice(tok.as_bytes()),
+                    }
+                }
+                out.extend_from_slice(&s.as_bytes()[body.len()..]);
+                prev = b;
+            }
+            out.extend_from_slice(&text[prev..]);
+            w.write_all(&out).map_err(|e| CloudError::io(self.tmp, e))?;
+            i += n;
+            self.rows_done(n);
+        }
+        Ok(())
+    }
+}
+
+/// The six spots (x, y, z, then the normal's, or x, y, z again without normals) of a row
+/// whose property `j` starts at `start(j)`.
+fn offsets(props: &[Prop], start: impl Fn(usize) -> usize, t: Targets) -> Spots {
+    let spot = |j: usize| {
+        let d = matches!(props[j], Prop::Scalar { size: 8, float: true });
+        (start(j), d)
+    };
+    let n = t.normal.unwrap_or(t.xyz);
+    [
+        spot(t.xyz[0]),
+        spot(t.xyz[1]),
+        spot(t.xyz[2]),
+        spot(n[0]),
+        spot(n[1]),
+        spot(n[2]),
+    ]
+}
+
+/// Reads into `buf` until it is full or the input ends; the bytes read.
+fn fill(r: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut got = 0;
+    while got < buf.len() {
+        match r.read(&mut buf[got..]) {
+            Ok(0) => break,
+            Ok(k) => got += k,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(got)
+}
+
+/// An unsigned list count of 1, 2 or 4 bytes.
+fn uint(b: &[u8], big: bool) -> u64 {
+    match b.len() {
+        1 => u64::from(b[0]),
+        2 => {
+            let a = [b[0], b[1]];
+            u64::from(if big { u16::from_be_bytes(a) } else { u16::from_le_bytes(a) })
         }
         _ => {
-            return Err(CloudError::unsupported(
-                path,
-                "vertex x, y, z must be scalar and all float or all double",
-            ))
+            let a = [b[0], b[1], b[2], b[3]];
+            u64::from(if big { u32::from_be_bytes(a) } else { u32::from_le_bytes(a) })
         }
-    };
-    let mut normal = None;
-    for names in [["nx", "ny", "nz"], ["normal_x", "normal_y", "normal_z"]] {
-        let t: Vec<Option<ScalarType>> = names.iter().map(|n| scalar(n)).collect();
-        let float = |t: &Option<ScalarType>| matches!(t, Some(ScalarType::Float | ScalarType::Double));
-        if t.iter().all(float) {
-            normal = Some(names.map(String::from));
-            break;
-        }
-        if t.iter().any(Option::is_some) {
-            return Err(CloudError::unsupported(
-                path,
-                format!("normals {names:?} must be three scalar floats or doubles"),
-            ));
-        }
-    }
-    Ok(Layout { precision, normal })
-}
-
-/// One element at a time, in the file's encoding.
-struct ElementIo<'a> {
-    parser: &'a Parser<DefaultElement>,
-    writer: &'a Writer<DefaultElement>,
-    encoding: Encoding,
-    line: String,
-}
-
-impl ElementIo<'_> {
-    fn read(
-        &mut self,
-        reader: &mut Reader<BufReader<File>>,
-        def: &ElementDef,
-        path: &Path,
-        index: usize,
-    ) -> Result<DefaultElement, CloudError> {
-        let short = || {
-            CloudError::truncated(
-                path,
-                format!(
-                    "the header promises {} `{}` elements, the body ends at element {index}",
-                    def.count, def.name
-                ),
-            )
-        };
-        let r = reader.get_mut();
-        let got = match self.encoding {
-            Encoding::Ascii => {
-                self.line.clear();
-                let k = r.read_line(&mut self.line).map_err(|e| CloudError::io(path, e))?;
-                if k == 0 {
-                    return Err(short());
-                }
-                self.parser.read_ascii_element(&self.line, def)
-            }
-            Encoding::BinaryLittleEndian => self.parser.read_little_endian_element(r, def),
-            Encoding::BinaryBigEndian => self.parser.read_big_endian_element(r, def),
-        };
-        got.map_err(|e| {
-            if e.kind() == std::io::ErrorKind::UnexpectedEof {
-                short()
-            } else {
-                CloudError::malformed(path, format!("`{}` element {index}: {e}", def.name))
-            }
-        })
-    }
-
-    fn write(
-        &self,
-        w: &mut impl Write,
-        e: &DefaultElement,
-        def: &ElementDef,
-        tmp: &Path,
-    ) -> Result<(), CloudError> {
-        let r = match self.encoding {
-            Encoding::Ascii => self.writer.write_ascii_element(w, e, def),
-            Encoding::BinaryLittleEndian => self.writer.write_little_endian_element(w, e, def),
-            Encoding::BinaryBigEndian => self.writer.write_big_endian_element(w, e, def),
-        };
-        r.map(|_| ()).map_err(|e| CloudError::io(tmp, e))
     }
 }
 
-/// A chunk's columns, reused.
+/// A chunk's positions and normals as columns.
 #[derive(Default)]
-struct Columns {
-    x32: [Vec<f32>; 3],
-    x64: [Vec<f64>; 3],
-    normals: Vec<Vec3>,
+struct Cols {
+    p: [Vec<f64>; 3],
+    n: [Vec<f64>; 3],
+    p32: [Vec<f32>; 3],
+    n32: Vec<Vec3>,
 }
 
-impl Columns {
-    fn transform(
-        &mut self,
-        rows: &mut [DefaultElement],
-        layout: &Layout,
-        motion: &Motion,
-        path: &Path,
-        first: usize,
-    ) -> Result<(), CloudError> {
-        const XYZ: [&str; 3] = ["x", "y", "z"];
-        let missing = |i: usize, name: &str| {
-            CloudError::malformed(path, format!("vertex {}: no value for {name}", first + i))
-        };
-        match layout.precision {
-            Precision::F32 => {
-                for (k, name) in XYZ.iter().enumerate() {
-                    let c = &mut self.x32[k];
-                    c.clear();
-                    for (i, e) in rows.iter().enumerate() {
-                        match e.get(*name) {
-                            Some(Property::Float(v)) => c.push(*v),
-                            _ => return Err(missing(i, name)),
-                        }
-                    }
-                }
-                let [x, y, z] = &mut self.x32;
-                motion.points_f32(x, y, z)?;
-                for (k, name) in XYZ.iter().enumerate() {
-                    for (i, e) in rows.iter_mut().enumerate() {
-                        if let Some(slot) = e.get_mut(*name) {
-                            *slot = Property::Float(self.x32[k][i]);
-                        }
-                    }
-                }
+impl Cols {
+    fn push(&mut self, p: [f64; 3], n: [f64; 3]) {
+        for k in 0..3 {
+            self.p[k].push(p[k]);
+            self.n[k].push(n[k]);
+        }
+    }
+
+    fn get(&self, i: usize) -> ([f64; 3], [f64; 3]) {
+        (
+            [self.p[0][i], self.p[1][i], self.p[2][i]],
+            [self.n[0][i], self.n[1][i], self.n[2][i]],
+        )
+    }
+
+    /// Positions: f64 ones through the f64 path; f32 ones as f32 columns (the motion picks
+    /// the kernel). Normals rotated as f32 vectors.
+    fn apply(&mut self, m: &Motion, double: bool, normals: bool) -> Result<(), CloudError> {
+        if double {
+            let [x, y, z] = &mut self.p;
+            m.points_f64(x, y, z)?;
+        } else {
+            for k in 0..3 {
+                self.p32[k] = self.p[k].iter().map(|&v| v as f32).collect();
             }
-            Precision::F64 => {
-                for (k, name) in XYZ.iter().enumerate() {
-                    let c = &mut self.x64[k];
-                    c.clear();
-                    for (i, e) in rows.iter().enumerate() {
-                        match e.get(*name) {
-                            Some(Property::Double(v)) => c.push(*v),
-                            _ => return Err(missing(i, name)),
-                        }
-                    }
-                }
-                let [x, y, z] = &mut self.x64;
-                motion.points_f64(x, y, z)?;
-                for (k, name) in XYZ.iter().enumerate() {
-                    for (i, e) in rows.iter_mut().enumerate() {
-                        if let Some(slot) = e.get_mut(*name) {
-                            *slot = Property::Double(self.x64[k][i]);
-                        }
-                    }
+            let [x, y, z] = &mut self.p32;
+            m.points_f32(x, y, z)?;
+            for k in 0..3 {
+                for (d, s) in self.p[k].iter_mut().zip(&self.p32[k]) {
+                    *d = f64::from(*s);
                 }
             }
         }
-        if let Some(names) = &layout.normal {
-            self.normals.clear();
-            for (i, e) in rows.iter().enumerate() {
-                let mut v = [0f32; 3];
-                for (k, name) in names.iter().enumerate() {
-                    v[k] = match e.get(name) {
-                        Some(Property::Float(a)) => *a,
-                        Some(Property::Double(a)) => *a as f32,
-                        _ => return Err(missing(i, name)),
-                    };
-                }
-                self.normals.push(Vec3::from_array(v));
-            }
-            motion.vectors_f32(&mut self.normals)?;
-            for (i, e) in rows.iter_mut().enumerate() {
-                for (k, name) in names.iter().enumerate() {
-                    let v = self.normals[i][k];
-                    let p = match e.get(name) {
-                        Some(Property::Double(_)) => Property::Double(f64::from(v)),
-                        _ => Property::Float(v),
-                    };
-                    if let Some(slot) = e.get_mut(name) {
-                        *slot = p;
-                    }
+        if normals {
+            self.n32 = (0..self.n[0].len())
+                .map(|i| Vec3::new(self.n[0][i] as f32, self.n[1][i] as f32, self.n[2][i] as f32))
+                .collect();
+            m.vectors_f32(&mut self.n32)?;
+            for (i, v) in self.n32.iter().enumerate() {
+                for k in 0..3 {
+                    self.n[k][i] = f64::from(v[k]);
                 }
             }
         }
