@@ -3,7 +3,7 @@
 //! chunks, no transform), in interleaved rounds; medians with their spread.
 //!
 //! ```text
-//! cargo run --release --example cloud_floor -- [--rounds 5] [--las-points 10000000] [--ply-points 2000000] [--dir DIR]
+//! cargo run --release --example cloud_floor -- [--rounds 5] [--las-points 10000000] [--ply-points 2000000] [--chunk N] [--dir DIR]
 //! ```
 //!
 //! Files: tests/data/autzen_trim.laz (110,000 points), a generated LAS 1.2 format-3 file of
@@ -24,6 +24,7 @@ fn main() {
     let mut las_points = 10_000_000u64;
     let mut ply_points = 2_000_000u64;
     let mut dir = std::env::temp_dir();
+    let mut chunk = DEFAULT_CHUNK;
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mut i = 0;
     while i < args.len() {
@@ -33,6 +34,7 @@ fn main() {
             "--las-points" => las_points = v.parse().expect("--las-points N"),
             "--ply-points" => ply_points = v.parse().expect("--ply-points N"),
             "--dir" => dir = PathBuf::from(v),
+            "--chunk" => chunk = v.parse().expect("--chunk N"),
             a => panic!("unknown argument {a}"),
         }
         i += 2;
@@ -43,11 +45,12 @@ fn main() {
         DQuat::from_axis_angle(DVec3::new(1.0, -2.0, 0.5).normalize(), 37f64.to_radians()),
         DVec3::new(1000.25, -2000.5, 30.125),
     );
-    println!("# cloud_floor: {rounds} interleaved rounds, median [min, max] seconds; chunk {DEFAULT_CHUNK} points");
+    CHUNK.store(chunk, std::sync::atomic::Ordering::Relaxed);
+    println!("# cloud_floor: {rounds} interleaved rounds, median [min, max] seconds; chunk {chunk} points");
     println!("# engine backend {:?}, rayon threads {}", dualquat::Engine::new().backend(), rayon::current_num_threads());
     println!();
-    println!("| file | points | floor: format crate read+write | tool, f64 kernel (default) | tool, f32 kernel | f64 adds | tool M points/s |");
-    println!("|---|---|---|---|---|---|---|");
+    println!("| file | points | bytes copy | floor: format crate read+write | tool, f64 kernel (default) | tool, f32 kernel | tool (f64) adds to floor | tool M points/s |");
+    println!("|---|---|---|---|---|---|---|---|");
 
     let autzen = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/autzen_trim.laz");
     bench(&autzen, "laz", rounds, &q, &dir, las_floor);
@@ -62,7 +65,18 @@ fn main() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// Interleaved rounds of floor, tool (f64), tool (f32), in a rotating order.
+/// The chunk of the run, for the tool and the floors alike.
+static CHUNK: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(DEFAULT_CHUNK);
+
+fn chunk() -> usize {
+    CHUNK.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+fn options() -> Options {
+    Options::default().with_chunk_points(chunk())
+}
+
+/// Interleaved rounds of floor, tool (f64), tool (f32), bytes copy, in a rotating order.
 fn bench(
     src: &Path,
     ext: &str,
@@ -72,41 +86,76 @@ fn bench(
     floor: fn(&Path, &Path) -> u64,
 ) {
     let out = dir.join(format!("out.{ext}"));
-    let mut times = [Vec::new(), Vec::new(), Vec::new()];
+    let mut times = [Vec::new(), Vec::new(), Vec::new(), Vec::new()];
+    let mut cpu = [Vec::new(), Vec::new(), Vec::new(), Vec::new()];
     let mut points = 0;
     for r in 0..rounds + 1 {
-        for k in 0..3 {
-            let which = (k + r) % 3;
+        for k in 0..4 {
+            let which = (k + r) % 4;
             let _ = std::fs::remove_file(&out);
             let t = Instant::now();
-            points = match which {
-                0 => floor(src, &out),
-                1 => transform_file(src, &out, q, &Options::default()).unwrap().points,
-                _ => {
-                    let o = Options::default().with_kernel(Kernel::F32);
-                    transform_file(src, &out, q, &o).unwrap().points
+            let c0 = thread_cpu();
+            match which {
+                0 => points = floor(src, &out),
+                1 => points = transform_file(src, &out, q, &options()).unwrap().points,
+                2 => {
+                    let o = options().with_kernel(Kernel::F32);
+                    points = transform_file(src, &out, q, &o).unwrap().points;
                 }
-            };
+                _ => copy(src, &out),
+            }
             if r > 0 {
-                times[which].push(t.elapsed().as_secs_f64()); // round 0 warms the caches
+                // round 0 warms the caches
+                times[which].push(t.elapsed().as_secs_f64());
+                cpu[which].push(thread_cpu() - c0);
             }
         }
     }
     let _ = std::fs::remove_file(&out);
-    let stats = times.map(|mut v| {
+    let stat = |v: &Vec<f64>| {
+        let mut v = v.clone();
         v.sort_by(f64::total_cmp);
         (v[v.len() / 2], v[0], v[v.len() - 1])
-    });
+    };
     let cell = |(m, lo, hi): (f64, f64, f64)| format!("{m:.3} [{lo:.3}, {hi:.3}]");
-    println!(
-        "| {} | {points} | {} | {} | {} | {:+.1} % | {:.2} |",
-        src.file_name().unwrap().to_string_lossy(),
-        cell(stats[0]),
-        cell(stats[1]),
-        cell(stats[2]),
-        100.0 * (stats[1].0 / stats[0].0 - 1.0),
-        points as f64 / stats[1].0 / 1e6
-    );
+    for (what, t) in [("wall", &times), ("cpu", &cpu)] {
+        let st = [stat(&t[0]), stat(&t[1]), stat(&t[2]), stat(&t[3])];
+        println!(
+            "| {} ({what}) | {points} | {} | {} | {} | {} | {:+.1} % | {:.2} |",
+            src.file_name().unwrap().to_string_lossy(),
+            cell(st[3]),
+            cell(st[0]),
+            cell(st[1]),
+            cell(st[2]),
+            100.0 * (st[1].0 / st[0].0 - 1.0),
+            points as f64 / st[1].0 / 1e6
+        );
+    }
+}
+
+/// CPU seconds of this thread so far (Linux: /proc/thread-self/schedstat; NaN elsewhere).
+/// The format crates and the tool's streaming run on the calling thread; only the f64
+/// kernel's share of a parallel chunk runs elsewhere, and it is small.
+fn thread_cpu() -> f64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+        .map_or(f64::NAN, |ns| ns * 1e-9)
+}
+
+/// The file's bytes, read and written in 1 MiB blocks and synced: below any format.
+fn copy(src: &Path, dst: &Path) {
+    let mut r = File::open(src).unwrap();
+    let mut w = File::create(dst).unwrap();
+    let mut buf = vec![0u8; 1 << 20];
+    loop {
+        let n = std::io::Read::read(&mut r, &mut buf).unwrap();
+        if n == 0 {
+            break;
+        }
+        w.write_all(&buf[..n]).unwrap();
+    }
+    w.sync_all().unwrap();
 }
 
 /// The `las` crate alone: the same chunked byte-slab read and write, no transform.
@@ -120,7 +169,7 @@ fn las_floor(src: &Path, dst: &Path) -> u64 {
     let mut pd = las::PointDataBuilder::new().for_header(r.header()).build();
     let mut n = 0;
     loop {
-        let got = r.fill_points(DEFAULT_CHUNK as u64, &mut pd).unwrap();
+        let got = r.fill_points(chunk() as u64, &mut pd).unwrap();
         if got == 0 {
             break;
         }

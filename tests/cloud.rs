@@ -672,3 +672,78 @@ fn generated_las_larger_than_the_chunk_streams() {
         assert_eq!(a.rest(i), c.rest(i));
     }
 }
+
+/// A big-endian PLY with double x y z, a list property inside the vertex element and float
+/// normals named normal_x..; then an ASCII PLY with faces: both stream with every other byte
+/// or token kept.
+#[test]
+fn ply_big_endian_doubles_lists_and_ascii_faces() {
+    let dir = Scratch::new("plymore");
+    let m = survey_motion();
+    // big-endian, doubles, a list in the vertex element (so rows have different sizes)
+    let (src, dst) = (dir.path("be.ply"), dir.path("be_out.ply"));
+    let header = "ply\nformat binary_big_endian 1.0\nelement vertex 300\nproperty double x\n\
+                  property list uchar ushort tags\nproperty double y\nproperty double z\n\
+                  property float normal_x\nproperty float normal_y\nproperty float normal_z\n\
+                  end_header\n";
+    let mut b = header.as_bytes().to_vec();
+    let mut rows = Vec::new();
+    for i in 0..300usize {
+        let start = b.len();
+        let p = [637_000.0 + i as f64 * 0.125, 851_000.0 - i as f64, 12.5 + (i % 7) as f64];
+        let n = [0.6f32, 0.0, 0.8];
+        b.extend_from_slice(&p[0].to_be_bytes());
+        let k = (i % 4) as u8;
+        b.push(k);
+        for t in 0..k {
+            b.extend_from_slice(&(u16::from(t) * 1000 + i as u16).to_be_bytes());
+        }
+        b.extend_from_slice(&p[1].to_be_bytes());
+        b.extend_from_slice(&p[2].to_be_bytes());
+        n.iter().for_each(|v| b.extend_from_slice(&v.to_be_bytes()));
+        rows.push((start, b.len(), p, n, k as usize));
+    }
+    std::fs::write(&src, &b).unwrap();
+    let s = transform_file(&src, &dst, &m.q, &Options::default().with_chunk_points(64)).unwrap();
+    assert!(s.normals && s.points == 300);
+    let out = std::fs::read(&dst).unwrap();
+    assert_eq!(out.len(), b.len());
+    assert_eq!(&out[..header.len()], header.as_bytes());
+    for &(a, e, p, n, k) in &rows {
+        let r = &out[a..e];
+        let f = |at: usize| f64::from_be_bytes(r[at..at + 8].try_into().unwrap());
+        let g = |at: usize| f64::from(f32::from_be_bytes(r[at..at + 4].try_into().unwrap()));
+        let (pe, ne) = (m.point(p), m.vector(n.map(f64::from)));
+        let after = 8 + 1 + 2 * k;
+        let got = [f(0), f(after), f(after + 8)];
+        for j in 0..3 {
+            assert!((got[j] - pe[j]).abs() <= 4.0 * f64::EPSILON * pe[j].abs(), "{got:?} vs {pe:?}");
+            assert!(close32(g(after + 16 + 4 * j), ne[j]));
+        }
+        assert_eq!(r[8..after], b[a + 8..a + after], "the list kept");
+    }
+
+    // ASCII with faces: the face lines are copied verbatim, the vertex colour tokens kept.
+    let (src, dst) = (dir.path("a.ply"), dir.path("a_out.ply"));
+    let text = "ply\nformat ascii 1.0\ncomment kept\nelement vertex 3\nproperty float x\n\
+                property float y\nproperty float z\nproperty uchar red\nelement face 1\n\
+                property list uchar int vertex_indices\nend_header\n\
+                1 0 0 10\n0 1 0 20\n0 0 1 30\n3   0 1 2\n";
+    std::fs::write(&src, text).unwrap();
+    transform_file(&src, &dst, &m.q, &Options::default()).unwrap();
+    let got = std::fs::read_to_string(&dst).unwrap();
+    let (h, body) = got.split_once("end_header\n").unwrap();
+    assert_eq!(h, text.split_once("end_header\n").unwrap().0);
+    let lines: Vec<&str> = body.lines().collect();
+    assert_eq!(lines[3], "3   0 1 2", "face line verbatim");
+    for (i, l) in lines[..3].iter().enumerate() {
+        let t: Vec<&str> = l.split(' ').collect();
+        let mut p = [0.0; 3];
+        p[i] = 1.0;
+        let e = m.point(p);
+        for j in 0..3 {
+            assert!(close32(t[j].parse::<f32>().unwrap().into(), e[j]), "{l}");
+        }
+        assert_eq!(t[3], ["10", "20", "30"][i]);
+    }
+}

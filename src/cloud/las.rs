@@ -14,6 +14,10 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::Path;
 
+/// Points moved at a time inside a chunk: 8 K records (up to 0.5 MB) and three f64 columns
+/// (192 KB) stay in L2.
+const BLOCK: usize = 8192;
+
 /// Leave this much of the i32 range free when keeping an offset (the header's bounds may be
 /// stale by a few units).
 const I32_MARGIN: f64 = 1024.0;
@@ -43,9 +47,9 @@ pub(super) fn transform(job: Job<'_>, file: File, compress: bool) -> Result<Coun
         .build();
     let chunk = motion.chunk.min(usize::try_from(total).unwrap_or(usize::MAX)).max(1);
     let (mut x, mut y, mut z) = (
-        Vec::with_capacity(chunk),
-        Vec::with_capacity(chunk),
-        Vec::with_capacity(chunk),
+        Vec::with_capacity(BLOCK),
+        Vec::with_capacity(BLOCK),
+        Vec::with_capacity(BLOCK),
     );
     let (mut done, mut chunks) = (0u64, 0u64);
     while done < total {
@@ -62,20 +66,25 @@ pub(super) fn transform(job: Job<'_>, file: File, compress: bool) -> Result<Coun
         let n = usize::try_from(got).unwrap_or(usize::MAX);
         let rl = slab.record_len();
         let bytes = slab.resize_for(n);
-        x.clear();
-        y.clear();
-        z.clear();
-        for rec in bytes.chunks_exact(rl) {
-            x.push(coord(rec, 0, &in_tf.x));
-            y.push(coord(rec, 4, &in_tf.y));
-            z.push(coord(rec, 8, &in_tf.z));
-        }
-        motion.points_f64(&mut x, &mut y, &mut z)?;
-        for (i, rec) in bytes.chunks_exact_mut(rl).enumerate() {
-            let at = done + i as u64;
-            put(rec, 0, x[i], &out_tf.x, output, at, 'X')?;
-            put(rec, 4, y[i], &out_tf.y, output, at, 'Y')?;
-            put(rec, 8, z[i], &out_tf.z, output, at, 'Z')?;
+        // Cache-sized blocks: decode, move and encode each while it is in L2 (one pass over
+        // the slab instead of three, and columns that never leave the cache).
+        for (b, block) in bytes.chunks_mut(BLOCK * rl).enumerate() {
+            x.clear();
+            y.clear();
+            z.clear();
+            for rec in block.chunks_exact(rl) {
+                x.push(coord(rec, 0, &in_tf.x));
+                y.push(coord(rec, 4, &in_tf.y));
+                z.push(coord(rec, 8, &in_tf.z));
+            }
+            motion.points_f64(&mut x, &mut y, &mut z)?;
+            let first = done + (b * BLOCK) as u64;
+            for (i, rec) in block.chunks_exact_mut(rl).enumerate() {
+                let at = first + i as u64;
+                put(rec, 0, x[i], &out_tf.x, output, at, 'X')?;
+                put(rec, 4, y[i], &out_tf.y, output, at, 'Y')?;
+                put(rec, 8, z[i], &out_tf.z, output, at, 'Z')?;
+            }
         }
         writer
             .write_points(&slab)
