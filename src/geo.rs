@@ -8,7 +8,7 @@
 //!   [`Engine::transform_dvec3_vector_columns_in_place`] (directions): a **native f64
 //!   kernel**. The motion becomes a 3x4 f64 matrix once per call; each point costs 9
 //!   multiplies and 9 adds in f64 (LLVM vectorises the column loop), split across cores by
-//!   the engine's own policy ([`par::for_each`](crate::par::for_each)). Its error is f64
+//!   the engine's own parallel policy and threshold ([`Engine::parallel_threshold`]). Its error is f64
 //!   rounding: a few ulps of max(|p|, |t|), 1e-10 m at 1e6 m. This is what the `cloud`
 //!   module uses by default, so LAS integers are the correctly rounded values of the motion.
 //! - [`Engine::transform_dvec3_columns_local_f32_in_place`]: the same through the engine's
@@ -29,7 +29,7 @@
 //! NaN in a coordinate propagates to that point only.
 
 use crate::error::check_len;
-use crate::par::{self, Split};
+use crate::par::{self, Cost, Policy, Split};
 use crate::{DDualQuat, DualQuat, Engine, Error};
 use glam::{DMat3, DVec3, Quat};
 
@@ -92,7 +92,7 @@ impl Engine {
     pub fn transform_dvec3s_in_place(&self, q: &DDualQuat, p: &mut [DVec3]) -> Result<(), Error> {
         let a = Affine64::new(q);
         let n = p.len();
-        par::for_each(Vec3s(p), n, self.is_parallel(), &|c: Vec3s<'_>| {
+        par::run(Vec3s(p), n, self.policy64(), COST64, &|c: Vec3s<'_>| {
             for v in c.0.iter_mut() {
                 *v = a.point(*v);
             }
@@ -153,13 +153,32 @@ impl Engine {
         if rotate_only {
             a.t = DVec3::ZERO;
         }
-        par::for_each(Cols64([x, y, z]), n, self.is_parallel(), &|c: Cols64<'_>| {
+        par::run(Cols64([x, y, z]), n, self.policy64(), COST64, &|c: Cols64<'_>| {
             let [x, y, z] = c.0;
             a.columns(x, y, z);
         });
         Ok(())
     }
 }
+
+impl Engine {
+    /// This engine's parallel policy for the f64 calls: the same switch and threshold as
+    /// its f32 calls.
+    fn policy64(&self) -> Policy {
+        let ns = u64::try_from(self.parallel_threshold().as_nanos()).unwrap_or(u64::MAX);
+        Policy {
+            parallel: self.is_parallel(),
+            threshold_ns: Some(ns),
+        }
+    }
+}
+
+/// One f64 point in place: 24 bytes read, 24 written, 18 flops (vectorised: well under the
+/// memory time).
+const COST64: Cost = Cost {
+    bytes: 48,
+    ns: 0.1,
+};
 
 /// A rigid motion as an f64 3x3 matrix (columns) and a translation.
 #[derive(Clone, Copy)]

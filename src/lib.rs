@@ -29,8 +29,8 @@ pub mod cloud;
 mod engine;
 mod error;
 mod geo;
-pub mod kernel;
-pub mod par;
+mod kernel;
+mod par;
 pub mod validate;
 
 pub use algebra::dual::Dual;
