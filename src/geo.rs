@@ -21,10 +21,11 @@
 //!
 //! Measured on `autzen_trim.laz` (110,000 points at 6.4e5 / 8.5e5 m; 37° about (1, -2, 0.5)
 //! and a translation of (1000.25, -2000.5, 30.125) m; test `geo_error_on_autzen` in
-//! `tests/cloud.rs`): native f64 kernel 2e-10 m, local frame over the f32 kernel about
-//! 7e-5 m, a plain f32 pipeline about 0.1 m. The local-frame error is below a centimetre
-//! scale's half unit but shifts about 1 % of the rounded integers by one unit, hence the
-//! native kernel as the default (BENCHMARKS.md, "Point-cloud files").
+//! `tests/cloud.rs`), the largest difference from an independent f64 motion: native f64
+//! kernel 2.3e-10 m, local frame over the f32 kernel 3.2e-5 m, a plain f32 pipeline
+//! 8.2e-2 m. The local-frame error is far below the file's half centimetre, yet it moves 75
+//! of the 330,000 coordinates to the neighbouring 0.01 m integer (the exact value was within
+//! 3e-5 m of a rounding boundary): hence the native kernel as the default for files.
 //!
 //! NaN in a coordinate propagates to that point only.
 

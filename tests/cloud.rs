@@ -747,3 +747,29 @@ fn ply_big_endian_doubles_lists_and_ascii_faces() {
         assert_eq!(t[3], ["10", "20", "30"][i]);
     }
 }
+
+/// Garbage and empty files of each format: a clear error naming the file, never a panic, and
+/// nothing left behind.
+#[test]
+fn garbage_inputs_fail_cleanly() {
+    let dir = Scratch::new("garbage");
+    let q = small_motion().q;
+    let mut made = Vec::new();
+    for ext in ["las", "laz", "ply", "pcd"] {
+        for (kind, body) in [("empty", &b""[..]), ("noise", &b"\x00\x01garbage\xff\xfe not a cloud\n"[..])] {
+            let name = format!("{kind}.{ext}");
+            let src = dir.path(&name);
+            std::fs::write(&src, body).unwrap();
+            made.push(name.clone());
+            let e = transform_file(&src, dir.path(&format!("out.{ext}")), &q, &Options::default())
+                .unwrap_err();
+            assert!(e.to_string().contains(&name), "{e}");
+            assert!(
+                matches!(e, CloudError::Malformed { .. } | CloudError::Truncated { .. }),
+                "{name}: {e:?}"
+            );
+        }
+    }
+    made.sort();
+    assert_eq!(dir.names(), made);
+}

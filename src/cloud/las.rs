@@ -46,11 +46,7 @@ pub(super) fn transform(job: Job<'_>, file: File, compress: bool) -> Result<Coun
         .with_transforms(out_tf)
         .build();
     let chunk = motion.chunk.min(usize::try_from(total).unwrap_or(usize::MAX)).max(1);
-    let (mut x, mut y, mut z) = (
-        Vec::with_capacity(BLOCK),
-        Vec::with_capacity(BLOCK),
-        Vec::with_capacity(BLOCK),
-    );
+    let (mut x, mut y, mut z) = (vec![0.0; BLOCK], vec![0.0; BLOCK], vec![0.0; BLOCK]);
     let (mut done, mut chunks) = (0u64, 0u64);
     while done < total {
         let want = (total - done).min(chunk as u64);
@@ -69,15 +65,14 @@ pub(super) fn transform(job: Job<'_>, file: File, compress: bool) -> Result<Coun
         // Cache-sized blocks: decode, move and encode each while it is in L2 (one pass over
         // the slab instead of three, and columns that never leave the cache).
         for (b, block) in bytes.chunks_mut(BLOCK * rl).enumerate() {
-            x.clear();
-            y.clear();
-            z.clear();
-            for rec in block.chunks_exact(rl) {
-                x.push(coord(rec, 0, &in_tf.x));
-                y.push(coord(rec, 4, &in_tf.y));
-                z.push(coord(rec, 8, &in_tf.z));
+            let k = block.len() / rl;
+            let (x, y, z) = (&mut x[..k], &mut y[..k], &mut z[..k]);
+            for (i, rec) in block.chunks_exact(rl).enumerate() {
+                x[i] = coord(rec, 0, &in_tf.x);
+                y[i] = coord(rec, 4, &in_tf.y);
+                z[i] = coord(rec, 8, &in_tf.z);
             }
-            motion.points_f64(&mut x, &mut y, &mut z)?;
+            motion.points_f64(x, y, z)?;
             let first = done + (b * BLOCK) as u64;
             for (i, rec) in block.chunks_exact_mut(rl).enumerate() {
                 let at = first + i as u64;
@@ -167,8 +162,9 @@ fn fit(t: Transform, lo: f64, hi: f64) -> Transform {
 /// The coordinate of the i32 at byte `at` of a record.
 #[inline]
 fn coord(rec: &[u8], at: usize, t: &Transform) -> f64 {
-    let v = i32::from_le_bytes([rec[at], rec[at + 1], rec[at + 2], rec[at + 3]]);
-    t.scale * f64::from(v) + t.offset
+    let mut b = [0u8; 4];
+    b.copy_from_slice(&rec[at..at + 4]);
+    t.scale * f64::from(i32::from_le_bytes(b)) + t.offset
 }
 
 /// Writes the correctly rounded integer of `(v - offset) / scale` at byte `at` (ties to

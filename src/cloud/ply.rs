@@ -48,6 +48,9 @@ impl<R: BufRead> BufRead for Tee<R> {
     }
 }
 
+/// Rows moved at a time inside a chunk of fixed-size vertices.
+const BLOCK: usize = 8192;
+
 /// One property of an element: a scalar of `size` bytes, or a list (count, items).
 #[derive(Clone, Copy, Debug)]
 enum Prop {
@@ -255,8 +258,17 @@ impl Body<'_> {
                                 Some(at)
                             })
                             .collect();
+                        // cache-sized blocks of rows: decode, move, encode while in L2
                         let row = offsets(props, |j| starts[j], t);
-                        spots.extend((0..n).map(|k| row.map(|(o, d)| (o + k * rs, d))));
+                        let mut k0 = 0;
+                        while k0 < n {
+                            let k1 = (k0 + BLOCK).min(n);
+                            spots.clear();
+                            spots.extend((k0..k1).map(|k| row.map(|(o, d)| (o + k * rs, d))));
+                            self.move_binary(&mut buf, &spots, big)?;
+                            k0 = k1;
+                        }
+                        spots.clear();
                     }
                 }
                 None => {
@@ -295,7 +307,7 @@ impl Body<'_> {
                     }
                 }
             }
-            if targets.is_some() {
+            if targets.is_some() && !spots.is_empty() {
                 self.move_binary(&mut buf, &spots, big)?;
             }
             w.write_all(&buf).map_err(|e| CloudError::io(self.tmp, e))?;
