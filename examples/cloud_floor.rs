@@ -47,7 +47,11 @@ fn main() {
     );
     CHUNK.store(chunk, std::sync::atomic::Ordering::Relaxed);
     println!("# cloud_floor: {rounds} interleaved rounds, median [min, max] seconds; chunk {chunk} points");
-    println!("# engine backend {:?}, rayon threads {}", dualquat::Engine::new().backend(), rayon::current_num_threads());
+    println!(
+        "# engine backend {:?}, rayon threads {}",
+        dualquat::Engine::new().backend(),
+        rayon::current_num_threads()
+    );
     println!();
     println!("| file | points | bytes copy | floor: format crate read+write | tool, f64 kernel (default) | tool, f32 kernel | tool (f64) adds to floor | tool M points/s |");
     println!("|---|---|---|---|---|---|---|---|");
@@ -57,7 +61,11 @@ fn main() {
     let big = dir.join("generated.las");
     let t = Instant::now();
     generate_las(&big, las_points);
-    eprintln!("generated {} ({las_points} points) in {:.1} s", big.display(), t.elapsed().as_secs_f64());
+    eprintln!(
+        "generated {} ({las_points} points) in {:.1} s",
+        big.display(),
+        t.elapsed().as_secs_f64()
+    );
     bench(&big, "las", rounds, &q, &dir, las_floor);
     let ply = dir.join("generated.ply");
     generate_ply(&ply, ply_points);
@@ -211,12 +219,22 @@ fn generate_las(path: &Path, n: u64) {
     let mut b = las::Builder::from((1, 2));
     b.point_format = las::point::Format::new(3).unwrap();
     b.transforms = las::Vector {
-        x: las::Transform { scale: 0.01, offset: 637_000.0 },
-        y: las::Transform { scale: 0.01, offset: 851_000.0 },
-        z: las::Transform { scale: 0.01, offset: 0.0 },
+        x: las::Transform {
+            scale: 0.01,
+            offset: 637_000.0,
+        },
+        y: las::Transform {
+            scale: 0.01,
+            offset: 851_000.0,
+        },
+        z: las::Transform {
+            scale: 0.01,
+            offset: 0.0,
+        },
     };
     let header = b.into_header().unwrap();
-    let mut w = las::Writer::new(BufWriter::new(File::create(path).unwrap()), header.clone()).unwrap();
+    let mut w =
+        las::Writer::new(BufWriter::new(File::create(path).unwrap()), header.clone()).unwrap();
     let chunk = 1 << 20;
     let mut done = 0;
     while done < n {
@@ -236,7 +254,10 @@ fn generate_las(path: &Path, n: u64) {
                 ..Default::default()
             }
         });
-        let pd = las::PointDataBuilder::new().for_header(&header).build_from_points(pts).unwrap();
+        let pd = las::PointDataBuilder::new()
+            .for_header(&header)
+            .build_from_points(pts)
+            .unwrap();
         w.write_points(&pd).unwrap();
         done += k;
     }

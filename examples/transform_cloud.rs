@@ -40,11 +40,12 @@ fn main() -> ExitCode {
             let b = bar.get_or_insert_with(|| indicatif::ProgressBar::new(total));
             b.set_position(done);
         } else {
-            let pct = if total > 0 { 100 * done / total } else { 100 };
+            let pct = (100 * done).checked_div(total).unwrap_or(100);
             eprintln!("transform_cloud: {done} / {total} points ({pct} %)");
         }
     };
-    let result = transform_file_with_progress(&input, &output, &q, &Options::default(), &mut progress);
+    let result =
+        transform_file_with_progress(&input, &output, &q, &Options::default(), &mut progress);
     if let Some(b) = bar {
         b.finish_and_clear();
     }
@@ -93,7 +94,9 @@ fn parse(args: &[String]) -> Result<(String, String, DDualQuat), String> {
     let q = match screw {
         Some(s) => {
             if rotate.is_some() || translate.is_some() {
-                return Err("--screw replaces --rotate and --translate: give one or the other".into());
+                return Err(
+                    "--screw replaces --rotate and --translate: give one or the other".into(),
+                );
             }
             parse_screw(&s)?
         }
@@ -119,10 +122,17 @@ fn parse(args: &[String]) -> Result<(String, String, DDualQuat), String> {
 fn numbers(s: &str, n: usize, name: &str) -> Result<Vec<f64>, String> {
     let v: Vec<f64> = s
         .split(',')
-        .map(|t| t.trim().parse::<f64>().map_err(|_| format!("{name}: {t:?} is not a number")))
+        .map(|t| {
+            t.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("{name}: {t:?} is not a number"))
+        })
         .collect::<Result<_, _>>()?;
     if v.len() != n {
-        return Err(format!("{name} takes {n} comma-separated numbers, got {}", v.len()));
+        return Err(format!(
+            "{name} takes {n} comma-separated numbers, got {}",
+            v.len()
+        ));
     }
     if v.iter().any(|x| !x.is_finite()) {
         return Err(format!("{name}: numbers must be finite"));
@@ -150,7 +160,10 @@ fn parse_screw(s: &str) -> Result<DDualQuat, String> {
     };
     for g in &groups {
         if !["dir", "point", "moment", "deg", "d"].contains(&g.0.as_str()) {
-            return Err(format!("--screw: unknown key {:?} (dir, point, moment, deg, d)", g.0));
+            return Err(format!(
+                "--screw: unknown key {:?} (dir, point, moment, deg, d)",
+                g.0
+            ));
         }
     }
     let dir = get("dir", 3)?.ok_or("--screw needs dir=DX,DY,DZ")?;
@@ -172,5 +185,8 @@ fn parse_screw(s: &str) -> Result<DDualQuat, String> {
         (None, None) => DLine::from_point_direction(DVec3::ZERO, dir),
         (Some(_), Some(_)) => return Err("--screw: give point= or moment=, not both".into()),
     };
-    Ok(DDualQuat::from_screw(DScrew::new(axis, Dual::new(deg.to_radians(), d))))
+    Ok(DDualQuat::from_screw(DScrew::new(
+        axis,
+        Dual::new(deg.to_radians(), d),
+    )))
 }

@@ -154,10 +154,16 @@ impl Engine {
         if rotate_only {
             a.t = DVec3::ZERO;
         }
-        par::run(Cols64([x, y, z]), n, self.policy64(), COST64, &|c: Cols64<'_>| {
-            let [x, y, z] = c.0;
-            a.columns(x, y, z);
-        });
+        par::run(
+            Cols64([x, y, z]),
+            n,
+            self.policy64(),
+            COST64,
+            &|c: Cols64<'_>| {
+                let [x, y, z] = c.0;
+                a.columns(x, y, z);
+            },
+        );
         Ok(())
     }
 }
@@ -176,10 +182,7 @@ impl Engine {
 
 /// One f64 point in place: 24 bytes read, 24 written, 18 flops (vectorised: well under the
 /// memory time).
-const COST64: Cost = Cost {
-    bytes: 48,
-    ns: 0.1,
-};
+const COST64: Cost = Cost { bytes: 48, ns: 0.1 };
 
 /// A rigid motion as an f64 3x3 matrix (columns) and a translation.
 #[derive(Clone, Copy)]
@@ -241,7 +244,9 @@ impl Split for Vec3s<'_> {
 /// The rotation of `q` alone, as the f32 dual quaternion the kernel takes.
 fn rotation_f32(q: &DDualQuat) -> DualQuat {
     let r = q.real;
-    DualQuat::from_rotation(Quat::from_xyzw(r.x as f32, r.y as f32, r.z as f32, r.w as f32))
+    DualQuat::from_rotation(Quat::from_xyzw(
+        r.x as f32, r.y as f32, r.z as f32, r.w as f32,
+    ))
 }
 
 /// Scratch f32 columns for one block's local offsets.

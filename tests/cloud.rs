@@ -79,14 +79,20 @@ fn check_las(name: &str, out_name: &str, chunk: usize, kernel: Kernel) -> f64 {
     let dir = Scratch::new(&format!("las-{name}-{out_name}-{kernel:?}"));
     let (src, dst) = (data(name), dir.path(out_name));
     let m = survey_motion();
-    let o = Options::default().with_chunk_points(chunk).with_kernel(kernel);
+    let o = Options::default()
+        .with_chunk_points(chunk)
+        .with_kernel(kernel);
     let s = transform_file(&src, &dst, &m.q, &o).unwrap();
     let a = LasFile::read(&src);
     let b = LasFile::read(&dst);
     assert_eq!(s.points as usize, a.len());
     assert_eq!(b.len(), a.len());
     assert_eq!(s.chunks as usize, a.len().div_ceil(chunk));
-    assert_eq!(dir.names(), vec![out_name.to_string()], "only the output is left");
+    assert_eq!(
+        dir.names(),
+        vec![out_name.to_string()],
+        "only the output is left"
+    );
 
     // Header: version, format (compression from the extension), scale, VLRs and EVLRs kept.
     let (ha, hb) = (&a.header, &b.header);
@@ -95,12 +101,18 @@ fn check_las(name: &str, out_name: &str, chunk: usize, kernel: Kernel) -> f64 {
     fa.is_compressed = out_name.ends_with(".laz");
     assert_eq!(&fa, hb.point_format());
     let (ta, tb) = (ha.transforms(), hb.transforms());
-    assert_eq!((ta.x.scale, ta.y.scale, ta.z.scale), (tb.x.scale, tb.y.scale, tb.z.scale));
+    assert_eq!(
+        (ta.x.scale, ta.y.scale, ta.z.scale),
+        (tb.x.scale, tb.y.scale, tb.z.scale)
+    );
     assert_eq!(a.non_laszip_vlrs(), b.non_laszip_vlrs());
     assert_eq!(ha.evlrs(), hb.evlrs());
     assert_eq!(hb.number_of_points(), ha.number_of_points());
     for r in 1..=15u8 {
-        assert_eq!(ha.number_of_points_by_return(r), hb.number_of_points_by_return(r));
+        assert_eq!(
+            ha.number_of_points_by_return(r),
+            hb.number_of_points_by_return(r)
+        );
     }
 
     // Every point: the coordinate within half the scale of the f64 motion, the rest of the
@@ -134,20 +146,35 @@ fn check_las(name: &str, out_name: &str, chunk: usize, kernel: Kernel) -> f64 {
             4.0 * f64::from(f32::EPSILON) * r.max(1.0) / scale[0].min(scale[1]).min(scale[2])
         }
     };
-    assert!(worst <= 0.5 + slack, "{name}: worst error {worst} scale units (slack {slack})");
+    assert!(
+        worst <= 0.5 + slack,
+        "{name}: worst error {worst} scale units (slack {slack})"
+    );
     if kernel != Kernel::F64 {
         return worst;
     }
     // Bounds recomputed from the points written: they hold every point, and the las crate
     // snaps them outwards to the scale's grid (floor / ceil), so within one unit.
     let bb = hb.bounds();
-    for (k, (bmin, bmax)) in [(bb.min.x, bb.max.x), (bb.min.y, bb.max.y), (bb.min.z, bb.max.z)]
-        .into_iter()
-        .enumerate()
+    for (k, (bmin, bmax)) in [
+        (bb.min.x, bb.max.x),
+        (bb.min.y, bb.max.y),
+        (bb.min.z, bb.max.z),
+    ]
+    .into_iter()
+    .enumerate()
     {
         let eps = 1e-9 * lo[k].abs().max(hi[k].abs()).max(1.0);
-        assert!(bmin <= lo[k] + eps && bmin >= lo[k] - scale[k] - eps, "min {k}: {bmin} vs {}", lo[k]);
-        assert!(bmax >= hi[k] - eps && bmax <= hi[k] + scale[k] + eps, "max {k}: {bmax} vs {}", hi[k]);
+        assert!(
+            bmin <= lo[k] + eps && bmin >= lo[k] - scale[k] - eps,
+            "min {k}: {bmin} vs {}",
+            lo[k]
+        );
+        assert!(
+            bmax >= hi[k] - eps && bmax <= hi[k] + scale[k] + eps,
+            "max {k}: {bmax} vs {}",
+            hi[k]
+        );
     }
 
     // And back: the inverse gives the input within the two roundings (one unit).
@@ -203,7 +230,11 @@ fn geo_error_on_autzen() {
     let a = LasFile::read(&data("autzen_trim.laz"));
     let m = survey_motion();
     let n = a.len();
-    let (mut x, mut y, mut z) = (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
+    let (mut x, mut y, mut z) = (
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+    );
     for i in 0..n {
         let p = a.point(i);
         x.push(p[0]);
@@ -212,8 +243,10 @@ fn geo_error_on_autzen() {
     }
     let (mut lx, mut ly, mut lz) = (x.clone(), y.clone(), z.clone());
     let e = dualquat::Engine::new();
-    e.transform_dvec3_columns_in_place(&m.q, &mut x, &mut y, &mut z).unwrap();
-    e.transform_dvec3_columns_local_f32_in_place(&m.q, &mut lx, &mut ly, &mut lz).unwrap();
+    e.transform_dvec3_columns_in_place(&m.q, &mut x, &mut y, &mut z)
+        .unwrap();
+    e.transform_dvec3_columns_local_f32_in_place(&m.q, &mut lx, &mut ly, &mut lz)
+        .unwrap();
     let (mut native, mut local, mut naive) = (0.0f64, 0.0f64, 0.0f64);
     let (mut off_by_one, mut coords) = (0usize, 0usize);
     let q32 = m.q.as_dualquat();
@@ -238,8 +271,14 @@ fn geo_error_on_autzen() {
     // f64 rounding at 1e6 m (an ulp is 1.2e-10 m) through 9 products and sums.
     assert!(native < 2e-9, "native f64 error {native} m");
     // DESIGN's 4 ε · max(1, r) on a block's half-diagonal r (autzen_trim spans ~1 km).
-    assert!(local < 4.0 * f64::from(f32::EPSILON) * 1000.0, "local-frame error {local} m");
-    assert!(naive > 100.0 * local, "the plain f32 pipeline should be far worse");
+    assert!(
+        local < 4.0 * f64::from(f32::EPSILON) * 1000.0,
+        "local-frame error {local} m"
+    );
+    assert!(
+        naive > 100.0 * local,
+        "the plain f32 pipeline should be far worse"
+    );
 }
 
 // ---------------------------------------------------------------------------------------
@@ -293,8 +332,16 @@ fn pcl_bun0_pcd() {
         let n = [num(a, 3), num(a, 4), num(a, 5)];
         let (pe, ne) = (m.point(p), m.vector(n));
         for k in 0..3 {
-            assert!(close32(num(b, k), pe[k]), "{a:?} -> {b:?}: x{k} vs {}", pe[k]);
-            assert!(close32(num(b, 3 + k), ne[k]), "{a:?} -> {b:?}: n{k} vs {}", ne[k]);
+            assert!(
+                close32(num(b, k), pe[k]),
+                "{a:?} -> {b:?}: x{k} vs {}",
+                pe[k]
+            );
+            assert!(
+                close32(num(b, 3 + k), ne[k]),
+                "{a:?} -> {b:?}: n{k} vs {}",
+                ne[k]
+            );
         }
         assert_eq!(a[6], b[6], "curvature token kept");
     }
@@ -306,7 +353,10 @@ fn pcl_bun0_pcd() {
     for ((a, b), c) in ra.iter().zip(&rb).zip(&rc) {
         for k in 0..6 {
             let g = (k / 3) * 3;
-            let (va, vb) = (num(a, k), (g..g + 3).fold(0.0f64, |acc, j| acc.max(num(b, j).abs())));
+            let (va, vb) = (
+                num(a, k),
+                (g..g + 3).fold(0.0f64, |acc, j| acc.max(num(b, j).abs())),
+            );
             // the moved value's roundings, rotated back (at most √3 of half an ulp each way)
             let tol = ulp32(vb) + 0.5 * ulp32(va) + 1e-12;
             assert!((va - num(c, k)).abs() <= tol, "{a:?} back {c:?}");
@@ -372,7 +422,10 @@ fn binary_pcd_generated() {
     let h = header.len();
     assert_eq!(&out[..h], header.as_bytes());
     for (i, (p, nv)) in pts.iter().enumerate() {
-        let (a, b) = (&bytes[h + i * row..h + (i + 1) * row], &out[h + i * row..h + (i + 1) * row]);
+        let (a, b) = (
+            &bytes[h + i * row..h + (i + 1) * row],
+            &out[h + i * row..h + (i + 1) * row],
+        );
         let g = |k: usize| f64::from(f32::from_le_bytes(b[4 * k..4 * k + 4].try_into().unwrap()));
         let p64 = p.map(f64::from);
         let pe = m.point(p64);
@@ -398,7 +451,10 @@ fn pcd_short_of_points_fails_cleanly() {
     let e = transform_file(&src, &dst, &small_motion().q, &Options::default()).unwrap_err();
     assert!(matches!(e, CloudError::Truncated { .. }), "{e}");
     let msg = e.to_string();
-    assert!(msg.contains("short.pcd") && msg.contains("397") && msg.contains("387"), "{msg}");
+    assert!(
+        msg.contains("short.pcd") && msg.contains("397") && msg.contains("387"),
+        "{msg}"
+    );
     assert_eq!(dir.names(), vec!["short.pcd"]);
 
     // binary, cut mid-row
@@ -534,11 +590,19 @@ fn binary_ply_generated_with_faces() {
 fn pond_truncated_ply_fails_cleanly() {
     let dir = Scratch::new("pond");
     let dst = dir.path("out.ply");
-    let e = transform_file(data("pond.0_assimp.ply"), &dst, &small_motion().q, &Options::default())
-        .unwrap_err();
+    let e = transform_file(
+        data("pond.0_assimp.ply"),
+        &dst,
+        &small_motion().q,
+        &Options::default(),
+    )
+    .unwrap_err();
     assert!(matches!(e, CloudError::Truncated { .. }), "{e}");
     let msg = e.to_string();
-    assert!(msg.contains("pond.0_assimp.ply") && msg.contains("70051") && msg.contains("70048"), "{msg}");
+    assert!(
+        msg.contains("pond.0_assimp.ply") && msg.contains("70051") && msg.contains("70048"),
+        "{msg}"
+    );
     assert!(dir.names().is_empty(), "{:?}", dir.names());
 }
 
@@ -591,10 +655,23 @@ fn same_file_unknown_format_and_conversions_are_refused() {
     let e = transform_file(&src, dir.path("a.xyz"), &q, &o).unwrap_err();
     assert!(matches!(e, CloudError::UnknownFormat { .. }) && e.to_string().contains("a.xyz"));
     let e = transform_file(&src, dir.path("a.ply"), &q, &o).unwrap_err();
-    assert!(matches!(e, CloudError::Conversion { from: Format::Las, to: Format::Ply, .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            CloudError::Conversion {
+                from: Format::Las,
+                to: Format::Ply,
+                ..
+            }
+        ),
+        "{e}"
+    );
     let missing = dir.path("missing.las");
     let e = transform_file(&missing, dir.path("b.las"), &q, &o).unwrap_err();
-    assert!(matches!(e, CloudError::Io { .. }) && e.to_string().contains("missing.las"), "{e}");
+    assert!(
+        matches!(e, CloudError::Io { .. }) && e.to_string().contains("missing.las"),
+        "{e}"
+    );
     let mut bad = q;
     bad.real = bad.real * 1.01;
     let e = transform_file(&src, dir.path("b.las"), &bad, &o).unwrap_err();
@@ -613,12 +690,20 @@ fn las_offset_moves_when_needed() {
     let (a, b) = (LasFile::read(&src), LasFile::read(&dst));
     let (ta, tb) = (a.header.transforms(), b.header.transforms());
     assert_eq!(ta.x.scale, tb.x.scale);
-    assert_ne!(ta.x.offset, tb.x.offset, "3e7 m at 0.01 would overflow i32 with the old offset");
+    assert_ne!(
+        ta.x.offset, tb.x.offset,
+        "3e7 m at 0.01 would overflow i32 with the old offset"
+    );
     for i in 0..a.len() {
         let e = m.point(a.point(i));
         let g = b.point(i);
         for k in 0..3 {
-            assert!((g[k] - e[k]).abs() <= 0.5 * 0.01 + 1e-6, "{i}.{k}: {} vs {}", g[k], e[k]);
+            assert!(
+                (g[k] - e[k]).abs() <= 0.5 * 0.01 + 1e-6,
+                "{i}.{k}: {} vs {}",
+                g[k],
+                e[k]
+            );
         }
     }
 }
@@ -634,9 +719,18 @@ fn generated_las_larger_than_the_chunk_streams() {
     b.point_format = las::point::Format::new(7).unwrap();
     b.point_format.extra_bytes = 6;
     b.transforms = las::Vector {
-        x: las::Transform { scale: 0.001, offset: 500_000.0 },
-        y: las::Transform { scale: 0.001, offset: 4_000_000.0 },
-        z: las::Transform { scale: 0.001, offset: 0.0 },
+        x: las::Transform {
+            scale: 0.001,
+            offset: 500_000.0,
+        },
+        y: las::Transform {
+            scale: 0.001,
+            offset: 4_000_000.0,
+        },
+        z: las::Transform {
+            scale: 0.001,
+            offset: 0.0,
+        },
     };
     let mut w = las::Writer::from_path(&src, b.into_header().unwrap()).unwrap();
     for i in 0..n {
@@ -659,7 +753,13 @@ fn generated_las_larger_than_the_chunk_streams() {
     w.close().unwrap();
     drop(w);
     let m = survey_motion();
-    let s = transform_file(&src, &dst, &m.q, &Options::default().with_chunk_points(1500)).unwrap();
+    let s = transform_file(
+        &src,
+        &dst,
+        &m.q,
+        &Options::default().with_chunk_points(1500),
+    )
+    .unwrap();
     assert_eq!(s.chunks, n.div_ceil(1500));
     let (a, c) = (LasFile::read(&src), LasFile::read(&dst));
     assert_eq!(c.len() as u64, n);
@@ -667,7 +767,12 @@ fn generated_las_larger_than_the_chunk_streams() {
         let e = m.point(a.point(i));
         let g = c.point(i);
         for k in 0..3 {
-            assert!((g[k] - e[k]).abs() <= 0.5e-3 + 1e-6, "{i}.{k}: {} vs {}", g[k], e[k]);
+            assert!(
+                (g[k] - e[k]).abs() <= 0.5e-3 + 1e-6,
+                "{i}.{k}: {} vs {}",
+                g[k],
+                e[k]
+            );
         }
         assert_eq!(a.rest(i), c.rest(i));
     }
@@ -690,7 +795,11 @@ fn ply_big_endian_doubles_lists_and_ascii_faces() {
     let mut rows = Vec::new();
     for i in 0..300usize {
         let start = b.len();
-        let p = [637_000.0 + i as f64 * 0.125, 851_000.0 - i as f64, 12.5 + (i % 7) as f64];
+        let p = [
+            637_000.0 + i as f64 * 0.125,
+            851_000.0 - i as f64,
+            12.5 + (i % 7) as f64,
+        ];
         let n = [0.6f32, 0.0, 0.8];
         b.extend_from_slice(&p[0].to_be_bytes());
         let k = (i % 4) as u8;
@@ -717,7 +826,10 @@ fn ply_big_endian_doubles_lists_and_ascii_faces() {
         let after = 8 + 1 + 2 * k;
         let got = [f(0), f(after), f(after + 8)];
         for j in 0..3 {
-            assert!((got[j] - pe[j]).abs() <= 4.0 * f64::EPSILON * pe[j].abs(), "{got:?} vs {pe:?}");
+            assert!(
+                (got[j] - pe[j]).abs() <= 4.0 * f64::EPSILON * pe[j].abs(),
+                "{got:?} vs {pe:?}"
+            );
             assert!(close32(g(after + 16 + 4 * j), ne[j]));
         }
         assert_eq!(r[8..after], b[a + 8..a + after], "the list kept");
@@ -756,16 +868,27 @@ fn garbage_inputs_fail_cleanly() {
     let q = small_motion().q;
     let mut made = Vec::new();
     for ext in ["las", "laz", "ply", "pcd"] {
-        for (kind, body) in [("empty", &b""[..]), ("noise", &b"\x00\x01garbage\xff\xfe not a cloud\n"[..])] {
+        for (kind, body) in [
+            ("empty", &b""[..]),
+            ("noise", &b"\x00\x01garbage\xff\xfe not a cloud\n"[..]),
+        ] {
             let name = format!("{kind}.{ext}");
             let src = dir.path(&name);
             std::fs::write(&src, body).unwrap();
             made.push(name.clone());
-            let e = transform_file(&src, dir.path(&format!("out.{ext}")), &q, &Options::default())
-                .unwrap_err();
+            let e = transform_file(
+                &src,
+                dir.path(&format!("out.{ext}")),
+                &q,
+                &Options::default(),
+            )
+            .unwrap_err();
             assert!(e.to_string().contains(&name), "{e}");
             assert!(
-                matches!(e, CloudError::Malformed { .. } | CloudError::Truncated { .. }),
+                matches!(
+                    e,
+                    CloudError::Malformed { .. } | CloudError::Truncated { .. }
+                ),
                 "{name}: {e:?}"
             );
         }

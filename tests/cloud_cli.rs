@@ -47,7 +47,11 @@ fn the_command_line() {
     };
     let dir = Scratch::new("cli");
     let src = dir.path("in.pcd");
-    std::fs::write(&src, pcd(&[[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 3.0]])).unwrap();
+    std::fs::write(
+        &src,
+        pcd(&[[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 3.0]]),
+    )
+    .unwrap();
 
     // 90° about +Z takes +X to +Y; then the translation.
     let out = dir.path("rot.pcd");
@@ -58,10 +62,20 @@ fn the_command_line() {
         .unwrap();
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let stdout = String::from_utf8_lossy(&r.stdout);
-    assert!(stdout.contains("3 points") && stdout.contains("M points/s"), "{stdout}");
+    assert!(
+        stdout.contains("3 points") && stdout.contains("M points/s"),
+        "{stdout}"
+    );
     let stderr = String::from_utf8_lossy(&r.stderr);
-    assert!(!stderr.contains('\u{1b}'), "no terminal escapes when stderr is a pipe: {stderr:?}");
-    let expect = [[10.0, 21.0, 30.0, 0.0], [8.0, 20.0, 30.0, 1.0], [10.0, 20.0, 33.0, 2.0]];
+    assert!(
+        !stderr.contains('\u{1b}'),
+        "no terminal escapes when stderr is a pipe: {stderr:?}"
+    );
+    let expect = [
+        [10.0, 21.0, 30.0, 0.0],
+        [8.0, 20.0, 30.0, 1.0],
+        [10.0, 20.0, 33.0, 2.0],
+    ];
     for (g, e) in rows(&out).iter().zip(expect) {
         for k in 0..4 {
             assert!((g[k] - e[k]).abs() < 1e-5, "{g:?} vs {e:?}");
@@ -94,7 +108,9 @@ fn the_command_line() {
 
     // Failures: a truncated input (non-zero, names the file, leaves nothing), bad usage (2).
     let short = dir.path("short.pcd");
-    let text = pcd(&[[1.0, 0.0, 0.0], [0.0, 2.0, 0.0]]).replace("POINTS 2", "POINTS 3").replace("WIDTH 2", "WIDTH 3");
+    let text = pcd(&[[1.0, 0.0, 0.0], [0.0, 2.0, 0.0]])
+        .replace("POINTS 2", "POINTS 3")
+        .replace("WIDTH 2", "WIDTH 3");
     std::fs::write(&short, text).unwrap();
     let before = dir.names();
     let r = Command::new(&exe)
@@ -103,18 +119,31 @@ fn the_command_line() {
         .unwrap();
     assert_eq!(r.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&r.stderr);
-    assert!(stderr.contains("short.pcd") && stderr.contains("truncated"), "{stderr}");
+    assert!(
+        stderr.contains("short.pcd") && stderr.contains("truncated"),
+        "{stderr}"
+    );
     assert_eq!(dir.names(), before);
     for bad in [
         vec!["only_one.pcd"],
         vec!["a.pcd", "b.pcd", "--rotate", "0,0,0,90"],
         vec!["a.pcd", "b.pcd", "--rotate", "1,2,3"],
-        vec!["a.pcd", "b.pcd", "--screw", "dir=0,0,1,deg=1", "--translate", "1,2,3"],
+        vec![
+            "a.pcd",
+            "b.pcd",
+            "--screw",
+            "dir=0,0,1,deg=1",
+            "--translate",
+            "1,2,3",
+        ],
         vec!["a.pcd", "b.pcd", "--spin"],
     ] {
         let r = Command::new(&exe).args(&bad).output().unwrap();
         assert_eq!(r.status.code(), Some(2), "{bad:?}");
-        assert!(String::from_utf8_lossy(&r.stderr).contains("usage"), "{bad:?}");
+        assert!(
+            String::from_utf8_lossy(&r.stderr).contains("usage"),
+            "{bad:?}"
+        );
     }
     assert_eq!(dir.names(), before);
 }

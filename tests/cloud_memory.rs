@@ -31,11 +31,21 @@ fn write_las(path: &std::path::Path, n: u32) {
     h[105..107].copy_from_slice(&20u16.to_le_bytes());
     h[107..111].copy_from_slice(&n.to_le_bytes());
     h[111..115].copy_from_slice(&n.to_le_bytes()); // all first returns
-    for (k, v) in [0.001f64, 0.001, 0.001, 500_000.0, 4_000_000.0, 0.0].iter().enumerate() {
+    for (k, v) in [0.001f64, 0.001, 0.001, 500_000.0, 4_000_000.0, 0.0]
+        .iter()
+        .enumerate()
+    {
         h[131 + 8 * k..139 + 8 * k].copy_from_slice(&v.to_le_bytes());
     }
     // bounds: max x, min x, max y, min y, max z, min z
-    let b = [501_000.0f64, 500_000.0, 4_001_000.0, 4_000_000.0, 100.0, 0.0];
+    let b = [
+        501_000.0f64,
+        500_000.0,
+        4_001_000.0,
+        4_000_000.0,
+        100.0,
+        0.0,
+    ];
     for (k, v) in b.iter().enumerate() {
         h[179 + 8 * k..187 + 8 * k].copy_from_slice(&v.to_le_bytes());
     }
@@ -63,7 +73,13 @@ fn a_large_las_streams_in_bounded_memory() {
     let m = Rigid::new([0.0, 0.0, 1.0], 30.0, [10.0, 20.0, 0.5]);
     let chunk = 1 << 16;
     let before = peak_rss();
-    let s = transform_file(&src, &dst, &m.q, &Options::default().with_chunk_points(chunk)).unwrap();
+    let s = transform_file(
+        &src,
+        &dst,
+        &m.q,
+        &Options::default().with_chunk_points(chunk),
+    )
+    .unwrap();
     let after = peak_rss();
     assert_eq!(s.points, u64::from(n));
     assert_eq!(s.chunks, u64::from(n).div_ceil(chunk as u64));
@@ -78,9 +94,16 @@ fn a_large_las_streams_in_bounded_memory() {
     }
     if let (Some(b), Some(a)) = (before, after) {
         let grew = a.saturating_sub(b);
-        eprintln!("peak RSS grew by {} KiB for a {} KiB file", grew / 1024, size / 1024);
+        eprintln!(
+            "peak RSS grew by {} KiB for a {} KiB file",
+            grew / 1024,
+            size / 1024
+        );
         // One chunk: 64 K records (1.3 MB) + three f64 columns (1.5 MB), buffers; the file
         // is 30 MB and a whole-file read would be 66 MB.
-        assert!(grew < size / 3, "peak RSS grew by {grew} bytes for a {size}-byte file");
+        assert!(
+            grew < size / 3,
+            "peak RSS grew by {grew} bytes for a {size}-byte file"
+        );
     }
 }

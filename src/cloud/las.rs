@@ -36,6 +36,7 @@ pub(super) fn transform(job: Job<'_>, file: File, compress: bool) -> Result<Coun
     let in_tf = *in_header.transforms();
     let out_header = output_header(&in_header, &motion.q, compress, input)?;
     let out_tf = *out_header.transforms();
+    let units = integer_motion(&motion.q, &in_tf, &out_tf);
     let mut writer = Writer::new(BufWriter::new(file), out_header)
         .map_err(|e| las_error(output, e, "writing the header"))?;
 
@@ -45,7 +46,10 @@ pub(super) fn transform(job: Job<'_>, file: File, compress: bool) -> Result<Coun
         .with_format(*in_header.point_format())
         .with_transforms(out_tf)
         .build();
-    let chunk = motion.chunk.min(usize::try_from(total).unwrap_or(usize::MAX)).max(1);
+    let chunk = motion
+        .chunk
+        .min(usize::try_from(total).unwrap_or(usize::MAX))
+        .max(1);
     let (mut x, mut y, mut z) = (vec![0.0; BLOCK], vec![0.0; BLOCK], vec![0.0; BLOCK]);
     let (mut done, mut chunks) = (0u64, 0u64);
     while done < total {
@@ -67,18 +71,33 @@ pub(super) fn transform(job: Job<'_>, file: File, compress: bool) -> Result<Coun
         for (b, block) in bytes.chunks_mut(BLOCK * rl).enumerate() {
             let k = block.len() / rl;
             let (x, y, z) = (&mut x[..k], &mut y[..k], &mut z[..k]);
-            for (i, rec) in block.chunks_exact(rl).enumerate() {
-                x[i] = coord(rec, 0, &in_tf.x);
-                y[i] = coord(rec, 4, &in_tf.y);
-                z[i] = coord(rec, 8, &in_tf.z);
-            }
-            motion.points_f64(x, y, z)?;
             let first = done + (b * BLOCK) as u64;
-            for (i, rec) in block.chunks_exact_mut(rl).enumerate() {
-                let at = first + i as u64;
-                put(rec, 0, x[i], &out_tf.x, output, at, 'X')?;
-                put(rec, 4, y[i], &out_tf.y, output, at, 'Y')?;
-                put(rec, 8, z[i], &out_tf.z, output, at, 'Z')?;
+            if let Some(q) = &units {
+                for (i, rec) in block.chunks_exact(rl).enumerate() {
+                    x[i] = f64::from(raw(rec, 0));
+                    y[i] = f64::from(raw(rec, 4));
+                    z[i] = f64::from(raw(rec, 8));
+                }
+                motion.points_f64_by(q, x, y, z)?;
+                for (i, rec) in block.chunks_exact_mut(rl).enumerate() {
+                    let at = first + i as u64;
+                    put(rec, 0, x[i], &UNIT, output, at, 'X')?;
+                    put(rec, 4, y[i], &UNIT, output, at, 'Y')?;
+                    put(rec, 8, z[i], &UNIT, output, at, 'Z')?;
+                }
+            } else {
+                for (i, rec) in block.chunks_exact(rl).enumerate() {
+                    x[i] = coord(rec, 0, &in_tf.x);
+                    y[i] = coord(rec, 4, &in_tf.y);
+                    z[i] = coord(rec, 8, &in_tf.z);
+                }
+                motion.points_f64(x, y, z)?;
+                for (i, rec) in block.chunks_exact_mut(rl).enumerate() {
+                    let at = first + i as u64;
+                    put(rec, 0, x[i], &out_tf.x, output, at, 'X')?;
+                    put(rec, 4, y[i], &out_tf.y, output, at, 'Y')?;
+                    put(rec, 8, z[i], &out_tf.z, output, at, 'Z')?;
+                }
             }
         }
         writer
@@ -148,7 +167,8 @@ fn output_header(
 /// the offset at the range's centre (a multiple of the scale, so "nice" values stay nice).
 fn fit(t: Transform, lo: f64, hi: f64) -> Transform {
     let limit = f64::from(i32::MAX) - I32_MARGIN;
-    let inside = |off: f64| ((lo - off) / t.scale).abs() <= limit && ((hi - off) / t.scale).abs() <= limit;
+    let inside =
+        |off: f64| ((lo - off) / t.scale).abs() <= limit && ((hi - off) / t.scale).abs() <= limit;
     if inside(t.offset) {
         return t;
     }
@@ -157,6 +177,43 @@ fn fit(t: Transform, lo: f64, hi: f64) -> Transform {
         scale: t.scale,
         offset: (centre / t.scale).round() * t.scale,
     }
+}
+
+/// The scale and offset of integer units (see [`integer_motion`]).
+const UNIT: Transform = Transform {
+    scale: 1.0,
+    offset: 0.0,
+};
+
+/// When the three axes share one scale (the usual case; the output keeps the input's), the
+/// motion on the file's integers: `X' = R X + (R o + t - o') / s`, a rigid motion in units
+/// of the scale. A point then costs three int -> f64 conversions, the f64 kernel and three
+/// roundings, with no scaling on either side. Its f64 error stays about 1e-7 of a unit at
+/// 2^31 units, so the integers are still the correctly rounded ones.
+fn integer_motion(
+    q: &crate::DDualQuat,
+    a: &las::Vector<Transform>,
+    b: &las::Vector<Transform>,
+) -> Option<crate::DDualQuat> {
+    let s = a.x.scale;
+    let same = [a.y.scale, a.z.scale, b.x.scale, b.y.scale, b.z.scale]
+        .iter()
+        .all(|&v| v == s);
+    if !same || s.is_nan() || s <= 0.0 {
+        return None;
+    }
+    let o = DVec3::new(a.x.offset, a.y.offset, a.z.offset);
+    let o2 = DVec3::new(b.x.offset, b.y.offset, b.z.offset);
+    let c = (q.transform_point3(o) - o2) / s;
+    Some(crate::DDualQuat::from_rotation_translation(q.real, c))
+}
+
+/// The raw i32 at byte `at` of a record.
+#[inline]
+fn raw(rec: &[u8], at: usize) -> i32 {
+    let mut b = [0u8; 4];
+    b.copy_from_slice(&rec[at..at + 4]);
+    i32::from_le_bytes(b)
 }
 
 /// The coordinate of the i32 at byte `at` of a record.
@@ -219,7 +276,10 @@ fn read_error(input: &Path, e: las::Error, done: u64, total: u64) -> CloudError 
             format!("the header promises {total} points, the data ends within the chunk after point {done}"),
         )
     } else {
-        CloudError::malformed(input, format!("reading points after point {done} of {total}: {e}"))
+        CloudError::malformed(
+            input,
+            format!("reading points after point {done} of {total}: {e}"),
+        )
     }
 }
 

@@ -330,14 +330,25 @@ impl Motion {
 
     /// f64 positions in three columns, through the engine.
     fn points_f64(&self, x: &mut [f64], y: &mut [f64], z: &mut [f64]) -> Result<(), CloudError> {
-        Ok(match self.kernel {
-            Kernel::F64 => self
-                .engine
-                .transform_dvec3_columns_in_place(&self.q, x, y, z)?,
+        self.points_f64_by(&self.q, x, y, z)
+    }
+
+    /// [`points_f64`](Self::points_f64) by another motion (LAS: the motion in the file's
+    /// integer units), with this one's kernel.
+    fn points_f64_by(
+        &self,
+        q: &DDualQuat,
+        x: &mut [f64],
+        y: &mut [f64],
+        z: &mut [f64],
+    ) -> Result<(), CloudError> {
+        match self.kernel {
+            Kernel::F64 => self.engine.transform_dvec3_columns_in_place(q, x, y, z)?,
             Kernel::F32 => self
                 .engine
-                .transform_dvec3_columns_local_f32_in_place(&self.q, x, y, z)?,
-        })
+                .transform_dvec3_columns_local_f32_in_place(q, x, y, z)?,
+        }
+        Ok(())
     }
 
     /// Normals (or any directions): `R n`, not renormalised.

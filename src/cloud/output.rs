@@ -76,9 +76,7 @@ impl Drop for TempOutput {
 /// output's folder canonicalised when the output does not exist yet), or on Unix the same
 /// device and inode (hard links).
 pub(crate) fn check_distinct(input: &Path, output: &Path) -> Result<(), CloudError> {
-    let cin = input
-        .canonicalize()
-        .map_err(|e| CloudError::io(input, e))?;
+    let cin = input.canonicalize().map_err(|e| CloudError::io(input, e))?;
     let cout = match output.canonicalize() {
         Ok(p) => p,
         Err(_) => {
@@ -89,7 +87,12 @@ pub(crate) fn check_distinct(input: &Path, output: &Path) -> Result<(), CloudErr
             let dir = dir.canonicalize().map_err(|e| CloudError::io(output, e))?;
             match output.file_name() {
                 Some(n) => dir.join(n),
-                None => return Err(CloudError::malformed(output, "the output path has no file name")),
+                None => {
+                    return Err(CloudError::malformed(
+                        output,
+                        "the output path has no file name",
+                    ))
+                }
             }
         }
     };

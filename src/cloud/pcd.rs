@@ -118,8 +118,9 @@ pub(super) fn transform(job: Job<'_>, file: File) -> Result<Counts, CloudError> 
                 }
                 for (k, &(a, b)) in lines.iter().enumerate() {
                     let at = done + k as u64;
-                    cols.push_ascii(&rows[a..b], &h)
-                        .map_err(|what| CloudError::malformed(input, format!("point {at}: {what}")))?;
+                    cols.push_ascii(&rows[a..b], &h).map_err(|what| {
+                        CloudError::malformed(input, format!("point {at}: {what}"))
+                    })?;
                 }
                 cols.transform(&motion)?;
                 let mut out = Vec::with_capacity(rows.len() + rows.len() / 4);
@@ -173,77 +174,78 @@ pub(crate) fn read_header(r: &mut impl BufRead, path: &Path) -> Result<PcdHeader
     let (mut width, mut height, mut points): (Option<u64>, Option<u64>, Option<u64>) =
         (None, None, None);
     let bad = |what: String| CloudError::malformed(path, what);
-    let data = loop {
-        let start = raw.len();
-        let got = r
-            .read_until(b'\n', &mut raw)
-            .map_err(|e| CloudError::io(path, e))?;
-        if got == 0 {
-            return Err(if raw.is_empty() {
-                CloudError::truncated(path, "empty file: no PCD header")
-            } else {
-                CloudError::truncated(path, "the PCD header ends before its DATA line")
-            });
-        }
-        if raw.len() > (1 << 20) {
-            return Err(bad("no DATA line in the first MiB: not a PCD file".into()));
-        }
-        let line = std::str::from_utf8(&raw[start..])
-            .map_err(|_| bad("a header line is not text: not a PCD file".into()))?;
-        let line = line.trim();
-        if line.is_empty() || line.starts_with('#') {
-            continue;
-        }
-        let mut it = line.split_ascii_whitespace();
-        let key = it.next().unwrap_or("");
-        let rest: Vec<&str> = it.collect();
-        let one = |name: &str| -> Result<u64, CloudError> {
-            match rest.as_slice() {
-                [v] => v
-                    .parse::<u64>()
-                    .map_err(|_| bad(format!("{name} is not a count: {v:?}"))),
-                _ => Err(bad(format!("{name} takes one value, found {}", rest.len()))),
+    let data =
+        loop {
+            let start = raw.len();
+            let got = r
+                .read_until(b'\n', &mut raw)
+                .map_err(|e| CloudError::io(path, e))?;
+            if got == 0 {
+                return Err(if raw.is_empty() {
+                    CloudError::truncated(path, "empty file: no PCD header")
+                } else {
+                    CloudError::truncated(path, "the PCD header ends before its DATA line")
+                });
             }
-        };
-        let list = |name: &str| -> Result<Vec<usize>, CloudError> {
-            rest.iter()
-                .map(|v| v.parse::<usize>().map_err(|_| bad(format!("{name}: {v:?} is not a number"))))
-                .collect()
-        };
-        match key {
-            "VERSION" | "VIEWPOINT" => {}
-            "FIELDS" | "COLUMNS" => fields = rest.iter().map(|s| s.to_string()).collect(),
-            "SIZE" => sizes = list("SIZE")?,
-            "TYPE" => types = rest.iter().map(|s| s.to_string()).collect(),
-            "COUNT" => counts = Some(list("COUNT")?),
-            "WIDTH" => width = Some(one("WIDTH")?),
-            "HEIGHT" => height = Some(one("HEIGHT")?),
-            "POINTS" => points = Some(one("POINTS")?),
-            "DATA" => match rest.as_slice() {
-                ["ascii"] => break Data::Ascii,
-                ["binary"] => break Data::Binary,
-                ["binary_compressed"] => {
-                    return Err(CloudError::unsupported(
+            if raw.len() > (1 << 20) {
+                return Err(bad("no DATA line in the first MiB: not a PCD file".into()));
+            }
+            let line = std::str::from_utf8(&raw[start..])
+                .map_err(|_| bad("a header line is not text: not a PCD file".into()))?;
+            let line = line.trim();
+            if line.is_empty() || line.starts_with('#') {
+                continue;
+            }
+            let mut it = line.split_ascii_whitespace();
+            let key = it.next().unwrap_or("");
+            let rest: Vec<&str> = it.collect();
+            let one = |name: &str| -> Result<u64, CloudError> {
+                match rest.as_slice() {
+                    [v] => v
+                        .parse::<u64>()
+                        .map_err(|_| bad(format!("{name} is not a count: {v:?}"))),
+                    _ => Err(bad(format!("{name} takes one value, found {}", rest.len()))),
+                }
+            };
+            let list = |name: &str| -> Result<Vec<usize>, CloudError> {
+                rest.iter()
+                    .map(|v| {
+                        v.parse::<usize>()
+                            .map_err(|_| bad(format!("{name}: {v:?} is not a number")))
+                    })
+                    .collect()
+            };
+            match key {
+                "VERSION" | "VIEWPOINT" => {}
+                "FIELDS" | "COLUMNS" => fields = rest.iter().map(|s| s.to_string()).collect(),
+                "SIZE" => sizes = list("SIZE")?,
+                "TYPE" => types = rest.iter().map(|s| s.to_string()).collect(),
+                "COUNT" => counts = Some(list("COUNT")?),
+                "WIDTH" => width = Some(one("WIDTH")?),
+                "HEIGHT" => height = Some(one("HEIGHT")?),
+                "POINTS" => points = Some(one("POINTS")?),
+                "DATA" => match rest.as_slice() {
+                    ["ascii"] => break Data::Ascii,
+                    ["binary"] => break Data::Binary,
+                    ["binary_compressed"] => return Err(CloudError::unsupported(
                         path,
                         "DATA binary_compressed (LZF) PCD; convert it to binary or ascii first \
                          (pcl_convert_pcd_ascii_binary)",
-                    ))
+                    )),
+                    _ => return Err(bad(format!("unknown DATA kind {rest:?}"))),
+                },
+                _ => {
+                    return Err(bad(format!(
+                        "unknown header line {key:?}: not a PCD file (or a newer version)"
+                    )))
                 }
-                _ => return Err(bad(format!("unknown DATA kind {rest:?}"))),
-            },
-            _ => {
-                return Err(bad(format!(
-                    "unknown header line {key:?}: not a PCD file (or a newer version)"
-                )))
             }
-        }
-    };
+        };
     let counts = counts.unwrap_or_else(|| vec![1; fields.len()]);
     if fields.is_empty() {
         return Err(bad("no FIELDS line".into()));
     }
-    if sizes.len() != fields.len() || types.len() != fields.len() || counts.len() != fields.len()
-    {
+    if sizes.len() != fields.len() || types.len() != fields.len() || counts.len() != fields.len() {
         return Err(bad(format!(
             "{} FIELDS but {} SIZE, {} TYPE and {} COUNT values",
             fields.len(),
@@ -304,12 +306,17 @@ pub(crate) fn read_header(r: &mut impl BufRead, path: &Path) -> Result<PcdHeader
                 Ok(Some(out))
             }
             [None, None, None] => Ok(None),
-            _ => Err(bad(format!("only some of the fields {names:?} are present"))),
+            _ => Err(bad(format!(
+                "only some of the fields {names:?} are present"
+            ))),
         }
     };
     let xyz = find(["x", "y", "z"])?.ok_or_else(|| bad("no x, y, z fields".into()))?;
     if xyz[0].size != xyz[1].size || xyz[0].size != xyz[2].size {
-        return Err(CloudError::unsupported(path, "x, y and z of different sizes"));
+        return Err(CloudError::unsupported(
+            path,
+            "x, y and z of different sizes",
+        ));
     }
     let normal = match find(["normal_x", "normal_y", "normal_z"])? {
         Some(n) => Some(n),

@@ -177,7 +177,10 @@ fn targets(vertex: &ElementDef, path: &Path) -> Result<Targets, CloudError> {
         .filter_map(|&i| vertex.properties.get_index(i).map(|(_, p)| &p.data_type))
         .collect();
     if kinds.windows(2).any(|w| w[0] != w[1]) {
-        return Err(CloudError::unsupported(path, "vertex x, y, z of different types"));
+        return Err(CloudError::unsupported(
+            path,
+            "vertex x, y, z of different types",
+        ));
     }
     let normal = match three(["nx", "ny", "nz"])? {
         Some(n) => Some(n),
@@ -282,12 +285,14 @@ impl Body<'_> {
                                 Prop::List { count, item } => (count, Some(item)),
                             };
                             buf.resize(at + head, 0);
-                            let got = fill(r, &mut buf[at..]).map_err(|e| CloudError::io(self.input, e))?;
+                            let got = fill(r, &mut buf[at..])
+                                .map_err(|e| CloudError::io(self.input, e))?;
                             if got < head {
                                 return Err(self.short(def, i + k));
                             }
                             if let Some(item) = items {
-                                let len = uint(&buf[at..at + head], big).saturating_mul(item as u64);
+                                let len =
+                                    uint(&buf[at..at + head], big).saturating_mul(item as u64);
                                 // grows only as far as the data goes: a lying count cannot
                                 // allocate past the end of the file
                                 let got = r
@@ -330,19 +335,35 @@ impl Body<'_> {
         let get = |b: &[u8], (o, d): (usize, bool)| -> f64 {
             if d {
                 let a: [u8; 8] = b[o..o + 8].try_into().unwrap_or_default();
-                if big { f64::from_be_bytes(a) } else { f64::from_le_bytes(a) }
+                if big {
+                    f64::from_be_bytes(a)
+                } else {
+                    f64::from_le_bytes(a)
+                }
             } else {
                 let a: [u8; 4] = b[o..o + 4].try_into().unwrap_or_default();
-                f64::from(if big { f32::from_be_bytes(a) } else { f32::from_le_bytes(a) })
+                f64::from(if big {
+                    f32::from_be_bytes(a)
+                } else {
+                    f32::from_le_bytes(a)
+                })
             }
         };
         let set = |b: &mut [u8], (o, d): (usize, bool), v: f64| {
             if d {
-                let a = if big { v.to_be_bytes() } else { v.to_le_bytes() };
+                let a = if big {
+                    v.to_be_bytes()
+                } else {
+                    v.to_le_bytes()
+                };
                 b[o..o + 8].copy_from_slice(&a);
             } else {
                 let v = v as f32;
-                let a = if big { v.to_be_bytes() } else { v.to_le_bytes() };
+                let a = if big {
+                    v.to_be_bytes()
+                } else {
+                    v.to_le_bytes()
+                };
                 b[o..o + 4].copy_from_slice(&a);
             }
         };
@@ -380,10 +401,14 @@ impl Body<'_> {
         let Some(t) = targets else {
             for i in 0..def.count {
                 line.clear();
-                if r.read_until(b'\n', &mut line).map_err(|e| CloudError::io(self.input, e))? == 0 {
+                if r.read_until(b'\n', &mut line)
+                    .map_err(|e| CloudError::io(self.input, e))?
+                    == 0
+                {
                     return Err(self.short(def, i));
                 }
-                w.write_all(&line).map_err(|e| CloudError::io(self.tmp, e))?;
+                w.write_all(&line)
+                    .map_err(|e| CloudError::io(self.tmp, e))?;
             }
             return Ok(());
         };
@@ -398,11 +423,17 @@ impl Body<'_> {
             let mut cols = Cols::default();
             while rows.len() < n {
                 let start = text.len();
-                if r.read_until(b'\n', &mut text).map_err(|e| CloudError::io(self.input, e))? == 0 {
+                if r.read_until(b'\n', &mut text)
+                    .map_err(|e| CloudError::io(self.input, e))?
+                    == 0
+                {
                     return Err(self.short(def, i + rows.len()));
                 }
                 let s = std::str::from_utf8(&text[start..]).map_err(|_| {
-                    CloudError::malformed(self.input, format!("vertex {}: not text", i + rows.len()))
+                    CloudError::malformed(
+                        self.input,
+                        format!("vertex {}: not text", i + rows.len()),
+                    )
                 })?;
                 if s.trim().is_empty() {
                     continue;
@@ -488,7 +519,13 @@ impl Body<'_> {
 /// whose property `j` starts at `start(j)`.
 fn offsets(props: &[Prop], start: impl Fn(usize) -> usize, t: Targets) -> Spots {
     let spot = |j: usize| {
-        let d = matches!(props[j], Prop::Scalar { size: 8, float: true });
+        let d = matches!(
+            props[j],
+            Prop::Scalar {
+                size: 8,
+                float: true
+            }
+        );
         (start(j), d)
     };
     let n = t.normal.unwrap_or(t.xyz);
@@ -522,11 +559,19 @@ fn uint(b: &[u8], big: bool) -> u64 {
         1 => u64::from(b[0]),
         2 => {
             let a = [b[0], b[1]];
-            u64::from(if big { u16::from_be_bytes(a) } else { u16::from_le_bytes(a) })
+            u64::from(if big {
+                u16::from_be_bytes(a)
+            } else {
+                u16::from_le_bytes(a)
+            })
         }
         _ => {
             let a = [b[0], b[1], b[2], b[3]];
-            u64::from(if big { u32::from_be_bytes(a) } else { u32::from_le_bytes(a) })
+            u64::from(if big {
+                u32::from_be_bytes(a)
+            } else {
+                u32::from_le_bytes(a)
+            })
         }
     }
 }
@@ -575,7 +620,13 @@ impl Cols {
         }
         if normals {
             self.n32 = (0..self.n[0].len())
-                .map(|i| Vec3::new(self.n[0][i] as f32, self.n[1][i] as f32, self.n[2][i] as f32))
+                .map(|i| {
+                    Vec3::new(
+                        self.n[0][i] as f32,
+                        self.n[1][i] as f32,
+                        self.n[2][i] as f32,
+                    )
+                })
                 .collect();
             m.vectors_f32(&mut self.n32)?;
             for (i, v) in self.n32.iter().enumerate() {

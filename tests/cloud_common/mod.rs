@@ -40,7 +40,9 @@ impl Drop for Scratch {
 
 /// A file of the test data folder.
 pub fn data(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
 }
 
 /// A rigid motion written twice: as the crate's dual quaternion (what the code under test
@@ -59,9 +61,21 @@ impl Rigid {
         let (s, c) = deg.to_radians().sin_cos();
         let v = 1.0 - c;
         let m = [
-            [c + k[0] * k[0] * v, k[0] * k[1] * v - k[2] * s, k[0] * k[2] * v + k[1] * s],
-            [k[1] * k[0] * v + k[2] * s, c + k[1] * k[1] * v, k[1] * k[2] * v - k[0] * s],
-            [k[2] * k[0] * v - k[1] * s, k[2] * k[1] * v + k[0] * s, c + k[2] * k[2] * v],
+            [
+                c + k[0] * k[0] * v,
+                k[0] * k[1] * v - k[2] * s,
+                k[0] * k[2] * v + k[1] * s,
+            ],
+            [
+                k[1] * k[0] * v + k[2] * s,
+                c + k[1] * k[1] * v,
+                k[1] * k[2] * v - k[0] * s,
+            ],
+            [
+                k[2] * k[0] * v - k[1] * s,
+                k[2] * k[1] * v + k[0] * s,
+                c + k[2] * k[2] * v,
+            ],
         ];
         let q = DDualQuat::from_rotation_translation(
             DQuat::from_axis_angle(DVec3::from_array(k), deg.to_radians()),
