@@ -732,6 +732,18 @@ fn generated_las_larger_than_the_chunk_streams() {
             offset: 0.0,
         },
     };
+    b.vlrs.push(las::Vlr {
+        user_id: "dualquat_test".into(),
+        record_id: 7,
+        description: "a VLR that must survive".into(),
+        data: (0..=255u8).collect(),
+    });
+    b.evlrs.push(las::Vlr {
+        user_id: "dualquat_test".into(),
+        record_id: 8,
+        description: "an EVLR that must survive".into(),
+        data: vec![42u8; 70_000],
+    });
     let mut w = las::Writer::from_path(&src, b.into_header().unwrap()).unwrap();
     for i in 0..n {
         let f = i as f64;
@@ -763,6 +775,11 @@ fn generated_las_larger_than_the_chunk_streams() {
     assert_eq!(s.chunks, n.div_ceil(1500));
     let (a, c) = (LasFile::read(&src), LasFile::read(&dst));
     assert_eq!(c.len() as u64, n);
+    assert_eq!(a.non_laszip_vlrs(), c.non_laszip_vlrs());
+    assert_eq!(a.non_laszip_vlrs().len(), 1);
+    assert_eq!(a.header.evlrs(), c.header.evlrs());
+    assert_eq!(c.header.evlrs().len(), 1);
+    assert_eq!(a.header.version(), c.header.version());
     for i in 0..a.len() {
         let e = m.point(a.point(i));
         let g = c.point(i);
