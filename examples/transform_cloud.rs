@@ -26,6 +26,10 @@ const USAGE: &str = "usage: transform_cloud INPUT OUTPUT [--rotate AX,AY,AZ,DEG]
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.iter().any(|a| a == "-h" || a == "--help") {
+        println!("{USAGE}");
+        return ExitCode::SUCCESS;
+    }
     let (input, output, q) = match parse(&args) {
         Ok(v) => v,
         Err(msg) => {
@@ -37,7 +41,13 @@ fn main() -> ExitCode {
     let tty = std::io::stderr().is_terminal();
     let mut progress = |done: u64, total: u64| {
         if tty {
-            let b = bar.get_or_insert_with(|| indicatif::ProgressBar::new(total));
+            let b = bar.get_or_insert_with(|| {
+                let style = indicatif::ProgressStyle::with_template(
+                    "{bar:40} {human_pos}/{human_len} points, eta {eta}",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
+                indicatif::ProgressBar::new(total).with_style(style)
+            });
             b.set_position(done);
         } else {
             let pct = (100 * done).checked_div(total).unwrap_or(100);
@@ -81,7 +91,6 @@ fn parse(args: &[String]) -> Result<(String, String, DDualQuat), String> {
                 .ok_or_else(|| format!("{name} needs a value"))
         };
         match a.as_str() {
-            "-h" | "--help" => return Err("help".into()),
             "--rotate" => rotate = Some(numbers(&value("--rotate")?, 4, "--rotate")?),
             "--translate" => translate = Some(numbers(&value("--translate")?, 3, "--translate")?),
             "--screw" => screw = Some(value("--screw")?),
