@@ -42,8 +42,12 @@ pub const GEO_BLOCK: usize = 4096;
 
 impl Engine {
     /// `p = q.transform_point3(p)` on three f64 columns the caller owns (equal lengths, else
-    /// [`Error::LengthMismatch`] and nothing is touched), in f64 (module docs of `geo.rs`:
-    /// error a few f64 ulps of max(|p|, |t|)). `q` should be a unit dual quaternion.
+    /// [`Error::LengthMismatch`] and nothing is touched), for georeferenced coordinates
+    /// (1e5 to 1e7 m). A native f64 kernel: the motion becomes an f64 3x4 matrix once, each
+    /// point 9 multiplies and 9 adds (vectorised), split across cores by the engine's parallel
+    /// policy. Error: f64 rounding, a few ulps of max(|p|, |t|) (measured on the Autzen lidar
+    /// survey at 6.4e5 / 8.5e5 m: 2.3e-10 m against an independent f64 computation). `q`
+    /// should be a unit dual quaternion. NaN in a coordinate reaches that point only.
     ///
     /// ```
     /// use dualquat::{DDualQuat, Engine};
@@ -101,10 +105,15 @@ impl Engine {
         Ok(())
     }
 
-    /// `p = q.transform_point3(p)` on three f64 columns through the engine's f32 kernel in a
-    /// local frame per block of [`GEO_BLOCK`] points (module docs of `geo.rs` for the error:
-    /// about `2 ε₃₂` times the block's half-diagonal). Lengths as
-    /// [`transform_dvec3_columns_in_place`](Self::transform_dvec3_columns_in_place).
+    /// `p = q.transform_point3(p)` on three f64 columns through the engine's f32 SIMD kernel
+    /// in a local frame: per block of 4096 points, `c` = the centre of the block's bounding
+    /// box, `p - c` rounded to f32 and rotated by
+    /// [`transform_xyz_columns_in_place`](Self::transform_xyz_columns_in_place), then
+    /// `p' = (R (p - c))_f32 + (R c + t)` in f64. Error: f64 rounding plus what the f32 kernel
+    /// adds to the local offsets, about `2 ε₃₂ · r` in practice and DESIGN's
+    /// `4 ε₃₂ · max(1, r)` at worst, `r` the block's half-diagonal, however far the cloud is
+    /// from the origin (Autzen: 3.2e-5 m, where a plain f32 pipeline errs by 8.2e-2 m).
+    /// Lengths as [`transform_dvec3_columns_in_place`](Self::transform_dvec3_columns_in_place).
     ///
     /// ```
     /// use dualquat::{DDualQuat, Engine};
