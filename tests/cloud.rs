@@ -913,3 +913,37 @@ fn garbage_inputs_fail_cleanly() {
     made.sort();
     assert_eq!(dir.names(), made);
 }
+
+/// Stale header bounds (a box at the origin) hide points that the motion takes past the i32
+/// range at the kept offset: the run stops with `Overflow` naming the point, never writes a
+/// wrapped integer, and leaves nothing behind.
+#[test]
+fn stale_bounds_overflow_is_an_error_not_a_wrap() {
+    let dir = Scratch::new("overflow");
+    let mut bytes = std::fs::read(data("simple.las")).unwrap();
+    let a = LasFile::read(&data("simple.las"));
+    let off = a.header.transforms().x.offset;
+    let px = (0..a.len())
+        .map(|i| a.point(i)[0])
+        .fold(f64::INFINITY, f64::min);
+    if px - off < 1000.0 {
+        eprintln!("simple.las points sit at their offset: nothing to hide");
+        return;
+    }
+    for k in 0..6 {
+        bytes[179 + 8 * k..187 + 8 * k].copy_from_slice(&0.0f64.to_le_bytes());
+    }
+    let src = dir.path("stale.las");
+    std::fs::write(&src, &bytes).unwrap();
+    // The stale box's corners move to x = off + 2.147e7 - 500 m: inside the i32 range at
+    // scale 0.01 with the old offset, so the offset stays; the real points move px - off
+    // (over 1000 m) further, beyond 2^31 units.
+    let m = Rigid::new([0.0, 0.0, 1.0], 0.0, [off + 2.147e7 - 500.0, 0.0, 0.0]);
+    let e = transform_file(&src, dir.path("far.las"), &m.q, &Options::default()).unwrap_err();
+    assert!(matches!(e, CloudError::Overflow { .. }), "{e}");
+    assert!(
+        e.to_string().contains("far.las") && e.to_string().contains("point "),
+        "{e}"
+    );
+    assert_eq!(dir.names(), vec!["stale.las"]);
+}
