@@ -673,7 +673,7 @@ fn same_file_unknown_format_and_conversions_are_refused() {
         "{e}"
     );
     let mut bad = q;
-    bad.real = bad.real * 1.01;
+    bad.real *= 1.01;
     let e = transform_file(&src, dir.path("b.las"), &bad, &o).unwrap_err();
     assert!(matches!(e, CloudError::NotRigid { .. }), "{e}");
     assert_eq!(dir.names(), vec!["a.las"]);
