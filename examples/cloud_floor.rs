@@ -96,6 +96,7 @@ fn bench(
     let out = dir.join(format!("out.{ext}"));
     let mut times = [Vec::new(), Vec::new(), Vec::new(), Vec::new()];
     let mut cpu = [Vec::new(), Vec::new(), Vec::new(), Vec::new()];
+    let mut share = Vec::new();
     let mut points = 0;
     for r in 0..rounds + 1 {
         for k in 0..4 {
@@ -105,7 +106,11 @@ fn bench(
             let c0 = thread_cpu();
             match which {
                 0 => points = floor(src, &out),
-                1 => points = transform_file(src, &out, q, &options()).unwrap().points,
+                1 => {
+                    let s = transform_file(src, &out, q, &options()).unwrap();
+                    points = s.points;
+                    share.push(s.transform_seconds / s.seconds);
+                }
                 2 => {
                     let o = options().with_kernel(Kernel::F32);
                     points = transform_file(src, &out, q, &o).unwrap().points;
@@ -126,6 +131,14 @@ fn bench(
         (v[v.len() / 2], v[0], v[v.len() - 1])
     };
     let cell = |(m, lo, hi): (f64, f64, f64)| format!("{m:.3} [{lo:.3}, {hi:.3}]");
+    let sh = stat(&share);
+    println!(
+        "| {} (transform's share of the tool's wall time, same run) | {points} | | | {:.1} % [{:.1}, {:.1}] | | | |",
+        src.file_name().unwrap().to_string_lossy(),
+        100.0 * sh.0,
+        100.0 * sh.1,
+        100.0 * sh.2
+    );
     for (what, t) in [("wall", &times), ("cpu", &cpu)] {
         let st = [stat(&t[0]), stat(&t[1]), stat(&t[2]), stat(&t[3])];
         println!(

@@ -68,38 +68,41 @@ pub(super) fn transform(job: Job<'_>, file: File, compress: bool) -> Result<Coun
         let bytes = slab.resize_for(n);
         // Cache-sized blocks: decode, move and encode each while it is in L2 (one pass over
         // the slab instead of three, and columns that never leave the cache).
-        for (b, block) in bytes.chunks_mut(BLOCK * rl).enumerate() {
-            let k = block.len() / rl;
-            let (x, y, z) = (&mut x[..k], &mut y[..k], &mut z[..k]);
-            let first = done + (b * BLOCK) as u64;
-            if let Some(q) = &units {
-                for (i, rec) in block.chunks_exact(rl).enumerate() {
-                    x[i] = f64::from(raw(rec, 0));
-                    y[i] = f64::from(raw(rec, 4));
-                    z[i] = f64::from(raw(rec, 8));
-                }
-                motion.points_f64_by(q, x, y, z)?;
-                for (i, rec) in block.chunks_exact_mut(rl).enumerate() {
-                    let at = first + i as u64;
-                    put(rec, 0, x[i], &UNIT, output, at, 'X')?;
-                    put(rec, 4, y[i], &UNIT, output, at, 'Y')?;
-                    put(rec, 8, z[i], &UNIT, output, at, 'Z')?;
-                }
-            } else {
-                for (i, rec) in block.chunks_exact(rl).enumerate() {
-                    x[i] = coord(rec, 0, &in_tf.x);
-                    y[i] = coord(rec, 4, &in_tf.y);
-                    z[i] = coord(rec, 8, &in_tf.z);
-                }
-                motion.points_f64(x, y, z)?;
-                for (i, rec) in block.chunks_exact_mut(rl).enumerate() {
-                    let at = first + i as u64;
-                    put(rec, 0, x[i], &out_tf.x, output, at, 'X')?;
-                    put(rec, 4, y[i], &out_tf.y, output, at, 'Y')?;
-                    put(rec, 8, z[i], &out_tf.z, output, at, 'Z')?;
+        motion.timed(|| -> Result<(), CloudError> {
+            for (b, block) in bytes.chunks_mut(BLOCK * rl).enumerate() {
+                let k = block.len() / rl;
+                let (x, y, z) = (&mut x[..k], &mut y[..k], &mut z[..k]);
+                let first = done + (b * BLOCK) as u64;
+                if let Some(q) = &units {
+                    for (i, rec) in block.chunks_exact(rl).enumerate() {
+                        x[i] = f64::from(raw(rec, 0));
+                        y[i] = f64::from(raw(rec, 4));
+                        z[i] = f64::from(raw(rec, 8));
+                    }
+                    motion.points_f64_by(q, x, y, z)?;
+                    for (i, rec) in block.chunks_exact_mut(rl).enumerate() {
+                        let at = first + i as u64;
+                        put(rec, 0, x[i], &UNIT, output, at, 'X')?;
+                        put(rec, 4, y[i], &UNIT, output, at, 'Y')?;
+                        put(rec, 8, z[i], &UNIT, output, at, 'Z')?;
+                    }
+                } else {
+                    for (i, rec) in block.chunks_exact(rl).enumerate() {
+                        x[i] = coord(rec, 0, &in_tf.x);
+                        y[i] = coord(rec, 4, &in_tf.y);
+                        z[i] = coord(rec, 8, &in_tf.z);
+                    }
+                    motion.points_f64(x, y, z)?;
+                    for (i, rec) in block.chunks_exact_mut(rl).enumerate() {
+                        let at = first + i as u64;
+                        put(rec, 0, x[i], &out_tf.x, output, at, 'X')?;
+                        put(rec, 4, y[i], &out_tf.y, output, at, 'Y')?;
+                        put(rec, 8, z[i], &out_tf.z, output, at, 'Z')?;
+                    }
                 }
             }
-        }
+            Ok(())
+        })?;
         writer
             .write_points(&slab)
             .map_err(|e| las_error(output, e, "writing points"))?;

@@ -179,6 +179,11 @@ pub struct Summary {
     pub chunks: u64,
     /// Wall-clock seconds, from opening the input to renaming the output.
     pub seconds: f64,
+    /// Of [`seconds`](Self::seconds), the time spent on the coordinates themselves: decoding
+    /// them from the records, the engine's call, encoding them back. The rest is what the
+    /// format's reading and writing cost anyway; this is what the transform adds, measured in
+    /// the same run.
+    pub transform_seconds: f64,
 }
 
 impl Summary {
@@ -235,6 +240,7 @@ pub fn transform_file_with_progress(
     let motion = Motion::new(motion, options)?;
     output::check_distinct(input, output)?;
     let (tmp, file) = output::TempOutput::create(output)?;
+    let job_clock = std::rc::Rc::clone(&motion.clock);
     let job = Job {
         input,
         output,
@@ -255,6 +261,7 @@ pub fn transform_file_with_progress(
         normals: counts.normals,
         chunks: counts.chunks,
         seconds: start.elapsed().as_secs_f64(),
+        transform_seconds: job_clock.get() as f64 * 1e-9,
     })
 }
 
@@ -281,6 +288,8 @@ struct Motion {
     engine: Engine,
     kernel: Kernel,
     chunk: usize,
+    /// Nanoseconds spent in [`timed`](Self::timed) sections.
+    clock: std::rc::Rc<std::cell::Cell<u64>>,
 }
 
 impl Motion {
@@ -307,7 +316,17 @@ impl Motion {
             engine: options.engine,
             kernel: options.kernel,
             chunk: options.chunk_points.max(1),
+            clock: std::rc::Rc::default(),
         })
+    }
+
+    /// Runs `f`, adding its wall time to [`Summary::transform_seconds`].
+    fn timed<T>(&self, f: impl FnOnce() -> T) -> T {
+        let t = Instant::now();
+        let r = f();
+        let ns = u64::try_from(t.elapsed().as_nanos()).unwrap_or(u64::MAX);
+        self.clock.set(self.clock.get().saturating_add(ns));
+        r
     }
 
     /// f32 positions in three columns, through the engine.

@@ -84,13 +84,16 @@ pub(super) fn transform(job: Job<'_>, file: File) -> Result<Counts, CloudError> 
                         ),
                     ));
                 }
-                for row in rows.chunks_exact(h.row_bytes) {
-                    cols.push_binary(row, &h);
-                }
-                cols.transform(&motion)?;
-                for (i, row) in rows.chunks_exact_mut(h.row_bytes).enumerate() {
-                    cols.store_binary(i, row, &h);
-                }
+                motion.timed(|| -> Result<(), CloudError> {
+                    for row in rows.chunks_exact(h.row_bytes) {
+                        cols.push_binary(row, &h);
+                    }
+                    cols.transform(&motion)?;
+                    for (i, row) in rows.chunks_exact_mut(h.row_bytes).enumerate() {
+                        cols.store_binary(i, row, &h);
+                    }
+                    Ok(())
+                })?;
                 w.write_all(&rows).map_err(|e| CloudError::io(tmp, e))?;
             }
             Data::Ascii => {
@@ -122,7 +125,7 @@ pub(super) fn transform(job: Job<'_>, file: File) -> Result<Counts, CloudError> 
                         CloudError::malformed(input, format!("point {at}: {what}"))
                     })?;
                 }
-                cols.transform(&motion)?;
+                motion.timed(|| cols.transform(&motion))?;
                 let mut out = Vec::with_capacity(rows.len() + rows.len() / 4);
                 let mut prev = 0;
                 for (i, &(a, b)) in lines.iter().enumerate() {

@@ -268,7 +268,8 @@ impl Body<'_> {
                             let k1 = (k0 + BLOCK).min(n);
                             spots.clear();
                             spots.extend((k0..k1).map(|k| row.map(|(o, d)| (o + k * rs, d))));
-                            self.move_binary(&mut buf, &spots, big)?;
+                            self.motion
+                                .timed(|| self.move_binary(&mut buf, &spots, big))?;
                             k0 = k1;
                         }
                         spots.clear();
@@ -313,7 +314,8 @@ impl Body<'_> {
                 }
             }
             if targets.is_some() && !spots.is_empty() {
-                self.move_binary(&mut buf, &spots, big)?;
+                self.motion
+                    .timed(|| self.move_binary(&mut buf, &spots, big))?;
             }
             w.write_all(&buf).map_err(|e| CloudError::io(self.tmp, e))?;
             i += n;
@@ -479,7 +481,8 @@ impl Body<'_> {
             }
             let double = rows.first().is_some_and(|r| r.2[0].1);
             let has_normals = t.normal.is_some();
-            cols.apply(self.motion, double, has_normals)?;
+            self.motion
+                .timed(|| cols.apply(self.motion, double, has_normals))?;
             let mut out = Vec::with_capacity(text.len() + text.len() / 4);
             let mut prev = 0;
             for (k, &(a, b, sp)) in rows.iter().enumerate() {
