@@ -4,6 +4,7 @@
 //!
 //! ```text
 //! cargo run --release --example cloud_floor -- [--rounds 5] [--las-points 10000000] [--ply-points 2000000] [--chunk N] [--dir DIR]
+//! cargo run --release --example cloud_floor -- [--las-points N] --generate-only FILE.las   # just the LAS file
 //! ```
 //!
 //! Files: tests/data/autzen_trim.laz (110,000 points), a generated LAS 1.2 format-3 file of
@@ -35,6 +36,10 @@ fn main() {
             "--ply-points" => ply_points = v.parse().expect("--ply-points N"),
             "--dir" => dir = PathBuf::from(v),
             "--chunk" => chunk = v.parse().expect("--chunk N"),
+            "--generate-only" => {
+                generate_las(Path::new(&v), las_points);
+                return;
+            }
             a => panic!("unknown argument {a}"),
         }
         i += 2;

@@ -75,12 +75,28 @@ pub(super) fn transform(job: Job<'_>, file: File, compress: bool) -> Result<Coun
                 let first = done + (b * BLOCK) as u64;
                 if let Some(q) = &units {
                     for (i, rec) in block.chunks_exact(rl).enumerate() {
-                        x[i] = f64::from(raw(rec, 0));
-                        y[i] = f64::from(raw(rec, 4));
-                        z[i] = f64::from(raw(rec, 8));
+                        let r = &rec[..12];
+                        x[i] = f64::from(raw(r, 0));
+                        y[i] = f64::from(raw(r, 4));
+                        z[i] = f64::from(raw(r, 8));
                     }
                     motion.points_f64_by(q, x, y, z)?;
+                    // The plain loop; the first coordinate out of range (or NaN) stops it and
+                    // is reported by `put`, which words the error.
+                    let mut stop = None;
                     for (i, rec) in block.chunks_exact_mut(rl).enumerate() {
+                        let (a, b, c) = (round_even(x[i]), round_even(y[i]), round_even(z[i]));
+                        if !(fits(a) && fits(b) && fits(c)) {
+                            stop = Some(i);
+                            break;
+                        }
+                        let r = &mut rec[..12];
+                        r[0..4].copy_from_slice(&(a as i32).to_le_bytes());
+                        r[4..8].copy_from_slice(&(b as i32).to_le_bytes());
+                        r[8..12].copy_from_slice(&(c as i32).to_le_bytes());
+                    }
+                    if let Some(i) = stop {
+                        let rec = &mut block[i * rl..(i + 1) * rl];
                         let at = first + i as u64;
                         put(rec, 0, x[i], &UNIT, output, at, 'X')?;
                         put(rec, 4, y[i], &UNIT, output, at, 'Y')?;
@@ -245,6 +261,12 @@ fn put(
     }
     rec[at..at + 4].copy_from_slice(&(r as i32).to_le_bytes());
     Ok(())
+}
+
+/// Whether an integral `v` fits i32 (false for NaN).
+#[inline]
+fn fits(v: f64) -> bool {
+    (f64::from(i32::MIN)..=f64::from(i32::MAX)).contains(&v)
 }
 
 /// `v` rounded to the nearest integer, ties to even, for |v| < 2^51 (others, NaN included,
