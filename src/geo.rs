@@ -30,7 +30,7 @@
 //! NaN in a coordinate propagates to that point only.
 
 use crate::error::check_len;
-use crate::par::{self, Cost, Policy, Split};
+use crate::par::{self, Cost, Split};
 use crate::{DDualQuat, DualQuat, Engine, Error};
 use glam::{DMat3, DVec3, Quat};
 
@@ -97,7 +97,7 @@ impl Engine {
     pub fn transform_dvec3s_in_place(&self, q: &DDualQuat, p: &mut [DVec3]) -> Result<(), Error> {
         let a = Affine64::new(q);
         let n = p.len();
-        par::run(Vec3s(p), n, self.policy64(), COST64, &|c: Vec3s<'_>| {
+        par::run(Vec3s(p), n, self.policy(), COST64, &|c: Vec3s<'_>| {
             for v in c.0.iter_mut() {
                 *v = a.point(*v);
             }
@@ -163,29 +163,13 @@ impl Engine {
         if rotate_only {
             a.t = DVec3::ZERO;
         }
-        par::run(
-            Cols64([x, y, z]),
-            n,
-            self.policy64(),
-            COST64,
-            &|c: Cols64<'_>| {
-                let [x, y, z] = c.0;
-                a.columns(x, y, z);
-            },
-        );
+        par::run(Cols64([x, y, z]), n, self.policy(), COST64, &|c: Cols64<
+            '_,
+        >| {
+            let [x, y, z] = c.0;
+            a.columns(x, y, z);
+        });
         Ok(())
-    }
-}
-
-impl Engine {
-    /// This engine's parallel policy for the f64 calls: the same switch and threshold as
-    /// its f32 calls.
-    fn policy64(&self) -> Policy {
-        let ns = u64::try_from(self.parallel_threshold().as_nanos()).unwrap_or(u64::MAX);
-        Policy {
-            parallel: self.is_parallel(),
-            threshold_ns: Some(ns),
-        }
     }
 }
 
