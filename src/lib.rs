@@ -24,8 +24,11 @@
 
 pub mod algebra;
 pub mod batch;
+#[cfg(feature = "cloud")]
+pub mod cloud;
 mod engine;
 mod error;
+mod geo;
 mod kernel;
 mod par;
 pub mod skinning;
