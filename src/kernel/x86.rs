@@ -535,6 +535,21 @@ impl Lanes for F32x16 {
         }
     }
 
+    const NATIVE_SHIFT: bool = true;
+
+    #[inline(always)]
+    fn concat_shift(self, next: Self, a: usize) -> Self {
+        // SAFETY: AVX-512F present (module docs); a register permutation: index l + a picks
+        // lane l + a of `self` below 16 and lane l + a - 16 of `next` from 16 on.
+        unsafe {
+            let idx = _mm512_add_epi32(
+                _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15),
+                _mm512_set1_epi32(a as i32),
+            );
+            Self(_mm512_permutex2var_ps(self.0, idx, next.0))
+        }
+    }
+
     #[inline(always)]
     fn splat(x: f32) -> Self {
         // SAFETY: AVX-512F present (module docs).

@@ -115,6 +115,9 @@ pub(crate) fn map<L: Lanes, K: Kernel<L, I, O>, const I: usize, const O: usize>(
     // Align the stores when the output columns allow it (a 64-byte store that splits two
     // cache lines costs about twice as much), then stream or store.
     let head = align_head::<L, O>(&dst);
+    if head.is_none() && L::NATIVE_SHIFT && L::ALIGN == 4 * L::N && n >= 2 * L::N {
+        return map_realigned(k, src, dst, stream);
+    }
     let mut i = head.unwrap_or(0);
     if i > 0 {
         partial(k, &src, &mut dst, 0, i);
@@ -144,6 +147,70 @@ pub(crate) fn map<L: Lanes, K: Kernel<L, I, O>, const I: usize, const O: usize>(
     }
     if i < n {
         partial(k, &src, &mut dst, i, n);
+    }
+}
+
+/// Out of place, for output columns that do not share one misalignment (the caller's own
+/// buffers): the kernel runs on the same vectors of elements as ever (so the results are the
+/// same bits), and each output column stores whole aligned vectors built from two
+/// consecutive results with [`Lanes::concat_shift`], plus a masked head and tail of its own.
+/// Streams when `stream`. Needs `n >= 2 N` and a vector of one cache line.
+#[inline(always)]
+fn map_realigned<L: Lanes, K: Kernel<L, I, O>, const I: usize, const O: usize>(
+    k: &K,
+    src: [&[f32]; I],
+    dst: [&mut [f32]; O],
+    stream: bool,
+) {
+    let n = dst[0].len();
+    // Elements of column c before its first aligned vector (0..N).
+    let a: [usize; O] = core::array::from_fn(|c| {
+        let mis = dst[c].as_ptr() as usize % L::ALIGN;
+        if mis % 4 == 0 {
+            ((L::ALIGN - mis) % L::ALIGN) / 4
+        } else {
+            0 // a float column is 4-byte aligned; never taken
+        }
+    });
+    let mut prev = compute(k, &src, 0);
+    for c in 0..O {
+        prev[c].store_partial(&mut dst[c][..a[c]]);
+    }
+    let mut i = L::N;
+    while i + L::N <= n {
+        let y = compute(k, &src, i);
+        for c in 0..O {
+            let at = i - L::N + a[c];
+            let v = prev[c].concat_shift(y[c], a[c]);
+            if stream {
+                v.store_stream(&mut dst[c][at..at + L::N]);
+            } else {
+                v.store(&mut dst[c][at..at + L::N]);
+            }
+        }
+        prev = y;
+        i += L::N;
+    }
+    if stream {
+        L::stream_fence();
+    }
+    // The last full result's lanes a..N, then the partial tail i..n.
+    let mut x = [L::zero(); I];
+    for c in 0..I {
+        x[c] = L::load_partial(&src[c][i..n]);
+    }
+    let tail = k.apply(x);
+    for c in 0..O {
+        let at = i - L::N + a[c];
+        let rest = prev[c].concat_shift(tail[c], a[c]);
+        let end = (at + L::N).min(n);
+        if end - at == L::N {
+            rest.store(&mut dst[c][at..end]);
+            let tail_rest = tail[c].concat_shift(L::zero(), a[c]);
+            tail_rest.store_partial(&mut dst[c][end..n]);
+        } else {
+            rest.store_partial(&mut dst[c][at..end]);
+        }
     }
 }
 

@@ -103,6 +103,18 @@ pub(crate) trait Lanes: Copy {
     fn store_strided(v: [Self; 3], s: &mut [f32], stride: usize, m: usize) {
         scatter_strided(v, s, stride, m);
     }
+    /// `true` when [`concat_shift`](Self::concat_shift) is one register instruction; only
+    /// then does the out-of-place driver realign output columns of different misalignments.
+    const NATIVE_SHIFT: bool = false;
+    /// Lanes `a..N` of `self` followed by lanes `0..a` of `next` (`a < N`): the vector that
+    /// starts `a` elements into `self`.
+    #[inline(always)]
+    fn concat_shift(self, next: Self, a: usize) -> Self {
+        let mut b = [0.0f32; 2 * MAX_LANES];
+        self.store(&mut b[..Self::N]);
+        next.store(&mut b[Self::N..2 * Self::N]);
+        Self::load(&b[a..a + Self::N])
+    }
     /// A non-temporal store to `s[..N]` when `s` is [`ALIGN`](Self::ALIGN)
     /// aligned (a plain store otherwise). Panics when `s.len() < N`.
     #[inline(always)]
