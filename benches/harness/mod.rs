@@ -1,0 +1,173 @@
+//! The throughput harness, shared by `examples/throughput.rs` (tables) and
+//! `benches/throughput.rs` (criterion): data generators, peer loops, streaming references,
+//! error checks against the reference backend, and the timing. Workloads are declared once,
+//! in [`workloads::WORKLOADS`].
+//!
+//! Each target uses a part of it (the benches print no tables).
+#![allow(dead_code)]
+
+pub mod call;
+pub mod cli;
+pub mod data;
+pub mod peers;
+pub mod report;
+pub mod stream;
+pub mod timing;
+pub mod workloads;
+
+use std::hint::black_box as bb;
+
+use dualquat::{Backend, Engine};
+
+pub use data::{Data, Err2};
+pub use workloads::{Family, Spec, Stream};
+
+/// What a cell is.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Kind {
+    /// `Engine::new().with_backend(backend)`, serial (`.serial()`) or parallel (the default
+    /// threshold).
+    Engine { backend: Backend, parallel: bool },
+    /// A peer; `baseline` for the one the `x base` column divides by.
+    Peer { baseline: bool },
+    /// The streaming reference; each call moves `bytes` (read + written).
+    Stream { bytes: usize },
+}
+
+/// One path of a table at one size, ready to be timed.
+pub struct Cell<'a> {
+    /// Table row.
+    pub name: String,
+    /// Criterion id (`backend-mode` for engine rows).
+    pub id: String,
+    pub threads: usize,
+    pub kind: Kind,
+    /// Against the reference backend's output (`None` for the streaming references).
+    pub err: Option<Err2>,
+    pub run: Box<dyn FnMut() + 'a>,
+}
+
+impl Cell<'_> {
+    pub fn is_engine(&self) -> bool {
+        matches!(self.kind, Kind::Engine { .. })
+    }
+}
+
+/// The backends this CPU has, the reference first.
+pub fn backends() -> Vec<Backend> {
+    Backend::available()
+}
+
+/// The engine of a row: the default engine on `backend` (parallel above the default
+/// threshold), or the same made serial.
+pub fn engine(backend: Backend, parallel: bool) -> Engine {
+    let e = Engine::new()
+        .with_backend(backend)
+        .expect("an available backend");
+    if parallel {
+        e
+    } else {
+        e.serial()
+    }
+}
+
+pub fn mode(parallel: bool) -> &'static str {
+    if parallel {
+        "parallel"
+    } else {
+        "serial"
+    }
+}
+
+/// Every cell of `spec` at `d.n`: each backend serial and parallel, the peers, and (with
+/// `stream`) the 1- and all-thread streaming references. Each cell has made one call, whose
+/// output is checked against the reference backend's (serial).
+pub fn cells<'a>(spec: &Spec, d: &'a Data, stream: bool) -> Vec<Cell<'a>> {
+    let threads = rayon::current_num_threads();
+    let mut reference = None;
+    let mut cells = Vec::new();
+    let mut push = |name: String, id: String, threads, kind, call: call::Call<'a>| {
+        let err = call.out.map(|out| match &reference {
+            None => {
+                let e = out.err(&out, &d.scale);
+                reference = Some(out);
+                e
+            }
+            Some(r) => out.err(r, &d.scale),
+        });
+        cells.push(Cell {
+            name,
+            id,
+            threads,
+            kind,
+            err,
+            run: call.run,
+        });
+    };
+    for b in backends() {
+        for parallel in [false, true] {
+            let call = (spec.engine)(engine(b, parallel), d);
+            push(
+                format!("dualquat {} {}", b.name(), mode(parallel)),
+                format!("{}-{}", b.name(), mode(parallel)),
+                if parallel { threads } else { 1 },
+                Kind::Engine {
+                    backend: b,
+                    parallel,
+                },
+                call,
+            );
+        }
+    }
+    for p in spec.peers {
+        push(
+            p.name.to_string(),
+            p.id.to_string(),
+            if p.parallel { threads } else { 1 },
+            Kind::Peer {
+                baseline: p.id == spec.baseline,
+            },
+            (p.make)(d),
+        );
+    }
+    if stream {
+        // Half the state bytes in one buffer: a copy of it (out of place) or `x = -x` over it
+        // (in place) moves the workload's bytes.
+        let floats = (d.n * spec.bytes / 8).max(16);
+        let bytes = floats * 8;
+        for all in [false, true] {
+            let src: Vec<f32> = (0..floats).map(|i| i as f32).collect();
+            let (name, run): (&str, Box<dyn FnMut()>) = match (spec.stream, all) {
+                (Stream::Copy, false) => {
+                    let mut dst = vec![0.0; floats];
+                    let run = move || stream::stream_copy(bb(&src), bb(&mut dst));
+                    ("stream copy", Box::new(run))
+                }
+                (Stream::Copy, true) => {
+                    let mut dst = vec![0.0; floats];
+                    let run = move || stream::stream_copy_par(bb(&src), bb(&mut dst));
+                    ("stream copy", Box::new(run))
+                }
+                (Stream::InPlace, false) => {
+                    let mut buf = src;
+                    ("stream x = -x", Box::new(move || stream::stream_in_place(bb(&mut buf))))
+                }
+                (Stream::InPlace, true) => {
+                    let mut buf = src;
+                    let run = move || stream::stream_in_place_par(bb(&mut buf));
+                    ("stream x = -x", Box::new(run))
+                }
+            };
+            let t = if all { threads } else { 1 };
+            cells.push(Cell {
+                name: format!("{name} ({t}T)"),
+                id: format!("stream-{t}t"),
+                threads: t,
+                kind: Kind::Stream { bytes },
+                err: None,
+                run,
+            });
+        }
+    }
+    cells
+}

@@ -1,0 +1,249 @@
+//! The example's tables: one per workload and size, every cell a median of interleaved
+//! rounds with its spread; progress on stderr when it is a terminal.
+
+use std::io::{IsTerminal as _, Write as _};
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressStyle};
+
+use super::cli::Args;
+use super::data::Data;
+use super::timing::{measure, Opts, Stats, Summary};
+use super::workloads::{Family, Spec, Stream};
+use super::{cells, Cell, Kind};
+
+/// Runs the tables of the selected workloads, family by family.
+pub struct Runner {
+    pub args: Args,
+    bar: ProgressBar,
+    start: Instant,
+}
+
+impl Runner {
+    pub fn new(args: Args) -> Runner {
+        let tables = (args.workloads.len() * args.sizes.len()) as u64;
+        // Drawn only on a terminal: a log gets no escape codes.
+        let bar = if std::io::stderr().is_terminal() {
+            let bar = ProgressBar::new(tables);
+            let style = ProgressStyle::with_template("[{elapsed_precise}] {bar:30} {pos}/{len} tables {msg}")
+                .expect("a valid template");
+            bar.set_style(style);
+            bar
+        } else {
+            ProgressBar::hidden()
+        };
+        Runner {
+            args,
+            bar,
+            start: Instant::now(),
+        }
+    }
+
+    /// The selected workloads of `family`, if any.
+    pub fn selected(&self, family: Family) -> Vec<&'static Spec> {
+        let w = self.args.workloads.iter().copied();
+        w.filter(|s| s.family == family).collect()
+    }
+
+    /// Every table of `family`: each selected workload at each size.
+    pub fn family(&mut self, family: Family) {
+        for spec in self.selected(family) {
+            for n in self.args.sizes.clone() {
+                self.table(spec, n);
+                self.bar.inc(1);
+            }
+        }
+    }
+
+    fn table(&mut self, spec: &Spec, n: usize) {
+        let key = format!("{} N={}", spec.key, fmt_n(n));
+        self.bar.set_message(format!("{key}: data"));
+        let d = Data::new(n, spec.needs);
+        let mut cells = cells(spec, &d, true);
+        let opts = Opts::new(self.args.rounds);
+        let (bar, len) = (&self.bar, cells.len() * opts.rounds);
+        let mut done = 0;
+        let stats = measure(&mut cells, &opts, &mut |name| {
+            done += 1;
+            bar.set_message(format!("{key}: {done}/{len} {name}"));
+        });
+        bar.suspend(|| print_table(spec, n, &cells, &stats, &opts, self.args.tsv));
+    }
+
+    pub fn finish(&self) {
+        self.bar.finish_and_clear();
+        eprintln!("done in {:.1} s", self.start.elapsed().as_secs_f64());
+    }
+}
+
+/// 1000 -> "1e3", 50000 -> "5e4"; other sizes as they are.
+pub fn fmt_n(n: usize) -> String {
+    let (mut m, mut e) = (n, 0);
+    while m >= 10 && m.is_multiple_of(10) {
+        m /= 10;
+        e += 1;
+    }
+    if e >= 3 && m < 10 {
+        format!("{m}e{e}")
+    } else {
+        n.to_string()
+    }
+}
+
+fn fmt_rate(r: f64) -> String {
+    if r >= 100.0 {
+        format!("{r:.0}")
+    } else if r >= 10.0 {
+        format!("{r:.1}")
+    } else {
+        format!("{r:.2}")
+    }
+}
+
+/// Million items a second: (median, "min-max").
+fn rates(n: usize, s: &Summary) -> (f64, String) {
+    let r = |t: f64| n as f64 / t / 1e6;
+    (
+        r(s.median),
+        format!("{}-{}", fmt_rate(r(s.max)), fmt_rate(r(s.min))),
+    )
+}
+
+fn print_table(spec: &Spec, n: usize, cells: &[Cell<'_>], stats: &[Stats], opts: &Opts, tsv: bool) {
+    // Streaming GB/s (medians), 1 thread and all threads.
+    let stream_gbs = |all: bool| {
+        cells.iter().zip(stats).find_map(|(c, s)| match c.kind {
+            Kind::Stream { bytes } if (c.threads > 1) == all => Some(bytes as f64 / s.b2b.median / 1e9),
+            _ => None,
+        })
+    };
+    let (s1, s2) = (stream_gbs(false).unwrap_or(f64::NAN), stream_gbs(true).unwrap_or(f64::NAN));
+    let base = cells.iter().zip(stats).find_map(|(c, s)| {
+        matches!(c.kind, Kind::Peer { baseline: true }).then_some(s.b2b.median)
+    });
+    let serial = |b| {
+        cells.iter().zip(stats).find_map(|(c, s)| {
+            (c.kind
+                == Kind::Engine {
+                    backend: b,
+                    parallel: false,
+                })
+            .then_some(s)
+        })
+    };
+    println!();
+    println!(
+        "## {} | N = {} | {} B/{} | base: {} | {} {:.1} GB/s 1T, {:.1} GB/s {}T",
+        spec.title,
+        fmt_n(n),
+        spec.bytes,
+        spec.unit.trim_end_matches('s'),
+        spec.baseline_peer().name,
+        match spec.stream {
+            Stream::Copy => "stream copy",
+            Stream::InPlace => "in-place stream (x = -x)",
+        },
+        s1,
+        s2,
+        rayon::current_num_threads(),
+    );
+    println!(
+        "{:<40} {:>3} {:>8} {:>13} {:>8} {:>13} {:>6} {:>6} {:>6} {:>6} {:>8} {:>7}",
+        "path",
+        "thr",
+        format!("M {}/s", spec.unit),
+        "(min-max)",
+        "idle",
+        "(min-max)",
+        "p/s",
+        "p/s id",
+        "%strm",
+        "x base",
+        "max err",
+        "err/tol"
+    );
+    let mut tsv_lines = Vec::new();
+    for (c, s) in cells.iter().zip(stats) {
+        let (rate, spread) = rates(n, &s.b2b);
+        let (idle, ispread) = match &s.idle {
+            Some(i) => {
+                let (r, sp) = rates(n, i);
+                (fmt_rate(r), sp)
+            }
+            None => ("-".into(), "".into()),
+        };
+        // par/ser: this parallel row's median throughput over its backend's serial row, per mode.
+        let (ps, psi) = match c.kind {
+            Kind::Engine {
+                backend,
+                parallel: true,
+            } => match serial(backend) {
+                Some(ser) => (
+                    format!("{:.2}", ser.b2b.median / s.b2b.median),
+                    match (&ser.idle, &s.idle) {
+                        (Some(a), Some(b)) => format!("{:.2}", a.median / b.median),
+                        _ => "-".into(),
+                    },
+                ),
+                None => ("-".into(), "-".into()),
+            },
+            _ => ("".into(), "".into()),
+        };
+        let gbs = match c.kind {
+            Kind::Stream { bytes } => bytes as f64 / s.b2b.median / 1e9,
+            _ => rate * 1e6 * spec.bytes as f64 / 1e9,
+        };
+        // A row on all threads may use every stream the machine has; small copies do not gain
+        // from threads (the fork costs more than the copy), so it gets the better of the two.
+        let stream = if c.threads > 1 { s1.max(s2) } else { s1 };
+        let (err, tol) = match c.err {
+            None => ("-".to_string(), "-".to_string()),
+            Some(e) => (
+                if e.abs == 0.0 {
+                    "0".into()
+                } else {
+                    format!("{:.1e}", e.abs)
+                },
+                if e.tol.is_nan() {
+                    "-".into()
+                } else {
+                    format!("{:.2}", e.tol)
+                },
+            ),
+        };
+        let xbase = base.map_or("-".into(), |b| format!("{:.2}", b / s.b2b.median));
+        let rows_rate = match c.kind {
+            // The streaming rows in items a second: the rate at which they move this
+            // workload's bytes.
+            Kind::Stream { .. } => gbs * 1e9 / spec.bytes as f64 / 1e6,
+            _ => rate,
+        };
+        let name = if s.b2b.samples < opts.rounds {
+            format!("{} [{}r]", c.name, s.b2b.samples)
+        } else {
+            c.name.clone()
+        };
+        println!(
+            "{:<40} {:>3} {:>8} {:>13} {:>8} {:>13} {:>6} {:>6} {:>5.0}% {:>6} {:>8} {:>7}",
+            name,
+            c.threads,
+            fmt_rate(rows_rate),
+            if matches!(c.kind, Kind::Stream { .. }) { "" } else { &spread },
+            idle,
+            ispread,
+            ps,
+            psi,
+            100.0 * gbs / stream,
+            xbase,
+            err,
+            tol
+        );
+        let idle = s.idle.map_or(f64::NAN, |i| n as f64 / i.median / 1e6);
+        let line = format!("tsv\t{}\t{}\t{}\t{rows_rate:.3}\t{idle:.3}", spec.key, n, c.id);
+        tsv_lines.push(line);
+    }
+    if tsv {
+        tsv_lines.iter().for_each(|l| println!("{l}"));
+    }
+    let _ = std::io::stdout().flush();
+}

@@ -1,0 +1,139 @@
+//! Timing as users get it: interleaved rounds (round r times every cell once, then round
+//! r + 1 ...), each cell reported as the median over rounds with the spread (min-max), never
+//! the best sample. Calls come from the calling thread (the example's main thread, a plain
+//! thread: never inside a rayon pool).
+//!
+//! Two modes for engine cells: back to back (a sample is `k` consecutive calls, `k` chosen so
+//! a sample lasts at least `sample`), and idle (sleep `idle_gap` before each call and time
+//! each call alone; a sample is the mean of up to `idle_calls` such calls, enough to last
+//! `sample / 2` of call time). Peers and streaming references are timed back to back only.
+
+use std::time::{Duration, Instant};
+
+use super::Cell;
+
+#[derive(Clone, Debug)]
+pub struct Opts {
+    pub rounds: usize,
+    /// Back to back: a sample lasts at least this long.
+    pub sample: Duration,
+    /// Idle: the sleep before each call.
+    pub idle_gap: Duration,
+    /// Idle: calls in one sample, at most.
+    pub idle_calls: usize,
+    /// A cell whose call takes longer is timed in the first two rounds only.
+    pub slow: Duration,
+}
+
+impl Opts {
+    pub fn new(rounds: usize) -> Opts {
+        Opts {
+            rounds: rounds.max(1),
+            sample: Duration::from_micros(50),
+            idle_gap: Duration::from_millis(1),
+            idle_calls: 4,
+            slow: Duration::from_millis(100),
+        }
+    }
+}
+
+/// Seconds per call over the samples of one cell in one mode.
+#[derive(Clone, Copy, Debug)]
+pub struct Summary {
+    pub median: f64,
+    /// Fastest sample (highest throughput).
+    pub min: f64,
+    /// Slowest sample.
+    pub max: f64,
+    pub samples: usize,
+}
+
+impl Summary {
+    fn of(mut v: Vec<f64>) -> Summary {
+        assert!(!v.is_empty(), "a cell has at least one sample");
+        v.sort_by(f64::total_cmp);
+        let k = v.len();
+        let median = if k % 2 == 1 {
+            v[k / 2]
+        } else {
+            0.5 * (v[k / 2 - 1] + v[k / 2])
+        };
+        Summary {
+            median,
+            min: v[0],
+            max: v[k - 1],
+            samples: k,
+        }
+    }
+}
+
+pub struct Stats {
+    pub b2b: Summary,
+    /// Engine cells only.
+    pub idle: Option<Summary>,
+}
+
+fn secs(d: Duration) -> f64 {
+    d.as_secs_f64()
+}
+
+/// Times every cell in `opts.rounds` interleaved rounds; `tick` is called after each cell of
+/// each round (progress).
+pub fn measure(cells: &mut [Cell<'_>], opts: &Opts, tick: &mut dyn FnMut(&str)) -> Vec<Stats> {
+    struct Plan {
+        k: usize,
+        m: usize,
+        slow: bool,
+    }
+    // Calibration: one call each (every cell has already made one, its error check).
+    let plans: Vec<Plan> = cells
+        .iter_mut()
+        .map(|c| {
+            let t = Instant::now();
+            (c.run)();
+            let one = secs(t.elapsed()).max(1e-9);
+            Plan {
+                k: ((secs(opts.sample) / one).ceil() as usize).clamp(1, 100_000),
+                m: ((0.5 * secs(opts.sample) / one).ceil() as usize).clamp(1, opts.idle_calls),
+                slow: one > secs(opts.slow),
+            }
+        })
+        .collect();
+    let mut b2b: Vec<Vec<f64>> = vec![Vec::new(); cells.len()];
+    let mut idle: Vec<Vec<f64>> = vec![Vec::new(); cells.len()];
+    let len = cells.len();
+    for r in 0..opts.rounds {
+        // Rotate the order, so that no cell always runs first (or right after another).
+        for j in 0..len {
+            let i = (j + r) % len;
+            let (c, p) = (&mut cells[i], &plans[i]);
+            if p.slow && r >= 2 {
+                tick(&c.name);
+                continue;
+            }
+            let t = Instant::now();
+            for _ in 0..p.k {
+                (c.run)();
+            }
+            b2b[i].push(secs(t.elapsed()) / p.k as f64);
+            if c.is_engine() {
+                let mut sum = 0.0;
+                for _ in 0..p.m {
+                    std::thread::sleep(opts.idle_gap);
+                    let t = Instant::now();
+                    (c.run)();
+                    sum += secs(t.elapsed());
+                }
+                idle[i].push(sum / p.m as f64);
+            }
+            tick(&c.name);
+        }
+    }
+    b2b.into_iter()
+        .zip(idle)
+        .map(|(b, i)| Stats {
+            b2b: Summary::of(b),
+            idle: (!i.is_empty()).then(|| Summary::of(i)),
+        })
+        .collect()
+}
