@@ -24,7 +24,7 @@ mod harness;
 
 use dualquat::glam::{Quat, Vec3};
 use dualquat::{validate, Backend, DualQuat, DualQuats, Engine, Error, Points};
-use harness::{cli::Args, report::Runner, Family};
+use harness::{cli::Args, report::Runner, workloads::Family};
 
 fn main() -> Result<(), Error> {
     let args = Args::parse();
@@ -50,10 +50,8 @@ fn main() -> Result<(), Error> {
 
 /// A small cloud and a rigid motion for the sections' first lines.
 fn sample(n: usize) -> (DualQuat, Vec<Vec3>) {
-    let q = DualQuat::from_rotation_translation(
-        Quat::from_rotation_y(0.3),
-        Vec3::new(0.0, 1.0, -2.0),
-    );
+    let q =
+        DualQuat::from_rotation_translation(Quat::from_rotation_y(0.3), Vec3::new(0.0, 1.0, -2.0));
     let cloud = (0..n)
         .map(|i| Vec3::new(i as f32, (i % 7) as f32, -(i as f32) * 0.5))
         .collect();
@@ -84,7 +82,10 @@ fn points(run: &mut Runner) -> Result<(), Error> {
     let mut moved = src.clone();
     engine.transform_points_in_place(&q, &mut moved)?; // in place
     engine.transform_vectors_in_place(&q, &mut moved)?; // rotation only
-    show("transform_points", &validate::points(engine.backend(), &q, &src)?);
+    show(
+        "transform_points",
+        &validate::points(engine.backend(), &q, &src)?,
+    );
     run.family(Family::Points);
     Ok(())
 }
@@ -102,7 +103,10 @@ fn batches(run: &mut Runner) -> Result<(), Error> {
         .collect();
     let engine = Engine::new();
     let n = poses.len() - 1;
-    let (a, b) = (DualQuats::from_slice(&poses[..n]), DualQuats::from_slice(&poses[1..]));
+    let (a, b) = (
+        DualQuats::from_slice(&poses[..n]),
+        DualQuats::from_slice(&poses[1..]),
+    );
     let mut out = DualQuats::zeros(a.len());
     engine.compose(&a, &b, &mut out)?; // out[i] = a[i] * b[i]
     engine.sclerp(&a, &b, 0.5, &mut out)?; // halfway along the screw from a[i] to b[i]
@@ -110,7 +114,10 @@ fn batches(run: &mut Runner) -> Result<(), Error> {
     let pts = Points::from_vec3s(&cloud[..n]);
     let mut moved = Points::zeros(pts.len());
     engine.transform_points_each(&a, &pts, &mut moved)?; // point i by a[i]
-    show("transform_points_each", &validate::points_each(engine.backend(), &a, &pts)?);
+    show(
+        "transform_points_each",
+        &validate::points_each(engine.backend(), &a, &pts)?,
+    );
     show("compose", &validate::compose(engine.backend(), &a, &b)?);
     run.family(Family::Batch);
     Ok(())
@@ -147,7 +154,9 @@ fn layouts(run: &mut Runner) -> Result<(), Error> {
         let want = q.transform_point3(cloud[i]);
         let strided = Vec3::from_slice(&vertices[8 * i + 1..]);
         let col = Vec3::new(x[i], y[i], z[i]);
-        [aos[i], col, strided].iter().fold(m, |m, p| m.max((*p - want).abs().max_element()))
+        [aos[i], col, strided]
+            .iter()
+            .fold(m, |m, p| m.max((*p - want).abs().max_element()))
     });
     println!("AoS, columns, strided: max abs {worst:.1e} vs DualQuat::transform_point3");
     run.family(Family::Layout);

@@ -48,12 +48,16 @@ impl Args {
         let (mut sizes, mut workloads, mut rounds) = (None, None, None);
         let mut it = std::env::args().skip(1);
         while let Some(a) = it.next() {
-            let mut value = || it.next().unwrap_or_else(|| fail(&format!("{a} needs a value")));
+            let mut value = || {
+                it.next()
+                    .unwrap_or_else(|| fail(&format!("{a} needs a value")))
+            };
             match a.as_str() {
                 "--quick" => quick = true,
                 "--tsv" => tsv = true,
                 "--sizes" => {
-                    let v: Result<Vec<usize>, String> = value().split(',').map(parse_size).collect();
+                    let v: Result<Vec<usize>, String> =
+                        value().split(',').map(parse_size).collect();
                     sizes = Some(v.unwrap_or_else(|e| fail(&e)));
                 }
                 "--workload" | "--workloads" => {

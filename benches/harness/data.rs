@@ -105,7 +105,11 @@ impl Columns {
     }
     pub fn get(&self) -> [&[f32]; 3] {
         let [x, y, z] = &self.0;
-        [&x[COL_OFFSET[0]..], &y[COL_OFFSET[1]..], &z[COL_OFFSET[2]..]]
+        [
+            &x[COL_OFFSET[0]..],
+            &y[COL_OFFSET[1]..],
+            &z[COL_OFFSET[2]..],
+        ]
     }
     pub fn get_mut(&mut self) -> [&mut [f32]; 3] {
         let [x, y, z] = &mut self.0;

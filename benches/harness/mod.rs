@@ -20,7 +20,7 @@ use std::hint::black_box as bb;
 use dualquat::{Backend, Engine};
 
 pub use data::{Data, Err2};
-pub use workloads::{Family, Spec, Stream};
+use workloads::{Spec, Stream};
 
 /// What a cell is.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
@@ -150,7 +150,10 @@ pub fn cells<'a>(spec: &Spec, d: &'a Data, stream: bool) -> Vec<Cell<'a>> {
                 }
                 (Stream::InPlace, false) => {
                     let mut buf = src;
-                    ("stream x = -x", Box::new(move || stream::stream_in_place(bb(&mut buf))))
+                    (
+                        "stream x = -x",
+                        Box::new(move || stream::stream_in_place(bb(&mut buf))),
+                    )
                 }
                 (Stream::InPlace, true) => {
                     let mut buf = src;

@@ -185,7 +185,9 @@ pub const POINTS_IN_PLACE: Peer = Peer {
     parallel: false,
     make: |d| {
         let e = Engine::new().serial();
-        soa_in_place(d, move |p| e.transform_points_in_place(bb(&d.q), p).expect(OK))
+        soa_in_place(d, move |p| {
+            e.transform_points_in_place(bb(&d.q), p).expect(OK)
+        })
     },
 };
 
@@ -195,7 +197,9 @@ pub const POINTS_IN_PLACE_PAR: Peer = Peer {
     parallel: true,
     make: |d| {
         let e = Engine::new();
-        soa_in_place(d, move |p| e.transform_points_in_place(bb(&d.q), p).expect(OK))
+        soa_in_place(d, move |p| {
+            e.transform_points_in_place(bb(&d.q), p).expect(OK)
+        })
     },
 };
 

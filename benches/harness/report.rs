@@ -4,6 +4,7 @@
 use std::io::{IsTerminal as _, Write as _};
 use std::time::Instant;
 
+use dualquat::Backend;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::cli::Args;
@@ -17,6 +18,27 @@ pub struct Runner {
     pub args: Args,
     bar: ProgressBar,
     start: Instant,
+    summary: Vec<Line>,
+}
+
+/// One table in the closing summary: the detected backend's rows.
+struct Line {
+    key: &'static str,
+    n: usize,
+    /// Medians, M items/s: serial and parallel, back to back.
+    ser: f64,
+    par: f64,
+    /// Parallel over serial, back to back and idle.
+    ps: f64,
+    ps_idle: f64,
+    /// The lowest parallel over serial of any backend (back to back, idle), and whose.
+    worst: (f64, f64, &'static str),
+    /// The parallel row's share of the all-thread streaming reference.
+    par_stream: f64,
+    /// The all-thread streaming reference over the 1-thread one.
+    stream_scale: f64,
+    /// The serial row over the baseline.
+    x_base: f64,
 }
 
 impl Runner {
@@ -25,8 +47,10 @@ impl Runner {
         // Drawn only on a terminal: a log gets no escape codes.
         let bar = if std::io::stderr().is_terminal() {
             let bar = ProgressBar::new(tables);
-            let style = ProgressStyle::with_template("[{elapsed_precise}] {bar:30} {pos}/{len} tables {msg}")
-                .expect("a valid template");
+            let style = ProgressStyle::with_template(
+                "[{elapsed_precise}] {bar:30} {pos}/{len} tables {msg}",
+            )
+            .expect("a valid template");
             bar.set_style(style);
             bar
         } else {
@@ -36,6 +60,7 @@ impl Runner {
             args,
             bar,
             start: Instant::now(),
+            summary: Vec::new(),
         }
     }
 
@@ -55,7 +80,7 @@ impl Runner {
         }
     }
 
-    fn table(&mut self, spec: &Spec, n: usize) {
+    fn table(&mut self, spec: &'static Spec, n: usize) {
         let key = format!("{} N={}", spec.key, fmt_n(n));
         self.bar.set_message(format!("{key}: data"));
         let d = Data::new(n, spec.needs);
@@ -67,11 +92,45 @@ impl Runner {
             done += 1;
             bar.set_message(format!("{key}: {done}/{len} {name}"));
         });
-        bar.suspend(|| print_table(spec, n, &cells, &stats, &opts, self.args.tsv));
+        let line = bar.suspend(|| print_table(spec, n, &cells, &stats, &opts, self.args.tsv));
+        self.summary.extend(line);
     }
 
     pub fn finish(&self) {
         self.bar.finish_and_clear();
+        println!();
+        println!(
+            "## Summary: {} (detected), medians; p/s = parallel / serial; worst p/s of any backend",
+            Backend::detect().name()
+        );
+        println!(
+            "{:<12} {:>6} {:>9} {:>9} {:>6} {:>6} {:>22} {:>9} {:>8} {:>7}",
+            "workload",
+            "N",
+            "serial",
+            "parallel",
+            "p/s",
+            "p/s id",
+            "worst p/s (b2b, idle)",
+            "par %2T",
+            "2T/1T cp",
+            "x base"
+        );
+        for l in &self.summary {
+            println!(
+                "{:<12} {:>6} {:>9} {:>9} {:>6.2} {:>6.2} {:>22} {:>8.0}% {:>8.2} {:>7.2}",
+                l.key,
+                fmt_n(l.n),
+                fmt_rate(l.ser),
+                fmt_rate(l.par),
+                l.ps,
+                l.ps_idle,
+                format!("{:.2}, {:.2} {}", l.worst.0, l.worst.1, l.worst.2),
+                100.0 * l.par_stream,
+                l.stream_scale,
+                l.x_base
+            );
+        }
         eprintln!("done in {:.1} s", self.start.elapsed().as_secs_f64());
     }
 }
@@ -109,27 +168,37 @@ fn rates(n: usize, s: &Summary) -> (f64, String) {
     )
 }
 
-fn print_table(spec: &Spec, n: usize, cells: &[Cell<'_>], stats: &[Stats], opts: &Opts, tsv: bool) {
+fn print_table(
+    spec: &'static Spec,
+    n: usize,
+    cells: &[Cell<'_>],
+    stats: &[Stats],
+    opts: &Opts,
+    tsv: bool,
+) -> Option<Line> {
     // Streaming GB/s (medians), 1 thread and all threads.
     let stream_gbs = |all: bool| {
         cells.iter().zip(stats).find_map(|(c, s)| match c.kind {
-            Kind::Stream { bytes } if (c.threads > 1) == all => Some(bytes as f64 / s.b2b.median / 1e9),
+            Kind::Stream { bytes } if (c.threads > 1) == all => {
+                Some(bytes as f64 / s.b2b.median / 1e9)
+            }
             _ => None,
         })
     };
-    let (s1, s2) = (stream_gbs(false).unwrap_or(f64::NAN), stream_gbs(true).unwrap_or(f64::NAN));
-    let base = cells.iter().zip(stats).find_map(|(c, s)| {
-        matches!(c.kind, Kind::Peer { baseline: true }).then_some(s.b2b.median)
-    });
-    let serial = |b| {
-        cells.iter().zip(stats).find_map(|(c, s)| {
-            (c.kind
-                == Kind::Engine {
-                    backend: b,
-                    parallel: false,
-                })
-            .then_some(s)
-        })
+    let (s1, s2) = (
+        stream_gbs(false).unwrap_or(f64::NAN),
+        stream_gbs(true).unwrap_or(f64::NAN),
+    );
+    let base = cells
+        .iter()
+        .zip(stats)
+        .find_map(|(c, s)| matches!(c.kind, Kind::Peer { baseline: true }).then_some(s.b2b.median));
+    let serial = |backend| {
+        let kind = Kind::Engine {
+            backend,
+            parallel: false,
+        };
+        stats_of(cells, stats, kind)
     };
     println!();
     println!(
@@ -228,7 +297,11 @@ fn print_table(spec: &Spec, n: usize, cells: &[Cell<'_>], stats: &[Stats], opts:
             name,
             c.threads,
             fmt_rate(rows_rate),
-            if matches!(c.kind, Kind::Stream { .. }) { "" } else { &spread },
+            if matches!(c.kind, Kind::Stream { .. }) {
+                ""
+            } else {
+                &spread
+            },
             idle,
             ispread,
             ps,
@@ -238,12 +311,59 @@ fn print_table(spec: &Spec, n: usize, cells: &[Cell<'_>], stats: &[Stats], opts:
             err,
             tol
         );
-        let idle = s.idle.map_or(f64::NAN, |i| n as f64 / i.median / 1e6);
-        let line = format!("tsv\t{}\t{}\t{}\t{rows_rate:.3}\t{idle:.3}", spec.key, n, c.id);
+        let idle = s
+            .idle
+            .map_or("-".into(), |i| format!("{:.3}", n as f64 / i.median / 1e6));
+        let line = format!("tsv\t{}\t{}\t{}\t{rows_rate:.3}\t{idle}", spec.key, n, c.id);
         tsv_lines.push(line);
     }
     if tsv {
         tsv_lines.iter().for_each(|l| println!("{l}"));
     }
     let _ = std::io::stdout().flush();
+
+    let rate = |s: &Summary| n as f64 / s.median / 1e6;
+    let engine = |b, parallel| {
+        stats_of(
+            cells,
+            stats,
+            Kind::Engine {
+                backend: b,
+                parallel,
+            },
+        )
+    };
+    let (ser, par) = (
+        engine(Backend::detect(), false)?,
+        engine(Backend::detect(), true)?,
+    );
+    let idle = |s: &Stats| s.idle.map_or(f64::NAN, |i| i.median);
+    let mut worst = (f64::INFINITY, f64::INFINITY, "");
+    for b in super::backends() {
+        if let (Some(s), Some(p)) = (engine(b, false), engine(b, true)) {
+            let r = (s.b2b.median / p.b2b.median, idle(s) / idle(p));
+            if r.0.min(r.1) < worst.0.min(worst.1) {
+                worst = (r.0, r.1, b.name());
+            }
+        }
+    }
+    Some(Line {
+        key: spec.key,
+        n,
+        ser: rate(&ser.b2b),
+        par: rate(&par.b2b),
+        ps: ser.b2b.median / par.b2b.median,
+        ps_idle: idle(ser) / idle(par),
+        worst,
+        par_stream: rate(&par.b2b) * 1e6 * spec.bytes as f64 / 1e9 / s2,
+        stream_scale: s2 / s1,
+        x_base: base.map_or(f64::NAN, |b| b / ser.b2b.median),
+    })
+}
+
+fn stats_of<'s>(cells: &[Cell<'_>], stats: &'s [Stats], kind: Kind) -> Option<&'s Stats> {
+    cells
+        .iter()
+        .zip(stats)
+        .find_map(|(c, s)| (c.kind == kind).then_some(s))
 }

@@ -163,4 +163,3 @@ pub fn stream_in_place_par(buf: &mut [f32]) {
     let chunk = buf.len().div_ceil(threads).div_ceil(16) * 16;
     buf.par_chunks_mut(chunk.max(16)).for_each(stream_in_place);
 }
-

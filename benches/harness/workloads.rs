@@ -7,8 +7,7 @@ use std::hint::black_box as bb;
 use dualquat::Engine;
 
 use super::call::{
-    cols_in_place, cols_out, dqs_out, soa_in_place, soa_out, strided_in_place, vec3s_in_place,
-    Call,
+    cols_in_place, cols_out, dqs_out, soa_in_place, soa_out, strided_in_place, vec3s_in_place, Call,
 };
 use super::data::{Data, Needs};
 use super::peers as p;
@@ -105,7 +104,11 @@ pub static WORKLOADS: [Spec; 12] = [
         unit: "pts",
         needs: Needs::Points,
         stream: Stream::InPlace,
-        engine: |e, d| soa_in_place(d, move |p| e.transform_points_in_place(bb(&d.q), p).expect(OK)),
+        engine: |e, d| {
+            soa_in_place(d, move |p| {
+                e.transform_points_in_place(bb(&d.q), p).expect(OK)
+            })
+        },
         peers: &[p::GLAM_IN_PLACE, p::GLAM_IN_PLACE_PAR],
         baseline: "glam-affine3a-aos-in-place",
     },
@@ -134,7 +137,11 @@ pub static WORKLOADS: [Spec; 12] = [
         unit: "pts",
         needs: Needs::Each,
         stream: Stream::Copy,
-        engine: |e, d| soa_out(d, move |s, o| e.transform_points_each(bb(&d.qa), s, o).expect(OK)),
+        engine: |e, d| {
+            soa_out(d, move |s, o| {
+                e.transform_points_each(bb(&d.qa), s, o).expect(OK)
+            })
+        },
         peers: &[p::SCALAR_EACH, p::GLAM_EACH, p::NALGEBRA_EACH],
         baseline: "scalar-dualquat-aos",
     },
