@@ -15,7 +15,9 @@ pub mod stream;
 pub mod timing;
 pub mod workloads;
 
+use std::cell::RefCell;
 use std::hint::black_box as bb;
+use std::rc::Rc;
 
 use dualquat::{Backend, Engine};
 
@@ -135,32 +137,42 @@ pub fn cells<'a>(spec: &Spec, d: &'a Data, stream: bool) -> Vec<Cell<'a>> {
         // (in place) moves the workload's bytes.
         let floats = (d.n * spec.bytes / 8).max(16);
         let bytes = floats * 8;
+        // One source and one destination for both rows (at 1e7 they are hundreds of MB).
+        let src: Vec<f32> = (0..floats).map(|i| i as f32).collect();
+        let dst = if spec.stream == Stream::Copy {
+            vec![0.0; floats]
+        } else {
+            Vec::new()
+        };
+        let bufs = Rc::new(RefCell::new((src, dst)));
         for all in [false, true] {
-            let src: Vec<f32> = (0..floats).map(|i| i as f32).collect();
-            let (name, run): (&str, Box<dyn FnMut()>) = match (spec.stream, all) {
-                (Stream::Copy, false) => {
-                    let mut dst = vec![0.0; floats];
-                    let run = move || stream::stream_copy(bb(&src), bb(&mut dst));
-                    ("stream copy", Box::new(run))
-                }
-                (Stream::Copy, true) => {
-                    let mut dst = vec![0.0; floats];
-                    let run = move || stream::stream_copy_par(bb(&src), bb(&mut dst));
-                    ("stream copy", Box::new(run))
-                }
-                (Stream::InPlace, false) => {
-                    let mut buf = src;
-                    (
-                        "stream x = -x",
-                        Box::new(move || stream::stream_in_place(bb(&mut buf))),
-                    )
-                }
-                (Stream::InPlace, true) => {
-                    let mut buf = src;
-                    let run = move || stream::stream_in_place_par(bb(&mut buf));
-                    ("stream x = -x", Box::new(run))
-                }
+            let bufs = Rc::clone(&bufs);
+            let (name, run): (&str, Box<dyn FnMut()>) = match spec.stream {
+                Stream::Copy => (
+                    "stream copy",
+                    Box::new(move || {
+                        let (src, dst) = &mut *bufs.borrow_mut();
+                        if all {
+                            stream::stream_copy_par(bb(src), bb(dst));
+                        } else {
+                            stream::stream_copy(bb(src), bb(dst));
+                        }
+                    }),
+                ),
+                Stream::InPlace => (
+                    "stream x = -x",
+                    Box::new(move || {
+                        let buf = &mut bufs.borrow_mut().0;
+                        if all {
+                            stream::stream_in_place_par(bb(buf));
+                        } else {
+                            stream::stream_in_place(bb(buf));
+                        }
+                    }),
+                ),
             };
+            let mut run = run;
+            run(); // touches the output's pages
             let t = if all { threads } else { 1 };
             cells.push(Cell {
                 name: format!("{name} ({t}T)"),

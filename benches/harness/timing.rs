@@ -83,7 +83,6 @@ pub fn measure(cells: &mut [Cell<'_>], opts: &Opts, tick: &mut dyn FnMut(&str)) 
     struct Plan {
         k: usize,
         m: usize,
-        slow: bool,
     }
     // Calibration: one call each (every cell has already made one, its error check).
     let plans: Vec<Plan> = cells
@@ -95,7 +94,6 @@ pub fn measure(cells: &mut [Cell<'_>], opts: &Opts, tick: &mut dyn FnMut(&str)) 
             Plan {
                 k: ((secs(opts.sample) / one).ceil() as usize).clamp(1, 100_000),
                 m: ((0.5 * secs(opts.sample) / one).ceil() as usize).clamp(1, opts.idle_calls),
-                slow: one > secs(opts.slow),
             }
         })
         .collect();
@@ -107,7 +105,9 @@ pub fn measure(cells: &mut [Cell<'_>], opts: &Opts, tick: &mut dyn FnMut(&str)) 
         for j in 0..len {
             let i = (j + r) % len;
             let (c, p) = (&mut cells[i], &plans[i]);
-            if p.slow && r >= 2 {
+            // Slow by its first round's sample (the calibration call may be the first to
+            // touch a shared output's pages).
+            if r >= 2 && b2b[i][0] > secs(opts.slow) {
                 tick(&c.name);
                 continue;
             }
