@@ -3,7 +3,7 @@
 //! Each function runs the same call on the [`Backend::Reference`] engine and on the chosen
 //! backend (both serial), and reports the largest differences: absolute, relative to the
 //! result, scaled by the inputs, in ULPs, and where; and the absolute error of the fast path
-//! against the exact motion (the same call in f64 through [`DDualQuat`](crate::DDualQuat)).
+//! against the exact motion (the same call in f64 through [`DDualQuat`]).
 //!
 //! Read the absolute figures on georeferenced data: the engine is f32, whose spacing at 1e6
 //! is 0.0625, so points at UTM-sized coordinates come out a few centimetres to 0.1 m from
@@ -49,7 +49,7 @@ pub struct Report {
     pub worst_index: Option<usize>,
     /// The largest `|fast − reference|` divided by the element's scale: `max(1, |p|, |t|)`
     /// (input point, translation) for the point workloads, `max(1, largest |component| of the
-    /// reference result)` for the dual-quaternion ones. DESIGN.md's budget for point
+    /// reference result)` for the dual-quaternion ones. the crate's budget for point
     /// transforms is `max_scaled <= 4 f32::EPSILON` ([`meets_point_budget`](Self::meets_point_budget)).
     pub max_scaled: f32,
     /// The largest `|fast − reference|` divided by the size of the reference result (the
@@ -67,7 +67,7 @@ impl Report {
         self.max_abs <= tol
     }
 
-    /// `true` when [`max_scaled`](Self::max_scaled) is within DESIGN.md's point budget,
+    /// `true` when [`max_scaled`](Self::max_scaled) is within the crate's point budget (ARCHITECTURE.md),
     /// `4 f32::EPSILON`.
     #[must_use]
     pub fn meets_point_budget(&self) -> bool {
