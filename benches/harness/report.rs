@@ -85,14 +85,19 @@ impl Runner {
         self.bar.set_message(format!("{key}: data"));
         let d = Data::new(n, spec.needs);
         let mut cells = cells(spec, &d, true);
-        let opts = Opts::new(self.args.rounds);
-        let (bar, len) = (&self.bar, cells.len() * opts.rounds);
+        let mut opts = Opts::new(self.args.rounds);
+        if !self.args.quick {
+            // Single calls after a sleep vary most: average more of them per sample.
+            opts.idle_calls = 16;
+            opts.min_wall = std::time::Duration::from_secs(1);
+        }
+        let (bar, len) = (&self.bar, cells.len());
         let mut done = 0;
         let stats = measure(&mut cells, &opts, &mut |name| {
             done += 1;
-            bar.set_message(format!("{key}: {done}/{len} {name}"));
+            bar.set_message(format!("{key}: round {}, {name}", done / len + 1));
         });
-        let line = bar.suspend(|| print_table(spec, n, &cells, &stats, &opts, self.args.tsv));
+        let line = bar.suspend(|| print_table(spec, n, &cells, &stats, self.args.tsv));
         self.summary.extend(line);
     }
 
@@ -173,7 +178,6 @@ fn print_table(
     n: usize,
     cells: &[Cell<'_>],
     stats: &[Stats],
-    opts: &Opts,
     tsv: bool,
 ) -> Option<Line> {
     // Streaming GB/s (medians), 1 thread and all threads.
@@ -200,9 +204,10 @@ fn print_table(
         };
         stats_of(cells, stats, kind)
     };
+    let rounds = stats.iter().map(|s| s.b2b.samples).max().unwrap_or(0);
     println!();
     println!(
-        "## {} | N = {} | {} B/{} | base: {} | {} {:.1} GB/s 1T, {:.1} GB/s {}T",
+        "## {} | N = {} | {} B/{} | base: {} | {} {:.1} GB/s 1T, {:.1} GB/s {}T | {} rounds",
         spec.title,
         fmt_n(n),
         spec.bytes,
@@ -215,6 +220,7 @@ fn print_table(
         s1,
         s2,
         rayon::current_num_threads(),
+        rounds,
     );
     println!(
         "{:<40} {:>3} {:>8} {:>13} {:>8} {:>13} {:>6} {:>6} {:>6} {:>6} {:>8} {:>7}",
@@ -287,7 +293,7 @@ fn print_table(
             Kind::Stream { .. } => gbs * 1e9 / spec.bytes as f64 / 1e6,
             _ => rate,
         };
-        let name = if s.b2b.samples < opts.rounds {
+        let name = if s.b2b.samples < rounds {
             format!("{} [{}r]", c.name, s.b2b.samples)
         } else {
             c.name.clone()

@@ -1,12 +1,14 @@
 //! Timing as users get it: interleaved rounds (round r times every cell once, then round
-//! r + 1 ...), each cell reported as the median over rounds with the spread (min-max), never
+//! r + 1 ...; at least `rounds`, more while the table has run less than `min_wall`), each
+//! cell reported as the median over rounds with the spread (min-max), never
 //! the best sample. Calls come from the calling thread (the example's main thread, a plain
 //! thread: never inside a rayon pool).
 //!
 //! Two modes for engine cells: back to back (a sample is `k` consecutive calls, `k` chosen so
 //! a sample lasts at least `sample`), and idle (sleep `idle_gap` before each call and time
-//! each call alone; a sample is the mean of up to `idle_calls` such calls, enough to last
-//! `sample / 2` of call time). Peers and streaming references are timed back to back only.
+//! each call alone; a sample is the mean of `idle_calls` such calls (4; the example's full
+//! run 16), fewer when they would take more than `idle_calls` ms). Peers and streaming
+//! references are timed back to back only.
 
 use std::time::{Duration, Instant};
 
@@ -23,6 +25,10 @@ pub struct Opts {
     pub idle_calls: usize,
     /// A cell whose call takes longer is timed in the first two rounds only.
     pub slow: Duration,
+    /// More rounds (up to `max_rounds`) until the table has taken this long, so that its
+    /// samples spread over more of the neighbours' load than a fraction of a second.
+    pub min_wall: Duration,
+    pub max_rounds: usize,
 }
 
 impl Opts {
@@ -33,6 +39,8 @@ impl Opts {
             idle_gap: Duration::from_millis(1),
             idle_calls: 4,
             slow: Duration::from_millis(100),
+            min_wall: Duration::ZERO,
+            max_rounds: 25,
         }
     }
 }
@@ -93,14 +101,18 @@ pub fn measure(cells: &mut [Cell<'_>], opts: &Opts, tick: &mut dyn FnMut(&str)) 
             let one = secs(t.elapsed()).max(1e-9);
             Plan {
                 k: ((secs(opts.sample) / one).ceil() as usize).clamp(1, 100_000),
-                m: ((0.5 * secs(opts.sample) / one).ceil() as usize).clamp(1, opts.idle_calls),
+                // `idle_calls` calls, fewer when they would last more than `idle_calls` ms.
+                m: ((opts.idle_calls as f64 * 1e-3 / one).ceil() as usize)
+                    .clamp(1, opts.idle_calls),
             }
         })
         .collect();
     let mut b2b: Vec<Vec<f64>> = vec![Vec::new(); cells.len()];
     let mut idle: Vec<Vec<f64>> = vec![Vec::new(); cells.len()];
     let len = cells.len();
-    for r in 0..opts.rounds {
+    let start = Instant::now();
+    let mut r = 0;
+    while r < opts.rounds || (start.elapsed() < opts.min_wall && r < opts.max_rounds) {
         // Rotate the order, so that no cell always runs first (or right after another).
         for j in 0..len {
             let i = (j + r) % len;
@@ -128,6 +140,7 @@ pub fn measure(cells: &mut [Cell<'_>], opts: &Opts, tick: &mut dyn FnMut(&str)) 
             }
             tick(&c.name);
         }
+        r += 1;
     }
     b2b.into_iter()
         .zip(idle)
