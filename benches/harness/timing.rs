@@ -4,8 +4,12 @@
 //! the best sample. Calls come from the calling thread (the example's main thread, a plain
 //! thread: never inside a rayon pool).
 //!
+//! Each round times every cell back to back first (after a 5 ms spin), then the engine cells
+//! idle, so that no back-to-back sample runs on a core that has just slept.
+//!
 //! Two modes for engine cells: back to back (a sample is `k` consecutive calls, `k` chosen so
-//! a sample lasts at least `sample`), and idle (sleep `idle_gap` before each call and time
+//! a sample lasts at least `sample`, after one untimed call when calls are shorter than 1 ms,
+//! so that the sample does not start in caches the other rows filled), and idle (sleep `idle_gap` before each call and time
 //! each call alone; a sample is the mean of `idle_calls` such calls (4; the example's full
 //! run 16), fewer when they would take more than `idle_calls` ms). Peers and streaming
 //! references are timed back to back only.
@@ -29,6 +33,8 @@ pub struct Opts {
     /// samples spread over more of the neighbours' load than a fraction of a second.
     pub min_wall: Duration,
     pub max_rounds: usize,
+    /// Busy time before each round's back-to-back samples.
+    pub spin: Duration,
 }
 
 impl Opts {
@@ -41,6 +47,7 @@ impl Opts {
             slow: Duration::from_millis(100),
             min_wall: Duration::ZERO,
             max_rounds: 25,
+            spin: Duration::from_millis(5),
         }
     }
 }
@@ -91,19 +98,30 @@ pub fn measure(cells: &mut [Cell<'_>], opts: &Opts, tick: &mut dyn FnMut(&str)) 
     struct Plan {
         k: usize,
         m: usize,
+        warm: bool,
     }
-    // Calibration: one call each (every cell has already made one, its error check).
+    // Calibration: one call each, two when long (every cell has already made one, its error
+    // check, on buffers of its own).
     let plans: Vec<Plan> = cells
         .iter_mut()
         .map(|c| {
-            let t = Instant::now();
-            (c.run)();
-            let one = secs(t.elapsed()).max(1e-9);
+            let time = |c: &mut Cell<'_>| {
+                let t = Instant::now();
+                (c.run)();
+                secs(t.elapsed()).max(1e-9)
+            };
+            // A long first call may have been the first on a shared buffer (its allocation,
+            // page faults): time a second.
+            let mut one = time(c);
+            if one > 1e-3 {
+                one = time(c);
+            }
             Plan {
                 k: ((secs(opts.sample) / one).ceil() as usize).clamp(1, 100_000),
                 // `idle_calls` calls, fewer when they would last more than `idle_calls` ms.
                 m: ((opts.idle_calls as f64 * 1e-3 / one).ceil() as usize)
                     .clamp(1, opts.idle_calls),
+                warm: one < 1e-3,
             }
         })
         .collect();
@@ -114,21 +132,34 @@ pub fn measure(cells: &mut [Cell<'_>], opts: &Opts, tick: &mut dyn FnMut(&str)) 
     let mut r = 0;
     while r < opts.rounds || (start.elapsed() < opts.min_wall && r < opts.max_rounds) {
         // Rotate the order, so that no cell always runs first (or right after another).
-        for j in 0..len {
-            let i = (j + r) % len;
+        let order: Vec<usize> = (0..len).map(|j| (j + r) % len).collect();
+        // Slow by its first round's sample (the calibration call may be the first to touch a
+        // shared output's pages).
+        let skip = |b2b: &[Vec<f64>], i: usize| r >= 2 && b2b[i][0] > secs(opts.slow);
+        // Back to back first, every cell, after a spin that brings the core back from the
+        // previous round's sleeps (a core that slept runs slower for a while: a back-to-back
+        // sample right after an idle one would be timed on it).
+        spin(opts.spin);
+        for &i in &order {
             let (c, p) = (&mut cells[i], &plans[i]);
-            // Slow by its first round's sample (the calibration call may be the first to
-            // touch a shared output's pages).
-            if r >= 2 && b2b[i][0] > secs(opts.slow) {
-                tick(&c.name);
+            if skip(&b2b, i) {
                 continue;
+            }
+            if p.warm {
+                // Back to back means in steady state: the other rows of the round have
+                // evicted this row's buffers from the caches (a call of < 1 ms works in them).
+                (c.run)();
             }
             let t = Instant::now();
             for _ in 0..p.k {
                 (c.run)();
             }
             b2b[i].push(secs(t.elapsed()) / p.k as f64);
-            if c.is_engine() {
+        }
+        // Then idle, the engine cells.
+        for &i in &order {
+            let (c, p) = (&mut cells[i], &plans[i]);
+            if c.is_engine() && !skip(&b2b, i) {
                 let mut sum = 0.0;
                 for _ in 0..p.m {
                     std::thread::sleep(opts.idle_gap);
@@ -149,4 +180,13 @@ pub fn measure(cells: &mut [Cell<'_>], opts: &Opts, tick: &mut dyn FnMut(&str)) 
             idle: (!i.is_empty()).then(|| Summary::of(i)),
         })
         .collect()
+}
+
+/// Keeps the core busy for `d`.
+fn spin(d: Duration) {
+    let t = Instant::now();
+    let mut x = 0u64;
+    while t.elapsed() < d {
+        x = std::hint::black_box(x.wrapping_add(1));
+    }
 }
