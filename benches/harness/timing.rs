@@ -100,8 +100,8 @@ pub fn measure(cells: &mut [Cell<'_>], opts: &Opts, tick: &mut dyn FnMut(&str)) 
         m: usize,
         warm: bool,
     }
-    // Calibration: one call each, two when long (every cell has already made one, its error
-    // check, on buffers of its own).
+    // Calibration: two calls each (every cell has already made one, its error check, on
+    // buffers of its own).
     let plans: Vec<Plan> = cells
         .iter_mut()
         .map(|c| {
@@ -110,11 +110,11 @@ pub fn measure(cells: &mut [Cell<'_>], opts: &Opts, tick: &mut dyn FnMut(&str)) 
                 (c.run)();
                 secs(t.elapsed()).max(1e-9)
             };
-            // A long first call may have been the first on a shared buffer (its allocation,
-            // page faults): time a second.
+            // The first call may have been the first on a shared buffer (its allocation, page
+            // faults): the faster of two, unless they are long.
             let mut one = time(c);
-            if one > 1e-3 {
-                one = time(c);
+            if one < 0.1 {
+                one = one.min(time(c));
             }
             Plan {
                 k: ((secs(opts.sample) / one).ceil() as usize).clamp(1, 100_000),
