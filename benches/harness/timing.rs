@@ -8,8 +8,9 @@
 //! idle, so that no back-to-back sample runs on a core that has just slept.
 //!
 //! Two modes for engine cells: back to back (a sample is `k` consecutive calls, `k` chosen so
-//! a sample lasts at least `sample`, after one untimed call when calls are shorter than 1 ms,
-//! so that the sample does not start in caches the other rows filled), and idle (sleep `idle_gap` before each call and time
+//! a sample lasts at least `sample`, after as many untimed calls (two at least) when calls are
+//! shorter than 1 ms, so that the sample does not run in caches the other rows filled), and
+//! idle (sleep `idle_gap` before each call and time
 //! each call alone; a sample is the mean of `idle_calls` such calls (4; the example's full
 //! run 16), fewer when they would take more than `idle_calls` ms). Peers and streaming
 //! references are timed back to back only.
@@ -147,8 +148,12 @@ pub fn measure(cells: &mut [Cell<'_>], opts: &Opts, tick: &mut dyn FnMut(&str)) 
             }
             if p.warm {
                 // Back to back means in steady state: the other rows of the round have
-                // evicted this row's buffers from the caches (a call of < 1 ms works in them).
-                (c.run)();
+                // evicted this row's buffers from the caches (a call of < 1 ms works in
+                // them), and one pass over a buffer that nearly fills L2 does not bring all
+                // of it back: a sample's worth of calls first, two at least.
+                for _ in 0..p.k.max(2) {
+                    (c.run)();
+                }
             }
             let t = Instant::now();
             for _ in 0..p.k {
