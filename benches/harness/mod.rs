@@ -18,6 +18,7 @@ pub mod workloads;
 use std::cell::RefCell;
 use std::hint::black_box as bb;
 use std::rc::Rc;
+use std::time::Duration;
 
 use dualquat::{Backend, Engine};
 
@@ -81,7 +82,8 @@ pub fn mode(parallel: bool) -> &'static str {
     }
 }
 
-/// Every cell of `spec` at `d.n`: each backend serial and parallel, the peers, and (with
+/// Every cell of `spec` at `d.n`: each backend serial and parallel, the detected backend with
+/// a parallel threshold of 0, the peers, and (with
 /// `stream`) the 1- and all-thread streaming references. Each cell has made one call, whose
 /// output is checked against the reference backend's (serial).
 pub fn cells<'a>(spec: &Spec, d: &'a Data, stream: bool) -> Vec<Cell<'a>> {
@@ -121,6 +123,17 @@ pub fn cells<'a>(spec: &Spec, d: &'a Data, stream: bool) -> Vec<Cell<'a>> {
             );
         }
     }
+    // Diagnostic: the detected backend split at every call (threshold 0), to tell a
+    // parallel policy that stays serial from a split that does not pay.
+    let b = Backend::detect();
+    let call = (spec.engine)(Engine::new().with_parallel_threshold(Duration::ZERO), d);
+    push(
+        format!("dualquat {} parallel, threshold 0", b.name()),
+        format!("{}-parallel-t0", b.name()),
+        threads,
+        Kind::Peer { baseline: false },
+        call,
+    );
     for p in spec.peers {
         push(
             p.name.to_string(),
