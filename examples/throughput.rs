@@ -10,8 +10,9 @@
 //! The page has one section per family of workloads: what a user writes (a few lines, checked
 //! with `validate`), then the tables of that family. Each table is one workload at one size:
 //! every backend, serial (`.serial()`) and parallel (`Engine::new().with_backend(b)`, its
-//! default threshold), then the peers (glam, nalgebra, ultraviolet, the scalar `DualQuat`
-//! loop) and the streaming references on the same bytes.
+//! default threshold), the detected backend split at every call (threshold 0, a diagnostic),
+//! then the peers (glam, nalgebra, ultraviolet, the scalar `DualQuat` loop) and the streaming
+//! references on the same bytes.
 //!
 //! Every table is timed in interleaved rounds (each round times every row once), from this
 //! main thread; a row shows the median over the rounds and the spread (min-max), back to back
