@@ -203,6 +203,32 @@ impl Data {
     pub fn cols_io(&self) -> RefMut<'_, Columns> {
         cell(&self.cols_io, || self.cols_fresh())
     }
+    /// Where the user-owned columns start within their 4 KiB pages (x, y, z; input columns
+    /// then the in-place / output ones), when a table made them: columns at the same offset
+    /// alias (4K aliasing between their loads and stores), as `vec![0.0; n]`s of mmap size do.
+    pub fn column_pages(&self) -> Option<String> {
+        let page = |c: &Columns| {
+            let [x, y, z] = c.get();
+            [x, y, z].map(|v| v.as_ptr() as usize % 4096)
+        };
+        let io = self.cols_io.get().map(|c| page(&c.borrow()));
+        let input = self.cols_in.get().map(page);
+        match (input, io) {
+            (None, None) => None,
+            (i, o) => Some(format!(
+                "user columns at page offsets (x, y, z): {}",
+                [
+                    i.map(|p| format!("in {p:?}")),
+                    o.map(|p| format!("out {p:?}"))
+                ]
+                .into_iter()
+                .flatten()
+                .collect::<Vec<_>>()
+                .join(", ")
+            )),
+        }
+    }
+
     /// A vertex buffer of `stride` floats a vertex, the point at `offset`, the other floats
     /// 0.5 (a normal, a uv, ...).
     pub fn strided_fresh(&self, stride: usize, offset: usize) -> Vec<f32> {

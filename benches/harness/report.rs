@@ -97,7 +97,13 @@ impl Runner {
             done += 1;
             bar.set_message(format!("{key}: round {}, {name}", done / len + 1));
         });
-        let line = bar.suspend(|| print_table(spec, n, &cells, &stats, self.args.tsv));
+        let line = bar.suspend(|| {
+            let line = print_table(spec, n, &cells, &stats, self.args.tsv);
+            if let Some(note) = d.column_pages() {
+                println!("{note}");
+            }
+            line
+        });
         self.summary.extend(line);
     }
 
@@ -223,7 +229,7 @@ fn print_table(
         rounds,
     );
     println!(
-        "{:<40} {:>3} {:>8} {:>13} {:>8} {:>13} {:>6} {:>6} {:>6} {:>6} {:>8} {:>7}",
+        "{:<44} {:>3} {:>8} {:>13} {:>8} {:>13} {:>6} {:>6} {:>6} {:>6} {:>8} {:>7}",
         "path",
         "thr",
         format!("M {}/s", spec.unit),
@@ -299,7 +305,7 @@ fn print_table(
             c.name.clone()
         };
         println!(
-            "{:<40} {:>3} {:>8} {:>13} {:>8} {:>13} {:>6} {:>6} {:>5.0}% {:>6} {:>8} {:>7}",
+            "{:<44} {:>3} {:>8} {:>13} {:>8} {:>13} {:>6} {:>6} {:>5.0}% {:>6} {:>8} {:>7}",
             name,
             c.threads,
             fmt_rate(rows_rate),
