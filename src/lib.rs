@@ -31,6 +31,7 @@ mod error;
 mod geo;
 mod kernel;
 mod par;
+pub mod skinning;
 pub mod validate;
 
 pub use algebra::dual::Dual;

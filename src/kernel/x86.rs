@@ -322,6 +322,15 @@ impl Lanes for F32x8 {
         // SAFETY: AVX present (module docs).
         unsafe { Self(_mm256_blendv_ps(f.0, t.0, m.0)) }
     }
+    // ---- skinning (issue 7) ----
+    #[inline(always)]
+    fn transpose_rows(rows: &[[f32; 16]; lanes::MAX_LANES]) -> [Self; 16] {
+        Self::transpose16(rows)
+    }
+    #[inline(always)]
+    fn gather_real(table: &[[f32; 16]], rows: &[usize; lanes::MAX_LANES]) -> [Self; 4] {
+        Self::gather_real_hw(table, rows)
+    }
 }
 
 /// `vpermt2ps` indices that gather component `k` of 16 interleaved points: first from the
@@ -638,6 +647,15 @@ impl Lanes for F32x16 {
         // SAFETY: AVX-512F present (module docs).
         unsafe { Self(_mm512_mask_blend_ps(m, f.0, t.0)) }
     }
+    // ---- skinning (issue 7) ----
+    #[inline(always)]
+    fn transpose_rows(rows: &[[f32; 16]; lanes::MAX_LANES]) -> [Self; 16] {
+        Self::transpose16(rows)
+    }
+    #[inline(always)]
+    fn gather_real(table: &[[f32; 16]], rows: &[usize; lanes::MAX_LANES]) -> [Self; 4] {
+        Self::gather_real_hw(table, rows)
+    }
 }
 
 /// Defines a token type: proof that this CPU has `$features`, made only by its `new` (which
@@ -681,3 +699,120 @@ token!(
     /// Proof that this CPU has AVX-512F and VL (and AVX2 + FMA).
     Avx512, F32x16, "avx512f,avx512vl,avx2,fma", has_avx512
 );
+
+// ---- BEGIN skinning (issue 7): row transposes and gathers of the LBS/DQS workloads ----
+/// Element offsets (`row * 16`) of `rows`, each row clamped to the table's last: every
+/// offset + field (< 16) is inside `table`.
+#[inline(always)]
+fn row_offsets(table: &[[f32; 16]], rows: &[usize; lanes::MAX_LANES]) -> [i32; 16] {
+    assert!(!table.is_empty() && table.len() <= i32::MAX as usize / 16);
+    let last = table.len() - 1;
+    let mut idx = [0i32; 16];
+    for (d, &r) in idx.iter_mut().zip(rows) {
+        *d = (r.min(last) * 16) as i32;
+    }
+    idx
+}
+
+impl F32x16 {
+    /// Fields 0..4 of 16 rows: four hardware gathers.
+    #[inline(always)]
+    fn gather_real_hw(table: &[[f32; 16]], rows: &[usize; lanes::MAX_LANES]) -> [Self; 4] {
+        let idx = row_offsets(table, rows);
+        let base = table.as_ptr().cast::<f32>();
+        // SAFETY: AVX-512F present (module docs); every offset is at most `(len - 1) * 16`
+        // (`row_offsets`) and the field below 4, so every lane reads inside `table`.
+        unsafe {
+            let v = _mm512_loadu_si512(idx.as_ptr().cast());
+            core::array::from_fn(|f| Self(_mm512_i32gather_ps::<4>(v, base.add(f))))
+        }
+    }
+}
+
+impl F32x8 {
+    /// Fields 0..4 of 8 rows: four hardware gathers.
+    #[inline(always)]
+    fn gather_real_hw(table: &[[f32; 16]], rows: &[usize; lanes::MAX_LANES]) -> [Self; 4] {
+        let idx = row_offsets(table, rows);
+        let base = table.as_ptr().cast::<f32>();
+        // SAFETY: AVX2 present (module docs); as for `F32x16::gather_real_hw`.
+        unsafe {
+            let v = _mm256_loadu_si256(idx.as_ptr().cast());
+            core::array::from_fn(|f| Self(_mm256_i32gather_ps::<4>(base.add(f), v)))
+        }
+    }
+}
+
+impl F32x16 {
+    /// 16 rows of 16 floats to 16 vectors of one field each: the classic 4-stage in-register
+    /// transpose (unpack, shuffle within 128-bit lanes, then two 128-bit lane shuffles).
+    #[inline(always)]
+    fn transpose16(rows: &[[f32; 16]; lanes::MAX_LANES]) -> [Self; 16] {
+        let r: [__m512; 16] = core::array::from_fn(|i| Self::load(&rows[i]).0);
+        // SAFETY: AVX-512F present (module docs); pure register shuffles.
+        unsafe {
+            let mut t = [r[0]; 16];
+            for i in 0..8 {
+                t[2 * i] = _mm512_unpacklo_ps(r[2 * i], r[2 * i + 1]);
+                t[2 * i + 1] = _mm512_unpackhi_ps(r[2 * i], r[2 * i + 1]);
+            }
+            let mut u = [r[0]; 16];
+            for g in 0..4 {
+                let b = 4 * g;
+                u[b] = _mm512_shuffle_ps::<0x44>(t[b], t[b + 2]);
+                u[b + 1] = _mm512_shuffle_ps::<0xEE>(t[b], t[b + 2]);
+                u[b + 2] = _mm512_shuffle_ps::<0x44>(t[b + 1], t[b + 3]);
+                u[b + 3] = _mm512_shuffle_ps::<0xEE>(t[b + 1], t[b + 3]);
+            }
+            let mut v = [r[0]; 16];
+            for c in 0..4 {
+                v[c] = _mm512_shuffle_f32x4::<0x88>(u[c], u[c + 4]);
+                v[c + 4] = _mm512_shuffle_f32x4::<0xDD>(u[c], u[c + 4]);
+                v[c + 8] = _mm512_shuffle_f32x4::<0x88>(u[c + 8], u[c + 12]);
+                v[c + 12] = _mm512_shuffle_f32x4::<0xDD>(u[c + 8], u[c + 12]);
+            }
+            core::array::from_fn(|f| {
+                if f < 8 {
+                    Self(_mm512_shuffle_f32x4::<0x88>(v[f], v[f + 8]))
+                } else {
+                    Self(_mm512_shuffle_f32x4::<0xDD>(v[f - 8], v[f]))
+                }
+            })
+        }
+    }
+}
+
+impl F32x8 {
+    /// 8 rows of 16 floats to 16 vectors of 8 lanes: two 8x8 in-register transposes.
+    #[inline(always)]
+    fn transpose16(rows: &[[f32; 16]; lanes::MAX_LANES]) -> [Self; 16] {
+        let mut out = [Self::splat(0.0); 16];
+        for h in 0..2 {
+            let r: [__m256; 8] = core::array::from_fn(|i| Self::load(&rows[i][8 * h..]).0);
+            // SAFETY: AVX present (module docs); pure register shuffles.
+            unsafe {
+                let mut t = [r[0]; 8];
+                for i in 0..4 {
+                    t[2 * i] = _mm256_unpacklo_ps(r[2 * i], r[2 * i + 1]);
+                    t[2 * i + 1] = _mm256_unpackhi_ps(r[2 * i], r[2 * i + 1]);
+                }
+                let mut u = [r[0]; 8];
+                for g in 0..2 {
+                    let b = 4 * g;
+                    u[b] = _mm256_shuffle_ps::<0x44>(t[b], t[b + 2]);
+                    u[b + 1] = _mm256_shuffle_ps::<0xEE>(t[b], t[b + 2]);
+                    u[b + 2] = _mm256_shuffle_ps::<0x44>(t[b + 1], t[b + 3]);
+                    u[b + 3] = _mm256_shuffle_ps::<0xEE>(t[b + 1], t[b + 3]);
+                }
+                // u[4g + c], 128-bit lane j: rows 4g..4g+4 of column 4j + c.
+                for c in 0..4 {
+                    out[8 * h + c] = Self(_mm256_permute2f128_ps::<0x20>(u[c], u[c + 4]));
+                    out[8 * h + c + 4] = Self(_mm256_permute2f128_ps::<0x31>(u[c], u[c + 4]));
+                }
+            }
+        }
+        out
+    }
+}
+
+// ---- END skinning ----

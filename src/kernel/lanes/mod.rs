@@ -148,7 +148,105 @@ pub(crate) trait Lanes: Copy {
     fn neg_mul_add(self, a: Self, b: Self) -> Self {
         self.neg().mul_add(a, b)
     }
+
+    // ---- BEGIN skinning (issue 7): lane methods of the LBS/DQS kernels (src/skinning) ----
+    /// One lane's blended palette row: `out = Σ_{s<k} w[s] · table[j[s]]` ([`ROW`] floats a
+    /// row), in `ROW / N` vectors of this width (`mul_add`, slot order). Panics when a `j[s]`
+    /// is past the table (indexing: never an out-of-bounds read).
+    #[inline(always)]
+    fn blend_row(
+        table: &[[f32; ROW]],
+        off: &[usize; 4],
+        w: &[f32; 4],
+        k: usize,
+        out: &mut [f32; ROW],
+    ) {
+        let mut acc = [Self::zero(); ROW];
+        let v = ROW / Self::N;
+        // The clamp makes the index provably in range (no panic path; callers pass rows
+        // inside the table already).
+        let last = table.len().saturating_sub(1);
+        for s in 0..k {
+            let row = &table[off[s].min(last)];
+            let ws = Self::splat(w[s]);
+            for c in 0..v {
+                acc[c] = Self::load(&row[c * Self::N..]).mul_add(ws, acc[c]);
+            }
+        }
+        for c in 0..v {
+            acc[c].store(&mut out[c * Self::N..]);
+        }
+    }
+    /// [`blend_row`](Self::blend_row) for dual-quaternion rows (real xyzw, dual xyzw, scale,
+    /// 1, zeros): fields 0..8 with the sign-aligned weights `sw`, fields 8.. with the weights
+    /// as stored `w`, so `out[8] = Σ w s` and `out[9] = Σ w`.
+    #[inline(always)]
+    fn blend_row_dq(
+        table: &[[f32; ROW]],
+        off: &[usize; 4],
+        sw: &[f32; 4],
+        w: &[f32; 4],
+        k: usize,
+        out: &mut [f32; ROW],
+    ) {
+        // Lanes whose field (within the first vector) is below 8 take the signed weight.
+        let mut first = [0.0f32; MAX_LANES];
+        for (f, x) in first.iter_mut().enumerate() {
+            *x = f as f32;
+        }
+        let low = Self::load(&first).lt(Self::splat(8.0));
+        let mut acc = [Self::zero(); ROW];
+        let v = ROW / Self::N;
+        let last = table.len().saturating_sub(1);
+        for s in 0..k {
+            let r = &table[off[s].min(last)];
+            let (ws, wu) = (Self::splat(sw[s]), Self::splat(w[s]));
+            for c in 0..v {
+                let wc = if c * Self::N >= 8 {
+                    wu
+                } else if (c + 1) * Self::N <= 8 {
+                    ws
+                } else {
+                    Self::select(low, ws, wu)
+                };
+                acc[c] = Self::load(&r[c * Self::N..]).mul_add(wc, acc[c]);
+            }
+        }
+        for c in 0..v {
+            acc[c].store(&mut out[c * Self::N..]);
+        }
+    }
+    /// Fields 0..4 (a dual quaternion's real part) of rows `rows[l]` for each lane, one vector
+    /// a field. Panics when a row is past the table.
+    #[inline(always)]
+    fn gather_real(table: &[[f32; ROW]], rows: &[usize; MAX_LANES]) -> [Self; 4] {
+        core::array::from_fn(|f| {
+            let mut b = [0.0f32; MAX_LANES];
+            for (x, &r) in b.iter_mut().zip(rows.iter()).take(Self::N) {
+                *x = table[r][f];
+            }
+            Self::load(&b)
+        })
+    }
+    /// `N` rows (lanes) to [`ROW`] vectors: vector `f` holds field `f` of every lane.
+    #[inline(always)]
+    fn transpose_rows(rows: &[[f32; ROW]; MAX_LANES]) -> [Self; ROW] {
+        core::array::from_fn(|f| {
+            let mut b = [0.0f32; MAX_LANES];
+            for (l, x) in b.iter_mut().enumerate().take(Self::N) {
+                *x = rows[l][f];
+            }
+            Self::load(&b)
+        })
+    }
+    // ---- END skinning ----
 }
+
+// ---- BEGIN skinning (issue 7) ----
+/// Floats in a palette row of the skinning kernels (a 3x4 matrix, or a dual quaternion and a
+/// scale, padded): one AVX-512 vector.
+pub(crate) const ROW: usize = 16;
+// ---- END skinning ----
 
 /// One vector's worth of a workload: `I` input columns to `O` output columns.
 pub(crate) trait Kernel<L: Lanes, const I: usize, const O: usize> {

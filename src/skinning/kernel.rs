@@ -1,0 +1,427 @@
+//! LBS and DQS written once, generic over [`Lanes`], and their dispatch.
+//!
+//! Provides: [`Chunk`] (the columns of one piece of a skinning call, [`Split`] for
+//! `par::for_each`), the per-vector kernels [`lbs_vector`] / [`dqs_vector`], the driver
+//! [`drive`] (full vectors, then one masked tail whose padding lanes carry weight 1 on
+//! joint 0, so no lane computes on garbage or denormals), and [`dispatch`] (one `match` on the
+//! backend per chunk: the reference per vertex through the algebra types, the SIMD backends
+//! through `#[target_feature]` entry points in `kernel::x86`).
+//!
+//! Every vertex goes through the same operations wherever it lands (full vector, tail, any
+//! chunk), so parallel output is bit-identical to serial output.
+
+use super::palette::{DqPalette, MatrixPalette};
+use super::reference::{self, Influences};
+use crate::kernel::lanes::{Lanes, MAX_LANES, ROW};
+use crate::kernel::Workload;
+use crate::par::Split;
+use glam::Vec3;
+
+/// A joint index type of a skin (u8 or u16).
+pub(crate) trait JointIndex: Copy + Into<u32> + Send + Sync {}
+impl JointIndex for u8 {}
+impl JointIndex for u16 {}
+
+/// A weight type of a skin (f32, unorm8, unorm16), read as `f32` lanes.
+pub(crate) trait WeightElem: Copy + Send + Sync {
+    /// The weight as `f32` (`c / 255`, `c / 65535` for the unorm types).
+    fn to_f32(self) -> f32;
+}
+impl WeightElem for f32 {
+    #[inline(always)]
+    fn to_f32(self) -> f32 {
+        self
+    }
+}
+impl WeightElem for u8 {
+    #[inline(always)]
+    fn to_f32(self) -> f32 {
+        f32::from(self) / 255.0
+    }
+}
+impl WeightElem for u16 {
+    #[inline(always)]
+    fn to_f32(self) -> f32 {
+        f32::from(self) / 65535.0
+    }
+}
+
+/// The columns of one piece of a skinning call: bind-pose positions (and normals), the
+/// influence columns (4 entries; slots past `k` repeat slot 0 and are not read), and the
+/// outputs. All columns have the length of `out_pos[0]`.
+pub(crate) struct Chunk<'a, I, W> {
+    pub pos: [&'a [f32]; 3],
+    pub nrm: Option<[&'a [f32]; 3]>,
+    pub idx: [&'a [I]; 4],
+    pub w: [&'a [W]; 4],
+    pub out_pos: [&'a mut [f32]; 3],
+    pub out_nrm: Option<[&'a mut [f32]; 3]>,
+}
+
+impl<T: Sync> Split for Slice<'_, T> {
+    #[inline]
+    fn split_at(self, mid: usize) -> (Self, Self) {
+        let (a, b) = self.0.split_at(mid);
+        (Slice(a), Slice(b))
+    }
+}
+
+/// A slice of any `Sync` element type, splittable.
+pub(crate) struct Slice<'a, T>(pub &'a [T]);
+
+impl<'a, I: Sync, W: Sync> Split for Chunk<'a, I, W> {
+    #[inline]
+    fn split_at(self, mid: usize) -> (Self, Self) {
+        let (p0, p1) = self.pos.split_at(mid);
+        let (n0, n1) = match self.nrm {
+            Some(n) => {
+                let (a, b) = n.split_at(mid);
+                (Some(a), Some(b))
+            }
+            None => (None, None),
+        };
+        let (i0, i1) = self.idx.map(|s| Slice(s)).split_at(mid);
+        let (w0, w1) = self.w.map(|s| Slice(s)).split_at(mid);
+        let (o0, o1) = self.out_pos.split_at(mid);
+        let (m0, m1) = match self.out_nrm {
+            Some(n) => {
+                let (a, b) = n.split_at(mid);
+                (Some(a), Some(b))
+            }
+            None => (None, None),
+        };
+        (
+            Chunk {
+                pos: p0,
+                nrm: n0,
+                idx: i0.map(|s| s.0),
+                w: w0.map(|s| s.0),
+                out_pos: o0,
+                out_nrm: m0,
+            },
+            Chunk {
+                pos: p1,
+                nrm: n1,
+                idx: i1.map(|s| s.0),
+                w: w1.map(|s| s.0),
+                out_pos: o1,
+                out_nrm: m1,
+            },
+        )
+    }
+}
+
+/// The palette a kernel reads: its SIMD table, its rows and how to treat it.
+#[derive(Clone, Copy)]
+pub(crate) enum Pal<'a> {
+    Lbs(&'a MatrixPalette),
+    Dqs(&'a DqPalette),
+}
+
+/// One chunk of work for one backend.
+pub(crate) struct Work<'a, I, W> {
+    pub pal: Pal<'a>,
+    pub k: usize,
+    pub chunk: Chunk<'a, I, W>,
+}
+
+impl<I: JointIndex, W: WeightElem> Workload for Work<'_, I, W> {
+    fn reference(self) {
+        self.oracle();
+    }
+    #[inline(always)]
+    fn simd<L: Lanes>(self) {
+        drive::<L, I, W>(self.pal, self.k, self.chunk);
+    }
+}
+
+impl<I: JointIndex, W: WeightElem> Work<'_, I, W> {
+    /// The oracle: per vertex through [`reference`].
+    fn oracle(self) {
+        let Chunk {
+            pos,
+            nrm,
+            idx,
+            w,
+            out_pos,
+            mut out_nrm,
+        } = self.chunk;
+        for i in 0..out_pos[0].len() {
+            let mut inf: Influences = ([0; 4], [0.0; 4], self.k);
+            for s in 0..self.k {
+                inf.0[s] = idx[s][i].into() as usize;
+                inf.1[s] = w[s][i].to_f32();
+            }
+            let p = Vec3::new(pos[0][i], pos[1][i], pos[2][i]);
+            let n = nrm.map(|c| Vec3::new(c[0][i], c[1][i], c[2][i]));
+            let n = if out_nrm.is_some() { n } else { None };
+            let (p, n) = match self.pal {
+                Pal::Lbs(pal) => reference::lbs_vertex(pal, &inf, p, n),
+                Pal::Dqs(pal) => reference::dqs_vertex(pal, &inf, p, n),
+            };
+            for c in 0..3 {
+                out_pos[c][i] = p[c];
+            }
+            if let (Some(o), Some(n)) = (out_nrm.as_mut(), n) {
+                for c in 0..3 {
+                    o[c][i] = n[c];
+                }
+            }
+        }
+    }
+}
+
+/// Walks the chunk a vector at a time (the last one partial): per lane, the blended palette
+/// row of its influences ([`Lanes::blend_row`] / [`Lanes::blend_row_dq`], padding lanes
+/// joint 0 with weight 1), the rows transposed to one vector a field, then the SoA math.
+#[inline(always)]
+fn drive<L: Lanes, I: JointIndex, W: WeightElem>(pal: Pal<'_>, k: usize, mut c: Chunk<'_, I, W>) {
+    let n = c.out_pos[0].len();
+    if n == 0 {
+        return;
+    }
+    let nrm = c.out_nrm.is_some() && c.nrm.is_some();
+    let (table, joints) = match pal {
+        Pal::Lbs(p) => (&p.table[..], p.len()),
+        Pal::Dqs(p) => (&p.table[..], p.len()),
+    };
+    // The engine checked the palette covers the skin; clamping keeps every row inside the
+    // table whatever the indices, and the table has a row per joint.
+    assert!(joints > 0 && table.len() == joints);
+    let last = joints - 1;
+    for s in c.pos.iter().chain(c.nrm.iter().flatten()) {
+        assert!(s.len() >= n);
+    }
+    for s in 0..k {
+        assert!(c.idx[s].len() >= n && c.w[s].len() >= n);
+    }
+    match (k, matches!(pal, Pal::Dqs(_))) {
+        (1, false) => walk::<L, I, W, 1, false>(pal, table, last, nrm, &mut c, n),
+        (2, false) => walk::<L, I, W, 2, false>(pal, table, last, nrm, &mut c, n),
+        (3, false) => walk::<L, I, W, 3, false>(pal, table, last, nrm, &mut c, n),
+        (_, false) => walk::<L, I, W, 4, false>(pal, table, last, nrm, &mut c, n),
+        (1, true) => walk::<L, I, W, 1, true>(pal, table, last, nrm, &mut c, n),
+        (2, true) => walk::<L, I, W, 2, true>(pal, table, last, nrm, &mut c, n),
+        (3, true) => walk::<L, I, W, 3, true>(pal, table, last, nrm, &mut c, n),
+        (_, true) => walk::<L, I, W, 4, true>(pal, table, last, nrm, &mut c, n),
+    }
+}
+
+#[inline(always)]
+fn ld<L: Lanes>(s: &[f32], i: usize, end: usize) -> L {
+    if end - i == L::N {
+        L::load(&s[i..end])
+    } else {
+        L::load_partial(&s[i..end])
+    }
+}
+
+#[inline(always)]
+fn walk<L: Lanes, I: JointIndex, W: WeightElem, const K: usize, const DQ: bool>(
+    pal: Pal<'_>,
+    table: &[[f32; ROW]],
+    last: usize,
+    nrm: bool,
+    c: &mut Chunk<'_, I, W>,
+    n: usize,
+) {
+    let mut rows = [[0.0f32; ROW]; MAX_LANES];
+    // Rows and weights of a whole vector (loops LLVM vectorises: widen, clamp). Padding
+    // lanes of the last vector keep these: joint 0 with weight 1 (a valid vertex).
+    let mut offs = [[0usize; MAX_LANES]; 4];
+    let mut ws = [[0.0f32; MAX_LANES]; 4];
+    ws[0] = [1.0; MAX_LANES];
+    let mut i = 0;
+    while i < n {
+        let end = (i + L::N).min(n);
+        let m = end - i;
+        if m < L::N {
+            offs = [[0usize; MAX_LANES]; 4];
+            ws = [[0.0f32; MAX_LANES]; 4];
+            ws[0] = [1.0; MAX_LANES];
+        }
+        for s in 0..K {
+            let (ix, wx) = (&c.idx[s][i..end], &c.w[s][i..end]);
+            for l in 0..m {
+                let j: u32 = ix[l].into();
+                offs[s][l] = (j as usize).min(last);
+                ws[s][l] = wx[l].to_f32();
+            }
+        }
+        if DQ {
+            // Kavan's sign alignment for the whole vector: the real parts of every slot's
+            // joint, the pivot (the first slot with w > 0) by selects, then each weight
+            // negated where its real part has a negative dot with the pivot's (a select).
+            let mut sws = ws;
+            let q: [[L; 4]; 4] = core::array::from_fn(|s| {
+                if s < K {
+                    L::gather_real(table, &offs[s])
+                } else {
+                    [L::zero(); 4]
+                }
+            });
+            let w: [L; 4] = core::array::from_fn(|s| L::load(&ws[s]));
+            let zero = L::zero();
+            let mut pivot = q[K - 1];
+            for s in (0..K - 1).rev() {
+                let m = zero.lt(w[s]);
+                for (p, &e) in pivot.iter_mut().zip(&q[s]) {
+                    *p = L::select(m, e, *p);
+                }
+            }
+            for s in 0..K {
+                let d = q[s][3].mul_add(
+                    pivot[3],
+                    q[s][2].mul_add(pivot[2], q[s][1].mul_add(pivot[1], q[s][0].mul(pivot[0]))),
+                );
+                L::select(d.lt(zero), w[s].neg(), w[s]).store(&mut sws[s]);
+            }
+            for (l, row) in rows.iter_mut().enumerate().take(L::N) {
+                let off = [offs[0][l], offs[1][l], offs[2][l], offs[3][l]];
+                let sw = [sws[0][l], sws[1][l], sws[2][l], sws[3][l]];
+                let w = [ws[0][l], ws[1][l], ws[2][l], ws[3][l]];
+                L::blend_row_dq(table, &off, &sw, &w, K, row);
+            }
+        } else {
+            for (l, row) in rows.iter_mut().enumerate().take(L::N) {
+                let off = [offs[0][l], offs[1][l], offs[2][l], offs[3][l]];
+                let w = [ws[0][l], ws[1][l], ws[2][l], ws[3][l]];
+                L::blend_row(table, &off, &w, K, row);
+            }
+        }
+        let f = L::transpose_rows(&rows);
+        let p = [
+            ld(c.pos[0], i, end),
+            ld(c.pos[1], i, end),
+            ld(c.pos[2], i, end),
+        ];
+        let nv = match (nrm, c.nrm) {
+            (true, Some(s)) => [ld(s[0], i, end), ld(s[1], i, end), ld(s[2], i, end)],
+            _ => [L::zero(); 3],
+        };
+        let (p, nv) = match pal {
+            Pal::Lbs(pl) => lbs_vector(&f, pl.rigid, p, nv, nrm),
+            Pal::Dqs(pl) => dqs_vector(&f, pl.unit_scale, p, nv, nrm),
+        };
+        store_out(&mut c.out_pos, p, i, end);
+        if let Some(o) = c.out_nrm.as_mut() {
+            if nrm {
+                store_out(o, nv, i, end);
+            }
+        }
+        i = end;
+    }
+}
+
+#[inline(always)]
+fn store_out<L: Lanes>(o: &mut [&mut [f32]; 3], v: [L; 3], i: usize, end: usize) {
+    for c in 0..3 {
+        if end - i == L::N {
+            v[c].store(&mut o[c][i..end]);
+        } else {
+            v[c].store_partial(&mut o[c][i..end]);
+        }
+    }
+}
+
+/// LBS of one vector from the blended rows `a` (`A = Σ wᵢ Mᵢ`, row-major 3x4): `p' = A p`,
+/// `n' = A n` (rigid palette) or `cof(A) n`.
+#[inline(always)]
+fn lbs_vector<L: Lanes>(
+    a: &[L; ROW],
+    rigid: bool,
+    v: [L; 3],
+    vn: [L; 3],
+    nrm: bool,
+) -> ([L; 3], [L; 3]) {
+    let [x, y, z] = v;
+    let mut p = [L::zero(); 3];
+    for (r, o) in p.iter_mut().enumerate() {
+        *o = z.mul_add(
+            a[4 * r + 2],
+            y.mul_add(a[4 * r + 1], x.mul_add(a[4 * r], a[4 * r + 3])),
+        );
+    }
+    let mut n = [L::zero(); 3];
+    if nrm {
+        let [nx, ny, nz] = vn;
+        if rigid {
+            for (r, o) in n.iter_mut().enumerate() {
+                *o = nz.mul_add(a[4 * r + 2], ny.mul_add(a[4 * r + 1], nx.mul(a[4 * r])));
+            }
+        } else {
+            // Columns of A: c_j = (a[j], a[4 + j], a[8 + j]); cof(A) = [c1×c2, c2×c0, c0×c1].
+            let col = |j: usize| [a[j], a[4 + j], a[8 + j]];
+            let (c0, c1, c2) = (col(0), col(1), col(2));
+            let (k0, k1, k2) = (cross(c1, c2), cross(c2, c0), cross(c0, c1));
+            for (r, o) in n.iter_mut().enumerate() {
+                *o = nz.mul_add(k2[r], ny.mul_add(k1[r], nx.mul(k0[r])));
+            }
+        }
+    }
+    (p, n)
+}
+
+#[inline(always)]
+fn cross<L: Lanes>(a: [L; 3], b: [L; 3]) -> [L; 3] {
+    [
+        a[1].mul_sub(b[2], a[2].mul(b[1])),
+        a[2].mul_sub(b[0], a[0].mul(b[2])),
+        a[0].mul_sub(b[1], a[1].mul(b[0])),
+    ]
+}
+
+/// DQS of one vector from the blended rows `b` (`b = Σ ±wᵢ qᵢ` with the signs aligned to the
+/// pivot, `b[8] = Σ wᵢ sᵢ`, `b[9] = Σ wᵢ`): `c = b / |real(b)|`, `p' = c(s p)` with
+/// `s = b[8] / b[9]`, `n' = real(c) n`.
+#[inline(always)]
+fn dqs_vector<L: Lanes>(
+    b: &[L; ROW],
+    unit_scale: bool,
+    v: [L; 3],
+    vn: [L; 3],
+    nrm: bool,
+) -> ([L; 3], [L; 3]) {
+    let n2 = b[3].mul_add(b[3], b[2].mul_add(b[2], b[1].mul_add(b[1], b[0].mul(b[0]))));
+    let inv = L::splat(1.0).div(n2.sqrt());
+    let r = [b[0].mul(inv), b[1].mul(inv), b[2].mul(inv), b[3].mul(inv)];
+    let d = [b[4].mul(inv), b[5].mul(inv), b[6].mul(inv), b[7].mul(inv)];
+    let mut p = v;
+    if !unit_scale {
+        let sc = b[8].div(b[9]);
+        p = [p[0].mul(sc), p[1].mul(sc), p[2].mul(sc)];
+    }
+    let rv = [r[0], r[1], r[2]];
+    let two = L::splat(2.0);
+    // t = 2 (w_r d_v - w_d r_v + r_v × d_v)
+    let rxd = cross(rv, [d[0], d[1], d[2]]);
+    let mut out = rotate(rv, r[3], p);
+    for c in 0..3 {
+        let t = r[3].mul_add(d[c], d[3].neg().mul_add(rv[c], rxd[c]));
+        out[c] = t.mul_add(two, out[c]);
+    }
+    let n = if nrm {
+        rotate(rv, r[3], vn)
+    } else {
+        [L::zero(); 3]
+    };
+    (out, n)
+}
+
+/// `r v r*` for a unit quaternion `(rv, w)`: `v + 2 rv × (rv × v + w v)`.
+#[inline(always)]
+fn rotate<L: Lanes>(rv: [L; 3], w: L, v: [L; 3]) -> [L; 3] {
+    let c = cross(rv, v);
+    let u = [
+        v[0].mul_add(w, c[0]),
+        v[1].mul_add(w, c[1]),
+        v[2].mul_add(w, c[2]),
+    ];
+    let c2 = cross(rv, u);
+    let two = L::splat(2.0);
+    [
+        c2[0].mul_add(two, v[0]),
+        c2[1].mul_add(two, v[1]),
+        c2[2].mul_add(two, v[2]),
+    ]
+}
