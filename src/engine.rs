@@ -73,7 +73,7 @@ const AOS: Cost = Cost { bytes: 24, ns: 0.2 };
 fn strided_cost(stride: usize) -> Cost {
     Cost {
         bytes: (8 * stride).min(u32::MAX as usize) as u32,
-        ns: 0.5,
+        ns: 0.2,
     }
 }
 
@@ -151,7 +151,7 @@ impl Engine {
         self.with_policy(true, Some(ns))
     }
 
-    /// The same engine, parallel with the automatic threshold (the default): 100 µs of
+    /// The same engine, parallel with the automatic threshold (the default): 200 µs of
     /// estimated serial time, or twice the time rayon's workers recently took to join a
     /// call, whichever is larger (so calls stay serial while the workers sleep or the other
     /// cores are busy, and split sooner while the workers are awake).

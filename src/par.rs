@@ -157,10 +157,11 @@ pub(crate) struct Policy {
     pub threshold_ns: Option<u64>,
 }
 
-/// The least estimated serial time at which the automatic policy splits a call: waking
-/// rayon's sleeping workers from a plain thread costs 80-100 µs on the development machine
+/// The least estimated serial time at which the automatic policy splits a call: twice what
+/// waking rayon's sleeping workers from a plain thread costs on the development machine
+/// (80-100 µs; calls of 1e5 elements, ~100 µs, lost 10-25 % when split)
 /// (ARCHITECTURE.md).
-pub(crate) const AUTO_MIN_NS: u64 = 100_000;
+pub(crate) const AUTO_MIN_NS: u64 = 200_000;
 
 impl Policy {
     /// The threshold in force now, in nanoseconds.
@@ -194,8 +195,8 @@ impl Policy {
 
 /// How long, in nanoseconds, recent workers took from being asked to join a team to starting
 /// (a running average: high while the machine is busy or the workers sleep, low when they are
-/// awake). Starts at [`AUTO_MIN_NS`].
-static JOIN_NS: AtomicU64 = AtomicU64::new(AUTO_MIN_NS);
+/// awake). Starts at half [`AUTO_MIN_NS`] (the 100 µs a wake-up from sleep costs here).
+static JOIN_NS: AtomicU64 = AtomicU64::new(AUTO_MIN_NS / 2);
 
 /// The measured join latency ([`JOIN_NS`]).
 fn join_ns() -> u64 {
