@@ -23,17 +23,13 @@ use nalgebra as na;
 
 const N: usize = 1000;
 
-/// SplitMix64, as the other benches.
-struct Rng(u64);
+/// The seeded SplitMix64 the tests share (`tests/rng`); this file adds its samplers.
+#[allow(dead_code)]
+#[path = "../tests/rng/mod.rs"]
+mod rng;
+use rng::Rng;
 
 impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
     fn signed(&mut self) -> f32 {
         ((self.next_u64() >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
     }
