@@ -6,17 +6,13 @@ use std::cell::{OnceCell, RefCell, RefMut};
 use dualquat::glam::{Affine3A, Quat, Vec3, Vec4};
 use dualquat::{DualQuat, DualQuats, Points};
 
-/// SplitMix64: small, fast, reproducible.
-pub struct Rng(pub u64);
+/// The seeded SplitMix64 the tests share (`tests/rng`); the samplers below are the harness's.
+#[allow(dead_code)]
+#[path = "../../tests/rng/mod.rs"]
+mod rng;
+pub use rng::Rng;
 
 impl Rng {
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
     /// Uniform in [-1, 1).
     pub fn signed(&mut self) -> f32 {
         ((self.next_u64() >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
