@@ -53,6 +53,44 @@ fn rigid_palette(rng: &mut Rng, joints: usize) -> Vec<Affine3A> {
         .collect()
 }
 
+/// `joints` rigid joints within 0.6 rad of one random rotation, as matrices and as dual
+/// quaternions of random sign: a palette [`DqPalette::is_coherent`] holds for (every pair
+/// of joints in one hemisphere once each is taken with its canonical sign).
+fn coherent_palette(rng: &mut Rng, joints: usize) -> (Vec<Affine3A>, DqPalette) {
+    let base = rng.rotation();
+    let mats: Vec<Affine3A> = (0..joints)
+        .map(|_| {
+            let axis = rng.unit().as_vec3();
+            let q = base * Quat::from_axis_angle(axis, rng.range(-0.6, 0.6) as f32);
+            Affine3A::from_rotation_translation(q, rng.vec3(2.0))
+        })
+        .collect();
+    let dqs: Vec<DualQuat> = mats
+        .iter()
+        .map(|m| {
+            let (_, r, t) = m.to_scale_rotation_translation();
+            let d = DualQuat::from_rotation_translation(r, t);
+            if rng.below(2) == 0 {
+                d
+            } else {
+                -d
+            }
+        })
+        .collect();
+    let dp = DqPalette::from_dual_quats(&dqs).unwrap();
+    assert!(dp.is_coherent());
+    (mats, dp)
+}
+
+/// The two DQS kernels: a palette of random rotations (not coherent: the kernel aligns
+/// signs per vertex) and a coherent one (it blends as stored); LBS runs on both.
+fn palettes(rng: &mut Rng) -> [(Vec<Affine3A>, DqPalette); 2] {
+    let mats = rigid_palette(rng, 64);
+    let dp = DqPalette::from_affines(&mats).unwrap();
+    assert!(!dp.is_coherent());
+    [(mats, dp), coherent_palette(rng, 64)]
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum WKind {
     F32,
@@ -216,36 +254,40 @@ fn run_dqs(e: &Engine, skin: &Skin, pal: &DqPalette) -> (Points, Points) {
 #[test]
 fn every_backend_matches_reference_and_f64() {
     let mut rng = Rng(7);
-    let mats = rigid_palette(&mut rng, 64);
-    let lp = MatrixPalette::from_affines(&mats);
-    let dp = DqPalette::from_affines(&mats).unwrap();
+    for (mats, dp) in palettes(&mut rng) {
+        every_backend_matches_reference_and_f64_with(&mut rng, &mats, &dp);
+    }
+}
+
+fn every_backend_matches_reference_and_f64_with(rng: &mut Rng, mats: &[Affine3A], dp: &DqPalette) {
+    let lp = MatrixPalette::from_affines(mats);
     let mut case = 0;
     for &n in &LENGTHS {
         for k in 1..=4 {
             for u16_idx in [false, true] {
                 let wk = [WKind::F32, WKind::U8, WKind::U16][case % 3];
                 case += 1;
-                let m = random_mesh(&mut rng, n, k, 64, u16_idx, wk);
+                let m = random_mesh(rng, n, k, 64, u16_idx, wk);
                 for b in Backend::available() {
                     let r = validate::skin_lbs(b, &m.skin, &lp).unwrap();
                     assert!(
                         r.max_scaled <= 16.0 * f32::EPSILON,
                         "lbs n={n} k={k} {wk:?}: {r}"
                     );
-                    let r = validate::skin_dqs(b, &m.skin, &dp).unwrap();
+                    let r = validate::skin_dqs(b, &m.skin, dp).unwrap();
                     assert!(
                         r.max_scaled <= 32.0 * f32::EPSILON,
                         "dqs n={n} k={k} {wk:?}: {r}"
                     );
                     let e = Engine::new().serial().with_backend(b).unwrap();
                     let (p, nn) = run_lbs(&e, &m.skin, &lp);
-                    let (q, qn) = run_dqs(&e, &m.skin, &dp);
+                    let (q, qn) = run_dqs(&e, &m.skin, dp);
                     for i in 0..n {
                         let sc = f64::from(m.pos[i].length()) + 2.0 * 3f64.sqrt();
-                        let (wp, wn) = lbs64(&m, &mats, i, k);
+                        let (wp, wn) = lbs64(&m, mats, i, k);
                         check_close("lbs p", p.get(i).unwrap(), wp, sc, 1e-6);
                         check_close("lbs n", nn.get(i).unwrap(), wn, 1.0, 1e-6);
-                        let (wp, wn) = dqs64(&m, &dp, i, k);
+                        let (wp, wn) = dqs64(&m, dp, i, k);
                         check_close("dqs p", q.get(i).unwrap(), wp, sc, 2e-6);
                         check_close("dqs n", qn.get(i).unwrap(), wn, 1.0, 2e-6);
                     }
@@ -258,22 +300,26 @@ fn every_backend_matches_reference_and_f64() {
 #[test]
 fn parallel_is_bit_identical_to_serial() {
     let mut rng = Rng(11);
-    let mats = rigid_palette(&mut rng, 64);
-    let lp = MatrixPalette::from_affines(&mats);
-    let dp = DqPalette::from_affines(&mats).unwrap();
-    let m = random_mesh(&mut rng, 40_000 + 13, 4, 64, false, WKind::F32);
+    for (mats, dp) in palettes(&mut rng) {
+        let lp = MatrixPalette::from_affines(&mats);
+        let m = random_mesh(&mut rng, 40_000 + 13, 4, 64, false, WKind::F32);
+        parallel_is_bit_identical_to_serial_with(&m, &lp, &dp);
+    }
+}
+
+fn parallel_is_bit_identical_to_serial_with(m: &Mesh, lp: &MatrixPalette, dp: &DqPalette) {
     for b in Backend::available() {
         // Threshold 0: every call long enough to split is shared by the team.
         let e = Engine::new()
             .with_backend(b)
             .unwrap()
             .with_parallel_threshold(std::time::Duration::ZERO);
-        let (a, an) = run_lbs(&e.serial(), &m.skin, &lp);
-        let (c, cn) = run_lbs(&e, &m.skin, &lp);
+        let (a, an) = run_lbs(&e.serial(), &m.skin, lp);
+        let (c, cn) = run_lbs(&e, &m.skin, lp);
         assert_eq!(a.to_vec3s(), c.to_vec3s());
         assert_eq!(an.to_vec3s(), cn.to_vec3s());
-        let (a, an) = run_dqs(&e.serial(), &m.skin, &dp);
-        let (c, cn) = run_dqs(&e, &m.skin, &dp);
+        let (a, an) = run_dqs(&e.serial(), &m.skin, dp);
+        let (c, cn) = run_dqs(&e, &m.skin, dp);
         assert_eq!(a.to_vec3s(), c.to_vec3s());
         assert_eq!(an.to_vec3s(), cn.to_vec3s());
     }

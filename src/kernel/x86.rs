@@ -308,6 +308,16 @@ impl Lanes for F32x8 {
         unsafe { Self(_mm256_sqrt_ps(self.0)) }
     }
     #[inline(always)]
+    fn recip(self) -> Self {
+        // SAFETY: AVX + FMA present (module docs). The 12-bit estimate and one Newton step
+        // `x + x (1 - a x)`: about 23 bits.
+        unsafe {
+            let x = _mm256_rcp_ps(self.0);
+            let e = _mm256_fnmadd_ps(self.0, x, _mm256_set1_ps(1.0));
+            Self(_mm256_fmadd_ps(x, e, x))
+        }
+    }
+    #[inline(always)]
     fn floor(self) -> Self {
         // SAFETY: AVX present (module docs).
         unsafe { Self(_mm256_floor_ps(self.0)) }
@@ -324,11 +334,11 @@ impl Lanes for F32x8 {
     }
     // ---- skinning (issue 7) ----
     #[inline(always)]
-    fn transpose_rows(rows: &[[f32; 16]; lanes::MAX_LANES]) -> [Self; 16] {
+    fn transpose_rows(rows: &[lanes::Row; lanes::MAX_LANES]) -> [Self; 16] {
         Self::transpose16(rows)
     }
     #[inline(always)]
-    fn gather_real(table: &[[f32; 16]], rows: &[usize; lanes::MAX_LANES]) -> [Self; 4] {
+    fn gather_real(table: &[lanes::Row], rows: &[u32; lanes::MAX_LANES]) -> [Self; 4] {
         Self::gather_real_hw(table, rows)
     }
 }
@@ -648,6 +658,16 @@ impl Lanes for F32x16 {
         unsafe { Self(_mm512_sqrt_ps(self.0)) }
     }
     #[inline(always)]
+    fn recip(self) -> Self {
+        // SAFETY: AVX-512F present (module docs). The 14-bit estimate and one Newton step
+        // `x + x (1 - a x)`: full precision within an ulp or two.
+        unsafe {
+            let x = _mm512_rcp14_ps(self.0);
+            let e = _mm512_fnmadd_ps(self.0, x, _mm512_set1_ps(1.0));
+            Self(_mm512_fmadd_ps(x, e, x))
+        }
+    }
+    #[inline(always)]
     fn floor(self) -> Self {
         // SAFETY: AVX-512F present (module docs). Imm 0x09: round toward -inf, no exceptions.
         unsafe { Self(_mm512_roundscale_ps::<0x09>(self.0)) }
@@ -664,11 +684,11 @@ impl Lanes for F32x16 {
     }
     // ---- skinning (issue 7) ----
     #[inline(always)]
-    fn transpose_rows(rows: &[[f32; 16]; lanes::MAX_LANES]) -> [Self; 16] {
+    fn transpose_rows(rows: &[lanes::Row; lanes::MAX_LANES]) -> [Self; 16] {
         Self::transpose16(rows)
     }
     #[inline(always)]
-    fn gather_real(table: &[[f32; 16]], rows: &[usize; lanes::MAX_LANES]) -> [Self; 4] {
+    fn gather_real(table: &[lanes::Row], rows: &[u32; lanes::MAX_LANES]) -> [Self; 4] {
         Self::gather_real_hw(table, rows)
     }
 }
@@ -719,12 +739,12 @@ token!(
 /// Element offsets (`row * 16`) of `rows`, each row clamped to the table's last: every
 /// offset + field (< 16) is inside `table`.
 #[inline(always)]
-fn row_offsets(table: &[[f32; 16]], rows: &[usize; lanes::MAX_LANES]) -> [i32; 16] {
+fn row_offsets(table: &[lanes::Row], rows: &[u32; lanes::MAX_LANES]) -> [i32; 16] {
     assert!(!table.is_empty() && table.len() <= i32::MAX as usize / 16);
     let last = table.len() - 1;
     let mut idx = [0i32; 16];
     for (d, &r) in idx.iter_mut().zip(rows) {
-        *d = (r.min(last) * 16) as i32;
+        *d = ((r as usize).min(last) * 16) as i32;
     }
     idx
 }
@@ -732,7 +752,7 @@ fn row_offsets(table: &[[f32; 16]], rows: &[usize; lanes::MAX_LANES]) -> [i32; 1
 impl F32x16 {
     /// Fields 0..4 of 16 rows: four hardware gathers.
     #[inline(always)]
-    fn gather_real_hw(table: &[[f32; 16]], rows: &[usize; lanes::MAX_LANES]) -> [Self; 4] {
+    fn gather_real_hw(table: &[lanes::Row], rows: &[u32; lanes::MAX_LANES]) -> [Self; 4] {
         let idx = row_offsets(table, rows);
         let base = table.as_ptr().cast::<f32>();
         // SAFETY: AVX-512F present (module docs); every offset is at most `(len - 1) * 16`
@@ -747,7 +767,7 @@ impl F32x16 {
 impl F32x8 {
     /// Fields 0..4 of 8 rows: four hardware gathers.
     #[inline(always)]
-    fn gather_real_hw(table: &[[f32; 16]], rows: &[usize; lanes::MAX_LANES]) -> [Self; 4] {
+    fn gather_real_hw(table: &[lanes::Row], rows: &[u32; lanes::MAX_LANES]) -> [Self; 4] {
         let idx = row_offsets(table, rows);
         let base = table.as_ptr().cast::<f32>();
         // SAFETY: AVX2 present (module docs); as for `F32x16::gather_real_hw`.
@@ -762,8 +782,8 @@ impl F32x16 {
     /// 16 rows of 16 floats to 16 vectors of one field each: the classic 4-stage in-register
     /// transpose (unpack, shuffle within 128-bit lanes, then two 128-bit lane shuffles).
     #[inline(always)]
-    fn transpose16(rows: &[[f32; 16]; lanes::MAX_LANES]) -> [Self; 16] {
-        let r: [__m512; 16] = core::array::from_fn(|i| Self::load(&rows[i]).0);
+    fn transpose16(rows: &[lanes::Row; lanes::MAX_LANES]) -> [Self; 16] {
+        let r: [__m512; 16] = core::array::from_fn(|i| Self::load(&rows[i].0).0);
         // SAFETY: AVX-512F present (module docs); pure register shuffles.
         unsafe {
             let mut t = [r[0]; 16];
@@ -800,10 +820,10 @@ impl F32x16 {
 impl F32x8 {
     /// 8 rows of 16 floats to 16 vectors of 8 lanes: two 8x8 in-register transposes.
     #[inline(always)]
-    fn transpose16(rows: &[[f32; 16]; lanes::MAX_LANES]) -> [Self; 16] {
+    fn transpose16(rows: &[lanes::Row; lanes::MAX_LANES]) -> [Self; 16] {
         let mut out = [Self::splat(0.0); 16];
         for h in 0..2 {
-            let r: [__m256; 8] = core::array::from_fn(|i| Self::load(&rows[i][8 * h..]).0);
+            let r: [__m256; 8] = core::array::from_fn(|i| Self::load(&rows[i].0[8 * h..]).0);
             // SAFETY: AVX present (module docs); pure register shuffles.
             unsafe {
                 let mut t = [r[0]; 8];

@@ -12,7 +12,7 @@
 
 use super::palette::{DqPalette, MatrixPalette};
 use super::reference::{self, Influences};
-use crate::kernel::lanes::{Lanes, MAX_LANES, ROW};
+use crate::kernel::lanes::{Lanes, Row, MAX_LANES, ROW};
 use crate::kernel::Workload;
 use crate::par::Split;
 use glam::Vec3;
@@ -188,14 +188,18 @@ fn drive<L: Lanes, I: JointIndex, W: WeightElem>(pal: Pal<'_>, k: usize, mut c: 
     // The engine checked the palette covers the skin; clamping keeps every row inside the
     // table whatever the indices, and the table has a row per joint.
     assert!(joints > 0 && table.len() == joints);
-    let last = joints - 1;
+    let last = u32::try_from(joints - 1).unwrap_or(u32::MAX);
     for s in c.pos.iter().chain(c.nrm.iter().flatten()) {
         assert!(s.len() >= n);
     }
     for s in 0..k {
         assert!(c.idx[s].len() >= n && c.w[s].len() >= n);
     }
-    match (k, matches!(pal, Pal::Dqs(_))) {
+    // DQS needs Kavan's sign alignment only where the palette is not coherent (some pair of
+    // its canonical joints is not in one hemisphere, see `DqPalette`); a coherent palette
+    // blends with the weights as stored, which gives the same motion (module docs).
+    let signed = matches!(pal, Pal::Dqs(p) if !p.coherent);
+    match (k, signed) {
         (1, false) => walk::<L, I, W, 1, false>(pal, table, last, nrm, &mut c, n),
         (2, false) => walk::<L, I, W, 2, false>(pal, table, last, nrm, &mut c, n),
         (3, false) => walk::<L, I, W, 3, false>(pal, table, last, nrm, &mut c, n),
@@ -216,43 +220,81 @@ fn ld<L: Lanes>(s: &[f32], i: usize, end: usize) -> L {
     }
 }
 
+/// One slot of a whole vector: the row indices clamped to `last` and the weights as `f32`.
+/// `ix` and `wx` are exactly `L::N` long, so these are fixed-length loops LLVM turns into a
+/// few vector instructions (widen, clamp, convert) with no per-lane bounds checks.
 #[inline(always)]
-fn walk<L: Lanes, I: JointIndex, W: WeightElem, const K: usize, const DQ: bool>(
+fn stage<L: Lanes, I: JointIndex, W: WeightElem>(
+    ix: &[I],
+    wx: &[W],
+    last: u32,
+    offs: &mut [u32; MAX_LANES],
+    ws: &mut [f32; MAX_LANES],
+) {
+    let (ix, wx) = (&ix[..L::N], &wx[..L::N]);
+    for l in 0..L::N {
+        let j: u32 = ix[l].into();
+        offs[l] = j.min(last);
+        ws[l] = wx[l].to_f32();
+    }
+}
+
+/// The per-slot row indices and weights of one vector.
+#[repr(C, align(64))]
+struct Staging {
+    offs: [[u32; MAX_LANES]; 4],
+    ws: [[f32; MAX_LANES]; 4],
+}
+
+#[inline(always)]
+fn walk<L: Lanes, I: JointIndex, W: WeightElem, const K: usize, const SIGNED: bool>(
     pal: Pal<'_>,
-    table: &[[f32; ROW]],
-    last: usize,
+    table: &[Row],
+    last: u32,
     nrm: bool,
     c: &mut Chunk<'_, I, W>,
     n: usize,
 ) {
-    let mut rows = [[0.0f32; ROW]; MAX_LANES];
-    // Rows and weights of a whole vector (loops LLVM vectorises: widen, clamp). Padding
-    // lanes of the last vector keep these: joint 0 with weight 1 (a valid vertex).
-    let mut offs = [[0usize; MAX_LANES]; 4];
-    let mut ws = [[0.0f32; MAX_LANES]; 4];
-    ws[0] = [1.0; MAX_LANES];
+    let mut rows = [Row([0.0f32; ROW]); MAX_LANES];
+    // Cache-line aligned, so a vector store of a slot's lanes is never split across lines
+    // and the per-lane loads that follow are forwarded from it.
+    let mut st = Staging {
+        offs: [[0u32; MAX_LANES]; 4],
+        ws: [[0.0f32; MAX_LANES]; 4],
+    };
+    let Staging { offs, ws } = &mut st;
     let mut i = 0;
     while i < n {
         let end = (i + L::N).min(n);
         let m = end - i;
-        if m < L::N {
-            offs = [[0usize; MAX_LANES]; 4];
-            ws = [[0.0f32; MAX_LANES]; 4];
+        if m == L::N {
+            for s in 0..K {
+                stage::<L, I, W>(&c.idx[s][i..end], &c.w[s][i..end], last, &mut offs[s], &mut ws[s]);
+            }
+        } else {
+            // The last, partial vector: padding lanes are joint 0 with weight 1 (a valid
+            // vertex: no lane computes on garbage or divides by zero).
+            *offs = [[0u32; MAX_LANES]; 4];
+            *ws = [[0.0f32; MAX_LANES]; 4];
             ws[0] = [1.0; MAX_LANES];
-        }
-        for s in 0..K {
-            let (ix, wx) = (&c.idx[s][i..end], &c.w[s][i..end]);
-            for l in 0..m {
-                let j: u32 = ix[l].into();
-                offs[s][l] = (j as usize).min(last);
-                ws[s][l] = wx[l].to_f32();
+            for s in 0..K {
+                let (ix, wx) = (&c.idx[s][i..end], &c.w[s][i..end]);
+                for l in 0..m {
+                    let j: u32 = ix[l].into();
+                    offs[s][l] = j.min(last);
+                    ws[s][l] = wx[l].to_f32();
+                }
             }
         }
-        if DQ {
+        if SIGNED {
             // Kavan's sign alignment for the whole vector: the real parts of every slot's
             // joint, the pivot (the first slot with w > 0) by selects, then each weight
             // negated where its real part has a negative dot with the pivot's (a select).
-            let mut sws = ws;
+            let mut sws = Staging {
+                offs: [[0u32; MAX_LANES]; 4],
+                ws: *ws,
+            };
+            let sws = &mut sws.ws;
             let q: [[L; 4]; 4] = core::array::from_fn(|s| {
                 if s < K {
                     L::gather_real(table, &offs[s])
@@ -277,16 +319,11 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, const K: usize, const DQ: bool>(
                 L::select(d.lt(zero), w[s].neg(), w[s]).store(&mut sws[s]);
             }
             for (l, row) in rows.iter_mut().enumerate().take(L::N) {
-                let off = [offs[0][l], offs[1][l], offs[2][l], offs[3][l]];
-                let sw = [sws[0][l], sws[1][l], sws[2][l], sws[3][l]];
-                let w = [ws[0][l], ws[1][l], ws[2][l], ws[3][l]];
-                L::blend_row_dq(table, &off, &sw, &w, K, row);
+                L::blend_lane_dq::<K>(table, offs, sws, ws, l, row);
             }
         } else {
             for (l, row) in rows.iter_mut().enumerate().take(L::N) {
-                let off = [offs[0][l], offs[1][l], offs[2][l], offs[3][l]];
-                let w = [ws[0][l], ws[1][l], ws[2][l], ws[3][l]];
-                L::blend_row(table, &off, &w, K, row);
+                L::blend_lane::<K>(table, offs, ws, l, row);
             }
         }
         let f = L::transpose_rows(&rows);
@@ -374,6 +411,10 @@ fn cross<L: Lanes>(a: [L; 3], b: [L; 3]) -> [L; 3] {
 /// DQS of one vector from the blended rows `b` (`b = Σ ±wᵢ qᵢ` with the signs aligned to the
 /// pivot, `b[8] = Σ wᵢ sᵢ`, `b[9] = Σ wᵢ`): `c = b / |real(b)|`, `p' = c(s p)` with
 /// `s = b[8] / b[9]`, `n' = real(c) n`.
+///
+/// Without a square root: with `r = real(b) = (x, y, z, w)`, `d = dual(b)` and
+/// `k = 2 / |r|²`, the rotation of `c` is the matrix `I + k (…)` of the unnormalised `r`
+/// and its translation `k (w d⃗ - d_w r⃗ + r⃗ × d⃗)`; one reciprocal a vector.
 #[inline(always)]
 fn dqs_vector<L: Lanes>(
     b: &[L; ROW],
@@ -382,46 +423,36 @@ fn dqs_vector<L: Lanes>(
     vn: [L; 3],
     nrm: bool,
 ) -> ([L; 3], [L; 3]) {
-    let n2 = b[3].mul_add(b[3], b[2].mul_add(b[2], b[1].mul_add(b[1], b[0].mul(b[0]))));
-    let inv = L::splat(1.0).div(n2.sqrt());
-    let r = [b[0].mul(inv), b[1].mul(inv), b[2].mul(inv), b[3].mul(inv)];
-    let d = [b[4].mul(inv), b[5].mul(inv), b[6].mul(inv), b[7].mul(inv)];
+    let (x, y, z, w) = (b[0], b[1], b[2], b[3]);
+    let n2 = w.mul_add(w, z.mul_add(z, y.mul_add(y, x.mul(x))));
+    let k = L::splat(2.0).mul(n2.recip());
+    let (kx, ky, kz) = (x.mul(k), y.mul(k), z.mul(k));
+    let (xx, yy, zz) = (x.mul(kx), y.mul(ky), z.mul(kz));
+    let (xy, xz, yz) = (x.mul(ky), x.mul(kz), y.mul(kz));
+    let (wx, wy, wz) = (w.mul(kx), w.mul(ky), w.mul(kz));
+    let one = L::splat(1.0);
+    let m = [
+        [one.sub(yy.add(zz)), xy.sub(wz), xz.add(wy)],
+        [xy.add(wz), one.sub(xx.add(zz)), yz.sub(wx)],
+        [xz.sub(wy), yz.add(wx), one.sub(xx.add(yy))],
+    ];
+    let (rv, dv, dw) = ([x, y, z], [b[4], b[5], b[6]], b[7]);
+    let rxd = cross(rv, dv);
     let mut p = v;
     if !unit_scale {
         let sc = b[8].div(b[9]);
         p = [p[0].mul(sc), p[1].mul(sc), p[2].mul(sc)];
     }
-    let rv = [r[0], r[1], r[2]];
-    let two = L::splat(2.0);
-    // t = 2 (w_r d_v - w_d r_v + r_v × d_v)
-    let rxd = cross(rv, [d[0], d[1], d[2]]);
-    let mut out = rotate(rv, r[3], p);
+    let mut out = [L::zero(); 3];
     for c in 0..3 {
-        let t = r[3].mul_add(d[c], d[3].neg().mul_add(rv[c], rxd[c]));
-        out[c] = t.mul_add(two, out[c]);
+        let t = w.mul_add(dv[c], dw.neg_mul_add(rv[c], rxd[c])).mul(k);
+        out[c] = p[2].mul_add(m[c][2], p[1].mul_add(m[c][1], p[0].mul_add(m[c][0], t)));
     }
-    let n = if nrm {
-        rotate(rv, r[3], vn)
-    } else {
-        [L::zero(); 3]
-    };
+    let mut n = [L::zero(); 3];
+    if nrm {
+        for c in 0..3 {
+            n[c] = vn[2].mul_add(m[c][2], vn[1].mul_add(m[c][1], vn[0].mul(m[c][0])));
+        }
+    }
     (out, n)
-}
-
-/// `r v r*` for a unit quaternion `(rv, w)`: `v + 2 rv × (rv × v + w v)`.
-#[inline(always)]
-fn rotate<L: Lanes>(rv: [L; 3], w: L, v: [L; 3]) -> [L; 3] {
-    let c = cross(rv, v);
-    let u = [
-        v[0].mul_add(w, c[0]),
-        v[1].mul_add(w, c[1]),
-        v[2].mul_add(w, c[2]),
-    ];
-    let c2 = cross(rv, u);
-    let two = L::splat(2.0);
-    [
-        c2[0].mul_add(two, v[0]),
-        c2[1].mul_add(two, v[1]),
-        c2[2].mul_add(two, v[2]),
-    ]
 }

@@ -6,6 +6,7 @@
 //! turns joint matrices into dual quaternions plus a uniform scale.
 
 use crate::error::Error;
+use crate::kernel::lanes::Row;
 use crate::DualQuat;
 use glam::{Affine3A, DMat3, DQuat, DVec3, Quat, Vec3};
 
@@ -28,7 +29,7 @@ pub const JOINT_TOLERANCE: f64 = 1e-3;
 #[derive(Clone, Debug)]
 pub struct MatrixPalette {
     pub(crate) mats: Vec<Affine3A>,
-    pub(crate) table: Vec<[f32; STRIDE]>,
+    pub(crate) table: Vec<Row>,
     pub(crate) rigid: bool,
 }
 
@@ -49,7 +50,7 @@ impl MatrixPalette {
                     t[r],
                 ]);
             }
-            table.push(row);
+            table.push(Row(row));
             rigid &= is_rotation(m);
         }
         Self {
@@ -110,9 +111,21 @@ fn is_rotation(m: &Affine3A) -> bool {
 pub struct DqPalette {
     pub(crate) dqs: Vec<DualQuat>,
     pub(crate) scales: Vec<f32>,
-    pub(crate) table: Vec<[f32; STRIDE]>,
+    pub(crate) table: Vec<Row>,
     pub(crate) unit_scale: bool,
+    /// Every pair of the table's (canonical) real parts has a dot above [`COHERENT_MIN_DOT`]:
+    /// Kavan's sign alignment then never flips anything, and the kernels skip it.
+    pub(crate) coherent: bool,
 }
+
+/// The smallest dot of two canonical real parts for which [`DqPalette`] counts them as one
+/// hemisphere: far above the rounding of an `f32` dot (about 1e-7), so the reference's
+/// sign test (`dot < 0`, any summation order) gives the same answer as the table's.
+pub(crate) const COHERENT_MIN_DOT: f32 = 1e-4;
+
+/// Palettes of more joints skip the pairwise test (it costs `J² / 2` dots a palette) and
+/// always take the sign-aligning kernel.
+pub(crate) const COHERENT_MAX_JOINTS: usize = 1024;
 
 impl DqPalette {
     /// The palette of these rigid motions (scale 1). Each is normalised (the dual-number
@@ -151,23 +164,42 @@ impl DqPalette {
         Ok(Self::build(dqs, scales))
     }
 
+    /// The table holds each joint in its canonical sign: negated where its real part has a
+    /// negative dot with joint 0's (`q` and `-q` are the same motion, and Kavan's blend gives
+    /// the same motion whichever sign a joint is stored with, because it aligns every
+    /// influence to the vertex's pivot). [`coherent`](Self::coherent) then records whether
+    /// every pair of canonical joints lies in one hemisphere.
     fn build(dqs: Vec<DualQuat>, scales: Vec<f32>) -> Self {
         let mut table = Vec::with_capacity(dqs.len());
+        let r0 = dqs.first().map_or(Quat::IDENTITY, |q| q.real);
         for (q, s) in dqs.iter().zip(&scales) {
+            let q = if q.real.dot(r0) < 0.0 { -*q } else { *q };
             let mut row = [0.0f32; STRIDE];
             row[..4].copy_from_slice(&q.real.to_array());
             row[4..8].copy_from_slice(&q.dual.to_array());
             row[8] = *s;
             row[9] = 1.0;
-            table.push(row);
+            table.push(Row(row));
         }
         let unit_scale = scales.iter().all(|&s| s == 1.0);
+        let coherent = coherent(&table);
         Self {
             dqs,
             scales,
             table,
             unit_scale,
+            coherent,
         }
+    }
+
+    /// `true` when every pair of joints, each taken with the sign whose real part points the
+    /// way of joint 0's, has a real-part dot above 1e-4 (palettes of up to 1024 joints; larger
+    /// ones count as not coherent). Then Kavan's sign alignment flips nothing in the table's
+    /// signs and DQS runs without it (the same results; about the cost of LBS); otherwise
+    /// every vertex aligns its influences to its pivot with lane selects.
+    #[must_use]
+    pub fn is_coherent(&self) -> bool {
+        self.coherent
     }
 
     /// Joints.
@@ -193,6 +225,25 @@ impl DqPalette {
     pub fn scales(&self) -> &[f32] {
         &self.scales
     }
+}
+
+/// [`DqPalette::is_coherent`] of a table: every pair of real parts with a dot above
+/// [`COHERENT_MIN_DOT`] (a fixed-length inner loop over real-part columns, which vectorises).
+fn coherent(table: &[Row]) -> bool {
+    let n = table.len();
+    if n > COHERENT_MAX_JOINTS {
+        return false;
+    }
+    let cols: [Vec<f32>; 4] = core::array::from_fn(|c| table.iter().map(|r| r.0[c]).collect());
+    (0..n).all(|a| {
+        let q = [cols[0][a], cols[1][a], cols[2][a], cols[3][a]];
+        let mut bad = false;
+        for b in a + 1..n {
+            let d = q[0] * cols[0][b] + q[1] * cols[1][b] + q[2] * cols[2][b] + q[3] * cols[3][b];
+            bad |= d <= COHERENT_MIN_DOT;
+        }
+        !bad
+    })
 }
 
 /// The nearest rotation of `m`'s 3x3 part and its uniform scale (the mean singular value),

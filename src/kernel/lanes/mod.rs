@@ -138,6 +138,12 @@ pub(crate) trait Lanes: Copy {
     fn neg(self) -> Self;
     /// Square root (correctly rounded).
     fn sqrt(self) -> Self;
+    /// `1 / self`: correctly rounded here; the x86 backends refine the hardware estimate
+    /// with one Newton step (within 2 ulp of the quotient; zero gives infinity or NaN).
+    #[inline(always)]
+    fn recip(self) -> Self {
+        Self::splat(1.0).div(self)
+    }
     /// Largest integer not above each lane.
     fn floor(self) -> Self;
     /// `self < o`, per lane.
@@ -162,44 +168,42 @@ pub(crate) trait Lanes: Copy {
     }
 
     // ---- BEGIN skinning (issue 7): lane methods of the LBS/DQS kernels (src/skinning) ----
-    /// One lane's blended palette row: `out = Σ_{s<k} w[s] · table[j[s]]` ([`ROW`] floats a
-    /// row), in `ROW / N` vectors of this width (`mul_add`, slot order). Panics when a `j[s]`
-    /// is past the table (indexing: never an out-of-bounds read).
+    /// Lane `l`'s blended palette row: `out = Σ_{s<K} ws[s][l] · table[offs[s][l]]` ([`ROW`]
+    /// floats a row), in `ROW / N` vectors of this width (`mul_add`, slot order; the weight
+    /// is broadcast from `ws`). Panics when an index is past the table (indexing: never an
+    /// out-of-bounds read; the callers clamp, so the check never fires).
     #[inline(always)]
-    fn blend_row(
-        table: &[[f32; ROW]],
-        off: &[usize; 4],
-        w: &[f32; 4],
-        k: usize,
-        out: &mut [f32; ROW],
+    fn blend_lane<const K: usize>(
+        table: &[Row],
+        offs: &[[u32; MAX_LANES]; 4],
+        ws: &[[f32; MAX_LANES]; 4],
+        l: usize,
+        out: &mut Row,
     ) {
         let mut acc = [Self::zero(); ROW];
         let v = ROW / Self::N;
-        // The clamp makes the index provably in range (no panic path; callers pass rows
-        // inside the table already).
-        let last = table.len().saturating_sub(1);
-        for s in 0..k {
-            let row = &table[off[s].min(last)];
-            let ws = Self::splat(w[s]);
+        for s in 0..K {
+            let row = &table[offs[s][l] as usize].0;
+            let w = Self::splat(ws[s][l]);
             for c in 0..v {
-                acc[c] = Self::load(&row[c * Self::N..]).mul_add(ws, acc[c]);
+                acc[c] = Self::load(&row[c * Self::N..]).mul_add(w, acc[c]);
             }
         }
         for c in 0..v {
-            acc[c].store(&mut out[c * Self::N..]);
+            acc[c].store(&mut out.0[c * Self::N..]);
         }
     }
-    /// [`blend_row`](Self::blend_row) for dual-quaternion rows (real xyzw, dual xyzw, scale,
-    /// 1, zeros): fields 0..8 with the sign-aligned weights `sw`, fields 8.. with the weights
-    /// as stored `w`, so `out[8] = Σ w s` and `out[9] = Σ w`.
+    /// [`blend_lane`](Self::blend_lane) for dual-quaternion rows (real xyzw, dual xyzw, scale,
+    /// 1, zeros): fields 0..8 with the sign-aligned weights `sws`, fields 8.. with the weights
+    /// as stored `ws`, so `out[8] = Σ w s` and `out[9] = Σ w`.
     #[inline(always)]
-    fn blend_row_dq(
-        table: &[[f32; ROW]],
-        off: &[usize; 4],
-        sw: &[f32; 4],
-        w: &[f32; 4],
-        k: usize,
-        out: &mut [f32; ROW],
+    fn blend_lane_dq<const K: usize>(
+        table: &[Row],
+        offs: &[[u32; MAX_LANES]; 4],
+        sws: &[[f32; MAX_LANES]; 4],
+        ws: &[[f32; MAX_LANES]; 4],
+        l: usize,
+        out: &mut Row,
     ) {
         // Lanes whose field (within the first vector) is below 8 take the signed weight.
         let mut first = [0.0f32; MAX_LANES];
@@ -209,44 +213,43 @@ pub(crate) trait Lanes: Copy {
         let low = Self::load(&first).lt(Self::splat(8.0));
         let mut acc = [Self::zero(); ROW];
         let v = ROW / Self::N;
-        let last = table.len().saturating_sub(1);
-        for s in 0..k {
-            let r = &table[off[s].min(last)];
-            let (ws, wu) = (Self::splat(sw[s]), Self::splat(w[s]));
+        for s in 0..K {
+            let r = &table[offs[s][l] as usize].0;
+            let (sw, wu) = (Self::splat(sws[s][l]), Self::splat(ws[s][l]));
             for c in 0..v {
                 let wc = if c * Self::N >= 8 {
                     wu
                 } else if (c + 1) * Self::N <= 8 {
-                    ws
+                    sw
                 } else {
-                    Self::select(low, ws, wu)
+                    Self::select(low, sw, wu)
                 };
                 acc[c] = Self::load(&r[c * Self::N..]).mul_add(wc, acc[c]);
             }
         }
         for c in 0..v {
-            acc[c].store(&mut out[c * Self::N..]);
+            acc[c].store(&mut out.0[c * Self::N..]);
         }
     }
     /// Fields 0..4 (a dual quaternion's real part) of rows `rows[l]` for each lane, one vector
     /// a field. Panics when a row is past the table.
     #[inline(always)]
-    fn gather_real(table: &[[f32; ROW]], rows: &[usize; MAX_LANES]) -> [Self; 4] {
+    fn gather_real(table: &[Row], rows: &[u32; MAX_LANES]) -> [Self; 4] {
         core::array::from_fn(|f| {
             let mut b = [0.0f32; MAX_LANES];
             for (x, &r) in b.iter_mut().zip(rows.iter()).take(Self::N) {
-                *x = table[r][f];
+                *x = table[r as usize].0[f];
             }
             Self::load(&b)
         })
     }
     /// `N` rows (lanes) to [`ROW`] vectors: vector `f` holds field `f` of every lane.
     #[inline(always)]
-    fn transpose_rows(rows: &[[f32; ROW]; MAX_LANES]) -> [Self; ROW] {
+    fn transpose_rows(rows: &[Row; MAX_LANES]) -> [Self; ROW] {
         core::array::from_fn(|f| {
             let mut b = [0.0f32; MAX_LANES];
             for (l, x) in b.iter_mut().enumerate().take(Self::N) {
-                *x = rows[l][f];
+                *x = rows[l].0[f];
             }
             Self::load(&b)
         })
@@ -258,6 +261,12 @@ pub(crate) trait Lanes: Copy {
 /// Floats in a palette row of the skinning kernels (a 3x4 matrix, or a dual quaternion and a
 /// scale, padded): one AVX-512 vector.
 pub(crate) const ROW: usize = 16;
+
+/// One palette row ([`ROW`] floats), aligned to 64 bytes so that a row is one cache line and
+/// an AVX-512 load of it never splits across two.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(64))]
+pub(crate) struct Row(pub [f32; ROW]);
 // ---- END skinning ----
 
 /// One vector's worth of a workload: `I` input columns to `O` output columns.
