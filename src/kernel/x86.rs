@@ -338,8 +338,56 @@ impl Lanes for F32x8 {
         Self::transpose16(rows)
     }
     #[inline(always)]
-    fn gather_real(table: &[lanes::Row], rows: &[u32; lanes::MAX_LANES]) -> [Self; 4] {
-        Self::gather_real_hw(table, rows)
+    fn gather_real(table: &[lanes::Row], offs: &[u32; lanes::MAX_LANES]) -> [Self; 4] {
+        Self::gather_real_hw(table, offs)
+    }
+    #[inline(always)]
+    fn blend_rows<const K: usize>(
+        table: &[lanes::Row],
+        offs: &[[u32; 16]; 4],
+        ws: &[[f32; 16]; 4],
+        rows: &mut [lanes::Row; 16],
+    ) {
+        let (o, base) = (clamp_offsets::<K>(table, offs), table.as_ptr().cast::<f32>());
+        for (l, out) in rows.iter_mut().enumerate().take(8) {
+            // SAFETY: AVX + FMA present (module docs); every `o[s][l]` is at most
+            // `(len - 1) * 16` (`clamp_offsets`), so the 16 floats from it are in the table.
+            unsafe {
+                let (mut a, mut b) = (_mm256_setzero_ps(), _mm256_setzero_ps());
+                for s in 0..K {
+                    let r = base.add(o.0[s][l] as usize);
+                    let w = _mm256_set1_ps(ws[s][l]);
+                    a = _mm256_fmadd_ps(_mm256_loadu_ps(r), w, a);
+                    b = _mm256_fmadd_ps(_mm256_loadu_ps(r.add(8)), w, b);
+                }
+                _mm256_store_ps(out.0.as_mut_ptr(), a);
+                _mm256_store_ps(out.0.as_mut_ptr().add(8), b);
+            }
+        }
+    }
+    #[inline(always)]
+    fn blend_rows_dq<const K: usize>(
+        table: &[lanes::Row],
+        offs: &[[u32; 16]; 4],
+        sws: &[[f32; 16]; 4],
+        ws: &[[f32; 16]; 4],
+        rows: &mut [lanes::Row; 16],
+    ) {
+        let (o, base) = (clamp_offsets::<K>(table, offs), table.as_ptr().cast::<f32>());
+        for (l, out) in rows.iter_mut().enumerate().take(8) {
+            // SAFETY: as in `blend_rows`.
+            unsafe {
+                let (mut a, mut b) = (_mm256_setzero_ps(), _mm256_setzero_ps());
+                for s in 0..K {
+                    let r = base.add(o.0[s][l] as usize);
+                    let (sw, w) = (_mm256_set1_ps(sws[s][l]), _mm256_set1_ps(ws[s][l]));
+                    a = _mm256_fmadd_ps(_mm256_loadu_ps(r), sw, a);
+                    b = _mm256_fmadd_ps(_mm256_loadu_ps(r.add(8)), w, b);
+                }
+                _mm256_store_ps(out.0.as_mut_ptr(), a);
+                _mm256_store_ps(out.0.as_mut_ptr().add(8), b);
+            }
+        }
     }
 }
 
@@ -688,8 +736,57 @@ impl Lanes for F32x16 {
         Self::transpose16(rows)
     }
     #[inline(always)]
-    fn gather_real(table: &[lanes::Row], rows: &[u32; lanes::MAX_LANES]) -> [Self; 4] {
-        Self::gather_real_hw(table, rows)
+    fn gather_real(table: &[lanes::Row], offs: &[u32; lanes::MAX_LANES]) -> [Self; 4] {
+        Self::gather_real_hw(table, offs)
+    }
+    #[inline(always)]
+    fn blend_rows<const K: usize>(
+        table: &[lanes::Row],
+        offs: &[[u32; 16]; 4],
+        ws: &[[f32; 16]; 4],
+        rows: &mut [lanes::Row; 16],
+    ) {
+        let (o, base) = (clamp_offsets::<K>(table, offs), table.as_ptr().cast::<f32>());
+        for (l, out) in rows.iter_mut().enumerate() {
+            // SAFETY: AVX-512F present (module docs); every `o[s][l]` is at most
+            // `(len - 1) * 16` (`clamp_offsets`), so the 16 floats from it are in the table;
+            // `out` is a 64-byte aligned row.
+            unsafe {
+                let mut a = _mm512_setzero_ps();
+                for s in 0..K {
+                    let r = _mm512_loadu_ps(base.add(o.0[s][l] as usize));
+                    a = _mm512_fmadd_ps(r, _mm512_set1_ps(ws[s][l]), a);
+                }
+                _mm512_store_ps(out.0.as_mut_ptr(), a);
+            }
+        }
+    }
+    #[inline(always)]
+    fn blend_rows_dq<const K: usize>(
+        table: &[lanes::Row],
+        offs: &[[u32; 16]; 4],
+        sws: &[[f32; 16]; 4],
+        ws: &[[f32; 16]; 4],
+        rows: &mut [lanes::Row; 16],
+    ) {
+        let (o, base) = (clamp_offsets::<K>(table, offs), table.as_ptr().cast::<f32>());
+        for (l, out) in rows.iter_mut().enumerate() {
+            // SAFETY: as in `blend_rows`.
+            unsafe {
+                let mut a = _mm512_setzero_ps();
+                for s in 0..K {
+                    let r = _mm512_loadu_ps(base.add(o.0[s][l] as usize));
+                    // Fields 0..8 (the dual quaternion) by the signed weight, 8.. as stored.
+                    let w = _mm512_mask_blend_ps(
+                        0xFF00,
+                        _mm512_set1_ps(sws[s][l]),
+                        _mm512_set1_ps(ws[s][l]),
+                    );
+                    a = _mm512_fmadd_ps(r, w, a);
+                }
+                _mm512_store_ps(out.0.as_mut_ptr(), a);
+            }
+        }
     }
 }
 
@@ -736,15 +833,35 @@ token!(
 );
 
 // ---- BEGIN skinning (issue 7): row transposes and gathers of the LBS/DQS workloads ----
-/// Element offsets (`row * 16`) of `rows`, each row clamped to the table's last: every
+/// A slot's element offsets, aligned to a cache line.
+#[repr(C, align(64))]
+struct Offsets([[u32; 16]; 4]);
+
+/// `offs` (element offsets `row * 16`) of slots `0..K`, each clamped to the table's last row
+/// with a vector minimum: every clamped offset + 16 is inside `table`. Panics on an empty
+/// table.
+#[inline(always)]
+fn clamp_offsets<const K: usize>(table: &[lanes::Row], offs: &[[u32; 16]; 4]) -> Offsets {
+    assert!(!table.is_empty() && table.len() <= u32::MAX as usize / 16);
+    let last = ((table.len() - 1) * 16) as u32;
+    let mut o = Offsets([[0; 16]; 4]);
+    for s in 0..K {
+        for (d, &x) in o.0[s].iter_mut().zip(&offs[s]) {
+            *d = x.min(last);
+        }
+    }
+    o
+}
+
+/// The element offsets `offs` (`row * 16`), each clamped to the table's last row: every
 /// offset + field (< 16) is inside `table`.
 #[inline(always)]
-fn row_offsets(table: &[lanes::Row], rows: &[u32; lanes::MAX_LANES]) -> [i32; 16] {
+fn row_offsets(table: &[lanes::Row], offs: &[u32; lanes::MAX_LANES]) -> [i32; 16] {
     assert!(!table.is_empty() && table.len() <= i32::MAX as usize / 16);
-    let last = table.len() - 1;
+    let last = ((table.len() - 1) * 16) as u32;
     let mut idx = [0i32; 16];
-    for (d, &r) in idx.iter_mut().zip(rows) {
-        *d = ((r as usize).min(last) * 16) as i32;
+    for (d, &o) in idx.iter_mut().zip(offs) {
+        *d = (o.min(last) & !15) as i32;
     }
     idx
 }
@@ -752,8 +869,8 @@ fn row_offsets(table: &[lanes::Row], rows: &[u32; lanes::MAX_LANES]) -> [i32; 16
 impl F32x16 {
     /// Fields 0..4 of 16 rows: four hardware gathers.
     #[inline(always)]
-    fn gather_real_hw(table: &[lanes::Row], rows: &[u32; lanes::MAX_LANES]) -> [Self; 4] {
-        let idx = row_offsets(table, rows);
+    fn gather_real_hw(table: &[lanes::Row], offs: &[u32; lanes::MAX_LANES]) -> [Self; 4] {
+        let idx = row_offsets(table, offs);
         let base = table.as_ptr().cast::<f32>();
         // SAFETY: AVX-512F present (module docs); every offset is at most `(len - 1) * 16`
         // (`row_offsets`) and the field below 4, so every lane reads inside `table`.
@@ -767,8 +884,8 @@ impl F32x16 {
 impl F32x8 {
     /// Fields 0..4 of 8 rows: four hardware gathers.
     #[inline(always)]
-    fn gather_real_hw(table: &[lanes::Row], rows: &[u32; lanes::MAX_LANES]) -> [Self; 4] {
-        let idx = row_offsets(table, rows);
+    fn gather_real_hw(table: &[lanes::Row], offs: &[u32; lanes::MAX_LANES]) -> [Self; 4] {
+        let idx = row_offsets(table, offs);
         let base = table.as_ptr().cast::<f32>();
         // SAFETY: AVX2 present (module docs); as for `F32x16::gather_real_hw`.
         unsafe {

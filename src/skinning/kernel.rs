@@ -188,7 +188,11 @@ fn drive<L: Lanes, I: JointIndex, W: WeightElem>(pal: Pal<'_>, k: usize, mut c: 
     // The engine checked the palette covers the skin; clamping keeps every row inside the
     // table whatever the indices, and the table has a row per joint.
     assert!(joints > 0 && table.len() == joints);
-    let last = u32::try_from(joints - 1).unwrap_or(u32::MAX);
+    // Element offsets `joint * ROW` are u32: a palette has far fewer than 2^28 joints.
+    let last = u32::try_from(joints - 1)
+        .ok()
+        .filter(|&j| j <= u32::MAX / ROW as u32)
+        .expect("palette too large for 32-bit row offsets");
     for s in c.pos.iter().chain(c.nrm.iter().flatten()) {
         assert!(s.len() >= n);
     }
@@ -220,7 +224,8 @@ fn ld<L: Lanes>(s: &[f32], i: usize, end: usize) -> L {
     }
 }
 
-/// One slot of a whole vector: the row indices clamped to `last` and the weights as `f32`.
+/// One slot of a whole vector: the row offsets (`joint * ROW`, the joint clamped to `last`)
+/// and the weights as `f32`.
 /// `ix` and `wx` are exactly `L::N` long, so these are fixed-length loops LLVM turns into a
 /// few vector instructions (widen, clamp, convert) with no per-lane bounds checks.
 #[inline(always)]
@@ -234,7 +239,7 @@ fn stage<L: Lanes, I: JointIndex, W: WeightElem>(
     let (ix, wx) = (&ix[..L::N], &wx[..L::N]);
     for l in 0..L::N {
         let j: u32 = ix[l].into();
-        offs[l] = j.min(last);
+        offs[l] = j.min(last) * ROW as u32;
         ws[l] = wx[l].to_f32();
     }
 }
@@ -281,7 +286,7 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, const K: usize, const SIGNED: bo
                 let (ix, wx) = (&c.idx[s][i..end], &c.w[s][i..end]);
                 for l in 0..m {
                     let j: u32 = ix[l].into();
-                    offs[s][l] = j.min(last);
+                    offs[s][l] = j.min(last) * ROW as u32;
                     ws[s][l] = wx[l].to_f32();
                 }
             }
@@ -318,13 +323,9 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, const K: usize, const SIGNED: bo
                 );
                 L::select(d.lt(zero), w[s].neg(), w[s]).store(&mut sws[s]);
             }
-            for (l, row) in rows.iter_mut().enumerate().take(L::N) {
-                L::blend_lane_dq::<K>(table, offs, sws, ws, l, row);
-            }
+            L::blend_rows_dq::<K>(table, offs, sws, ws, &mut rows);
         } else {
-            for (l, row) in rows.iter_mut().enumerate().take(L::N) {
-                L::blend_lane::<K>(table, offs, ws, l, row);
-            }
+            L::blend_rows::<K>(table, offs, ws, &mut rows);
         }
         let f = L::transpose_rows(&rows);
         let p = [

@@ -168,42 +168,44 @@ pub(crate) trait Lanes: Copy {
     }
 
     // ---- BEGIN skinning (issue 7): lane methods of the LBS/DQS kernels (src/skinning) ----
-    /// Lane `l`'s blended palette row: `out = Σ_{s<K} ws[s][l] · table[offs[s][l]]` ([`ROW`]
-    /// floats a row), in `ROW / N` vectors of this width (`mul_add`, slot order; the weight
-    /// is broadcast from `ws`). Panics when an index is past the table (indexing: never an
-    /// out-of-bounds read; the callers clamp, so the check never fires).
+    /// The blended palette row of each of the `N` lanes: `rows[l] = Σ_{s<K} ws[s][l] ·
+    /// row(offs[s][l])`, where `offs` are element offsets `joint * ROW` into the table
+    /// (clamped here to the last row, so any offset is safe), `mul_add` in slot order, the
+    /// weight broadcast from `ws`. This version indexes (with its bounds checks); the x86
+    /// backends clamp a slot's offsets with one vector minimum and load rows unchecked.
     #[inline(always)]
-    fn blend_lane<const K: usize>(
+    fn blend_rows<const K: usize>(
         table: &[Row],
         offs: &[[u32; MAX_LANES]; 4],
         ws: &[[f32; MAX_LANES]; 4],
-        l: usize,
-        out: &mut Row,
+        rows: &mut [Row; MAX_LANES],
     ) {
-        let mut acc = [Self::zero(); ROW];
+        let last = table.len().saturating_sub(1);
         let v = ROW / Self::N;
-        for s in 0..K {
-            let row = &table[offs[s][l] as usize].0;
-            let w = Self::splat(ws[s][l]);
+        for (l, out) in rows.iter_mut().enumerate().take(Self::N) {
+            let mut acc = [Self::zero(); ROW];
+            for s in 0..K {
+                let row = &table[(offs[s][l] as usize / ROW).min(last)].0;
+                let w = Self::splat(ws[s][l]);
+                for c in 0..v {
+                    acc[c] = Self::load(&row[c * Self::N..]).mul_add(w, acc[c]);
+                }
+            }
             for c in 0..v {
-                acc[c] = Self::load(&row[c * Self::N..]).mul_add(w, acc[c]);
+                acc[c].store(&mut out.0[c * Self::N..]);
             }
         }
-        for c in 0..v {
-            acc[c].store(&mut out.0[c * Self::N..]);
-        }
     }
-    /// [`blend_lane`](Self::blend_lane) for dual-quaternion rows (real xyzw, dual xyzw, scale,
-    /// 1, zeros): fields 0..8 with the sign-aligned weights `sws`, fields 8.. with the weights
-    /// as stored `ws`, so `out[8] = Σ w s` and `out[9] = Σ w`.
+    /// [`blend_rows`](Self::blend_rows) for dual-quaternion rows (real xyzw, dual xyzw,
+    /// scale, 1, zeros): fields 0..8 with the sign-aligned weights `sws`, fields 8.. with the
+    /// weights as stored `ws`, so `rows[l][8] = Σ w s` and `rows[l][9] = Σ w`.
     #[inline(always)]
-    fn blend_lane_dq<const K: usize>(
+    fn blend_rows_dq<const K: usize>(
         table: &[Row],
         offs: &[[u32; MAX_LANES]; 4],
         sws: &[[f32; MAX_LANES]; 4],
         ws: &[[f32; MAX_LANES]; 4],
-        l: usize,
-        out: &mut Row,
+        rows: &mut [Row; MAX_LANES],
     ) {
         // Lanes whose field (within the first vector) is below 8 take the signed weight.
         let mut first = [0.0f32; MAX_LANES];
@@ -211,34 +213,38 @@ pub(crate) trait Lanes: Copy {
             *x = f as f32;
         }
         let low = Self::load(&first).lt(Self::splat(8.0));
-        let mut acc = [Self::zero(); ROW];
+        let last = table.len().saturating_sub(1);
         let v = ROW / Self::N;
-        for s in 0..K {
-            let r = &table[offs[s][l] as usize].0;
-            let (sw, wu) = (Self::splat(sws[s][l]), Self::splat(ws[s][l]));
+        for (l, out) in rows.iter_mut().enumerate().take(Self::N) {
+            let mut acc = [Self::zero(); ROW];
+            for s in 0..K {
+                let r = &table[(offs[s][l] as usize / ROW).min(last)].0;
+                let (sw, wu) = (Self::splat(sws[s][l]), Self::splat(ws[s][l]));
+                for c in 0..v {
+                    let wc = if c * Self::N >= 8 {
+                        wu
+                    } else if (c + 1) * Self::N <= 8 {
+                        sw
+                    } else {
+                        Self::select(low, sw, wu)
+                    };
+                    acc[c] = Self::load(&r[c * Self::N..]).mul_add(wc, acc[c]);
+                }
+            }
             for c in 0..v {
-                let wc = if c * Self::N >= 8 {
-                    wu
-                } else if (c + 1) * Self::N <= 8 {
-                    sw
-                } else {
-                    Self::select(low, sw, wu)
-                };
-                acc[c] = Self::load(&r[c * Self::N..]).mul_add(wc, acc[c]);
+                acc[c].store(&mut out.0[c * Self::N..]);
             }
         }
-        for c in 0..v {
-            acc[c].store(&mut out.0[c * Self::N..]);
-        }
     }
-    /// Fields 0..4 (a dual quaternion's real part) of rows `rows[l]` for each lane, one vector
-    /// a field. Panics when a row is past the table.
+    /// Fields 0..4 (a dual quaternion's real part) of the rows at element offsets `offs[l]`
+    /// (`joint * ROW`, clamped here to the last row) for each lane, one vector a field.
     #[inline(always)]
-    fn gather_real(table: &[Row], rows: &[u32; MAX_LANES]) -> [Self; 4] {
+    fn gather_real(table: &[Row], offs: &[u32; MAX_LANES]) -> [Self; 4] {
+        let last = table.len().saturating_sub(1);
         core::array::from_fn(|f| {
             let mut b = [0.0f32; MAX_LANES];
-            for (x, &r) in b.iter_mut().zip(rows.iter()).take(Self::N) {
-                *x = table[r as usize].0[f];
+            for (x, &o) in b.iter_mut().zip(offs.iter()).take(Self::N) {
+                *x = table[(o as usize / ROW).min(last)].0[f];
             }
             Self::load(&b)
         })
