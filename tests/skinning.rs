@@ -82,13 +82,30 @@ fn coherent_palette(rng: &mut Rng, joints: usize) -> (Vec<Affine3A>, DqPalette) 
     (mats, dp)
 }
 
-/// The two DQS kernels: a palette of random rotations (not coherent: the kernel aligns
-/// signs per vertex) and a coherent one (it blends as stored); LBS runs on both.
-fn palettes(rng: &mut Rng) -> [(Vec<Affine3A>, DqPalette); 2] {
-    let mats = rigid_palette(rng, 64);
-    let dp = DqPalette::from_affines(&mats).unwrap();
-    assert!(!dp.is_coherent());
-    [(mats, dp), coherent_palette(rng, 64)]
+/// Every kernel: palettes of random rotations (not coherent: DQS aligns signs per vertex)
+/// and coherent ones (DQS blends as stored), of 12, 30 and 64 joints (AVX-512 permutes one,
+/// two or four vectors a field) and of 100 (past the register lookup: rows and transposes,
+/// as on every other backend). LBS runs on all of them.
+fn palettes(rng: &mut Rng) -> Vec<(Vec<Affine3A>, DqPalette)> {
+    let mut out = Vec::new();
+    for (joints, coherent) in [
+        (64, false),
+        (64, true),
+        (12, false),
+        (30, true),
+        (100, false),
+        (100, true),
+    ] {
+        if coherent {
+            out.push(coherent_palette(rng, joints));
+        } else {
+            let mats = rigid_palette(rng, joints);
+            let dp = DqPalette::from_affines(&mats).unwrap();
+            assert!(!dp.is_coherent());
+            out.push((mats, dp));
+        }
+    }
+    out
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -267,7 +284,7 @@ fn every_backend_matches_reference_and_f64_with(rng: &mut Rng, mats: &[Affine3A]
             for u16_idx in [false, true] {
                 let wk = [WKind::F32, WKind::U8, WKind::U16][case % 3];
                 case += 1;
-                let m = random_mesh(rng, n, k, 64, u16_idx, wk);
+                let m = random_mesh(rng, n, k, mats.len(), u16_idx, wk);
                 for b in Backend::available() {
                     let r = validate::skin_lbs(b, &m.skin, &lp).unwrap();
                     assert!(
@@ -302,7 +319,7 @@ fn parallel_is_bit_identical_to_serial() {
     let mut rng = Rng(11);
     for (mats, dp) in palettes(&mut rng) {
         let lp = MatrixPalette::from_affines(&mats);
-        let m = random_mesh(&mut rng, 40_000 + 13, 4, 64, false, WKind::F32);
+        let m = random_mesh(&mut rng, 40_000 + 13, 4, mats.len(), false, WKind::F32);
         parallel_is_bit_identical_to_serial_with(&m, &lp, &dp);
     }
 }

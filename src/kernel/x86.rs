@@ -341,6 +341,7 @@ impl Lanes for F32x8 {
     fn gather_real(table: &[lanes::Row], offs: &[u32; lanes::MAX_LANES]) -> [Self; 4] {
         Self::gather_real_hw(table, offs)
     }
+    #[allow(clippy::needless_range_loop, reason = "slot- and lane-indexed parallel arrays")]
     #[inline(always)]
     fn blend_rows<const K: usize>(
         table: &[lanes::Row],
@@ -348,7 +349,10 @@ impl Lanes for F32x8 {
         ws: &[[f32; 16]; 4],
         rows: &mut [lanes::Row; 16],
     ) {
-        let (o, base) = (clamp_offsets::<K>(table, offs), table.as_ptr().cast::<f32>());
+        let (o, base) = (
+            clamp_offsets::<K>(table, offs),
+            table.as_ptr().cast::<f32>(),
+        );
         for (l, out) in rows.iter_mut().enumerate().take(8) {
             // SAFETY: AVX + FMA present (module docs); every `o[s][l]` is at most
             // `(len - 1) * 16` (`clamp_offsets`), so the 16 floats from it are in the table.
@@ -373,7 +377,10 @@ impl Lanes for F32x8 {
         ws: &[[f32; 16]; 4],
         rows: &mut [lanes::Row; 16],
     ) {
-        let (o, base) = (clamp_offsets::<K>(table, offs), table.as_ptr().cast::<f32>());
+        let (o, base) = (
+            clamp_offsets::<K>(table, offs),
+            table.as_ptr().cast::<f32>(),
+        );
         for (l, out) in rows.iter_mut().enumerate().take(8) {
             // SAFETY: as in `blend_rows`.
             unsafe {
@@ -739,6 +746,43 @@ impl Lanes for F32x16 {
     fn gather_real(table: &[lanes::Row], offs: &[u32; lanes::MAX_LANES]) -> [Self; 4] {
         Self::gather_real_hw(table, offs)
     }
+    const LOOKUP_JOINTS: usize = lanes::COLUMN_JOINTS;
+    #[inline(always)]
+    fn lookup<const K: usize, const T: usize>(
+        cols: &lanes::Columns,
+        joints: usize,
+        f: usize,
+        idx: &[[u32; 16]; 4],
+    ) -> [Self; 4] {
+        let c = &cols.0[f];
+        let mut out = [Self::splat(0.0); 4];
+        // SAFETY: AVX-512F present (module docs); `c` is 64 floats, 64-byte aligned
+        // (`Columns`), read as four aligned vectors; the permutes read registers only.
+        unsafe {
+            // The kernels stage indices clamped to the last joint; a permute reads registers
+            // only, so even an index past the palette could not read outside it.
+            let _ = joints;
+            let t0 = _mm512_load_ps(c.as_ptr());
+            let t1 = _mm512_load_ps(c.as_ptr().add(16));
+            let t2 = _mm512_load_ps(c.as_ptr().add(32));
+            let t3 = _mm512_load_ps(c.as_ptr().add(48));
+            for s in 0..K {
+                let i = _mm512_loadu_si512(idx[s].as_ptr().cast());
+                out[s] = Self(if T == 1 {
+                    _mm512_permutexvar_ps(i, t0)
+                } else if T == 2 {
+                    _mm512_permutex2var_ps(t0, i, t1)
+                } else {
+                    let lo = _mm512_permutex2var_ps(t0, i, t1);
+                    let hi = _mm512_permutex2var_ps(t2, i, t3);
+                    let k = _mm512_test_epi32_mask(i, _mm512_set1_epi32(32));
+                    _mm512_mask_blend_ps(k, lo, hi)
+                });
+            }
+        }
+        out
+    }
+    #[allow(clippy::needless_range_loop, reason = "slot- and lane-indexed parallel arrays")]
     #[inline(always)]
     fn blend_rows<const K: usize>(
         table: &[lanes::Row],
@@ -746,7 +790,10 @@ impl Lanes for F32x16 {
         ws: &[[f32; 16]; 4],
         rows: &mut [lanes::Row; 16],
     ) {
-        let (o, base) = (clamp_offsets::<K>(table, offs), table.as_ptr().cast::<f32>());
+        let (o, base) = (
+            clamp_offsets::<K>(table, offs),
+            table.as_ptr().cast::<f32>(),
+        );
         for (l, out) in rows.iter_mut().enumerate() {
             // SAFETY: AVX-512F present (module docs); every `o[s][l]` is at most
             // `(len - 1) * 16` (`clamp_offsets`), so the 16 floats from it are in the table;
@@ -769,7 +816,10 @@ impl Lanes for F32x16 {
         ws: &[[f32; 16]; 4],
         rows: &mut [lanes::Row; 16],
     ) {
-        let (o, base) = (clamp_offsets::<K>(table, offs), table.as_ptr().cast::<f32>());
+        let (o, base) = (
+            clamp_offsets::<K>(table, offs),
+            table.as_ptr().cast::<f32>(),
+        );
         for (l, out) in rows.iter_mut().enumerate() {
             // SAFETY: as in `blend_rows`.
             unsafe {
@@ -840,6 +890,7 @@ struct Offsets([[u32; 16]; 4]);
 /// `offs` (element offsets `row * 16`) of slots `0..K`, each clamped to the table's last row
 /// with a vector minimum: every clamped offset + 16 is inside `table`. Panics on an empty
 /// table.
+#[allow(clippy::needless_range_loop, reason = "slot- and lane-indexed parallel arrays")]
 #[inline(always)]
 fn clamp_offsets<const K: usize>(table: &[lanes::Row], offs: &[[u32; 16]; 4]) -> Offsets {
     assert!(!table.is_empty() && table.len() <= u32::MAX as usize / 16);

@@ -12,7 +12,7 @@
 
 use super::palette::{DqPalette, MatrixPalette};
 use super::reference::{self, Influences};
-use crate::kernel::lanes::{Lanes, Row, MAX_LANES, ROW};
+use crate::kernel::lanes::{Columns, Lanes, Row, MAX_LANES, ROW};
 use crate::kernel::Workload;
 use crate::par::Split;
 use glam::Vec3;
@@ -181,10 +181,13 @@ fn drive<L: Lanes, I: JointIndex, W: WeightElem>(pal: Pal<'_>, k: usize, mut c: 
         return;
     }
     let nrm = c.out_nrm.is_some() && c.nrm.is_some();
-    let (table, joints) = match pal {
-        Pal::Lbs(p) => (&p.table[..], p.len()),
-        Pal::Dqs(p) => (&p.table[..], p.len()),
+    let (table, joints, cols) = match pal {
+        Pal::Lbs(p) => (&p.table[..], p.len(), p.cols.as_deref()),
+        Pal::Dqs(p) => (&p.table[..], p.len(), p.cols.as_deref()),
     };
+    // Palettes small enough for the backend's register lookup are read by field, without
+    // rows or transposes (the same operations in the same order: the same results).
+    let cols = cols.filter(|_| joints <= L::LOOKUP_JOINTS);
     // The engine checked the palette covers the skin; clamping keeps every row inside the
     // table whatever the indices, and the table has a row per joint.
     assert!(joints > 0 && table.len() == joints);
@@ -204,14 +207,14 @@ fn drive<L: Lanes, I: JointIndex, W: WeightElem>(pal: Pal<'_>, k: usize, mut c: 
     // blends with the weights as stored, which gives the same motion (module docs).
     let signed = matches!(pal, Pal::Dqs(p) if !p.coherent);
     match (k, signed) {
-        (1, false) => walk::<L, I, W, 1, false>(pal, table, last, nrm, &mut c, n),
-        (2, false) => walk::<L, I, W, 2, false>(pal, table, last, nrm, &mut c, n),
-        (3, false) => walk::<L, I, W, 3, false>(pal, table, last, nrm, &mut c, n),
-        (_, false) => walk::<L, I, W, 4, false>(pal, table, last, nrm, &mut c, n),
-        (1, true) => walk::<L, I, W, 1, true>(pal, table, last, nrm, &mut c, n),
-        (2, true) => walk::<L, I, W, 2, true>(pal, table, last, nrm, &mut c, n),
-        (3, true) => walk::<L, I, W, 3, true>(pal, table, last, nrm, &mut c, n),
-        (_, true) => walk::<L, I, W, 4, true>(pal, table, last, nrm, &mut c, n),
+        (1, false) => walk::<L, I, W, 1, false>(pal, table, cols, last, nrm, &mut c, n),
+        (2, false) => walk::<L, I, W, 2, false>(pal, table, cols, last, nrm, &mut c, n),
+        (3, false) => walk::<L, I, W, 3, false>(pal, table, cols, last, nrm, &mut c, n),
+        (_, false) => walk::<L, I, W, 4, false>(pal, table, cols, last, nrm, &mut c, n),
+        (1, true) => walk::<L, I, W, 1, true>(pal, table, cols, last, nrm, &mut c, n),
+        (2, true) => walk::<L, I, W, 2, true>(pal, table, cols, last, nrm, &mut c, n),
+        (3, true) => walk::<L, I, W, 3, true>(pal, table, cols, last, nrm, &mut c, n),
+        (_, true) => walk::<L, I, W, 4, true>(pal, table, cols, last, nrm, &mut c, n),
     }
 }
 
@@ -224,8 +227,8 @@ fn ld<L: Lanes>(s: &[f32], i: usize, end: usize) -> L {
     }
 }
 
-/// One slot of a whole vector: the row offsets (`joint * ROW`, the joint clamped to `last`)
-/// and the weights as `f32`.
+/// One slot of a whole vector: the joints clamped to `last` times `mul` (`ROW` for row
+/// offsets, 1 for joint indices) and the weights as `f32`.
 /// `ix` and `wx` are exactly `L::N` long, so these are fixed-length loops LLVM turns into a
 /// few vector instructions (widen, clamp, convert) with no per-lane bounds checks.
 #[inline(always)]
@@ -233,13 +236,14 @@ fn stage<L: Lanes, I: JointIndex, W: WeightElem>(
     ix: &[I],
     wx: &[W],
     last: u32,
+    mul: u32,
     offs: &mut [u32; MAX_LANES],
     ws: &mut [f32; MAX_LANES],
 ) {
     let (ix, wx) = (&ix[..L::N], &wx[..L::N]);
     for l in 0..L::N {
         let j: u32 = ix[l].into();
-        offs[l] = j.min(last) * ROW as u32;
+        offs[l] = j.min(last) * mul;
         ws[l] = wx[l].to_f32();
     }
 }
@@ -255,6 +259,7 @@ struct Staging {
 fn walk<L: Lanes, I: JointIndex, W: WeightElem, const K: usize, const SIGNED: bool>(
     pal: Pal<'_>,
     table: &[Row],
+    cols: Option<&Columns>,
     last: u32,
     nrm: bool,
     c: &mut Chunk<'_, I, W>,
@@ -268,13 +273,27 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, const K: usize, const SIGNED: bo
         ws: [[0.0f32; MAX_LANES]; 4],
     };
     let Staging { offs, ws } = &mut st;
+    let mul = if cols.is_some() { 1 } else { ROW as u32 };
+    let joints = last as usize + 1;
+    let fields = match pal {
+        Pal::Lbs(_) => 12,
+        Pal::Dqs(p) if p.unit_scale => 8,
+        Pal::Dqs(_) => 10,
+    };
     let mut i = 0;
     while i < n {
         let end = (i + L::N).min(n);
         let m = end - i;
         if m == L::N {
             for s in 0..K {
-                stage::<L, I, W>(&c.idx[s][i..end], &c.w[s][i..end], last, &mut offs[s], &mut ws[s]);
+                stage::<L, I, W>(
+                    &c.idx[s][i..end],
+                    &c.w[s][i..end],
+                    last,
+                    mul,
+                    &mut offs[s],
+                    &mut ws[s],
+                );
             }
         } else {
             // The last, partial vector: padding lanes are joint 0 with weight 1 (a valid
@@ -286,48 +305,56 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, const K: usize, const SIGNED: bo
                 let (ix, wx) = (&c.idx[s][i..end], &c.w[s][i..end]);
                 for l in 0..m {
                     let j: u32 = ix[l].into();
-                    offs[s][l] = j.min(last) * ROW as u32;
+                    offs[s][l] = j.min(last) * mul;
                     ws[s][l] = wx[l].to_f32();
                 }
             }
         }
-        if SIGNED {
-            // Kavan's sign alignment for the whole vector: the real parts of every slot's
-            // joint, the pivot (the first slot with w > 0) by selects, then each weight
-            // negated where its real part has a negative dot with the pivot's (a select).
-            let mut sws = Staging {
-                offs: [[0u32; MAX_LANES]; 4],
-                ws: *ws,
-            };
-            let sws = &mut sws.ws;
-            let q: [[L; 4]; 4] = core::array::from_fn(|s| {
-                if s < K {
-                    L::gather_real(table, &offs[s])
-                } else {
-                    [L::zero(); 4]
-                }
-            });
-            let w: [L; 4] = core::array::from_fn(|s| L::load(&ws[s]));
-            let zero = L::zero();
-            let mut pivot = q[K - 1];
-            for s in (0..K - 1).rev() {
-                let m = zero.lt(w[s]);
-                for (p, &e) in pivot.iter_mut().zip(&q[s]) {
-                    *p = L::select(m, e, *p);
-                }
+        let f = if let Some(cols) = cols {
+            match joints {
+                0..=16 => blend_columns::<L, K, SIGNED, 1>(cols, joints, fields, offs, ws),
+                17..=32 => blend_columns::<L, K, SIGNED, 2>(cols, joints, fields, offs, ws),
+                _ => blend_columns::<L, K, SIGNED, 4>(cols, joints, fields, offs, ws),
             }
-            for s in 0..K {
-                let d = q[s][3].mul_add(
-                    pivot[3],
-                    q[s][2].mul_add(pivot[2], q[s][1].mul_add(pivot[1], q[s][0].mul(pivot[0]))),
-                );
-                L::select(d.lt(zero), w[s].neg(), w[s]).store(&mut sws[s]);
-            }
-            L::blend_rows_dq::<K>(table, offs, sws, ws, &mut rows);
         } else {
-            L::blend_rows::<K>(table, offs, ws, &mut rows);
-        }
-        let f = L::transpose_rows(&rows);
+            if SIGNED {
+                // Kavan's sign alignment for the whole vector: the real parts of every slot's
+                // joint, the pivot (the first slot with w > 0) by selects, then each weight
+                // negated where its real part has a negative dot with the pivot's (a select).
+                let mut sws = Staging {
+                    offs: [[0u32; MAX_LANES]; 4],
+                    ws: *ws,
+                };
+                let sws = &mut sws.ws;
+                let q: [[L; 4]; 4] = core::array::from_fn(|s| {
+                    if s < K {
+                        L::gather_real(table, &offs[s])
+                    } else {
+                        [L::zero(); 4]
+                    }
+                });
+                let w: [L; 4] = core::array::from_fn(|s| L::load(&ws[s]));
+                let zero = L::zero();
+                let mut pivot = q[K - 1];
+                for s in (0..K - 1).rev() {
+                    let m = zero.lt(w[s]);
+                    for (p, &e) in pivot.iter_mut().zip(&q[s]) {
+                        *p = L::select(m, e, *p);
+                    }
+                }
+                for s in 0..K {
+                    let d = q[s][3].mul_add(
+                        pivot[3],
+                        q[s][2].mul_add(pivot[2], q[s][1].mul_add(pivot[1], q[s][0].mul(pivot[0]))),
+                    );
+                    L::select(d.lt(zero), w[s].neg(), w[s]).store(&mut sws[s]);
+                }
+                L::blend_rows_dq::<K>(table, offs, sws, ws, &mut rows);
+            } else {
+                L::blend_rows::<K>(table, offs, ws, &mut rows);
+            }
+            L::transpose_rows(&rows)
+        };
         let p = [
             ld(c.pos[0], i, end),
             ld(c.pos[1], i, end),
@@ -349,6 +376,74 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, const K: usize, const SIGNED: bo
         }
         i = end;
     }
+}
+
+/// The blended fields `0..fields` of one vector from a palette by field: per slot, each
+/// field of every lane's joint by [`Lanes::lookup`], weighted in SoA. With `SIGNED`, Kavan's
+/// sign alignment as in the row path (pivot = first slot with `w > 0`, a slot negated where
+/// its real part has a negative dot with the pivot's; fields 8.. keep the stored weight).
+/// The same operations in the same order as the row path, so the same results.
+#[allow(clippy::needless_range_loop, reason = "slot- and lane-indexed parallel arrays")]
+#[inline(always)]
+fn blend_columns<L: Lanes, const K: usize, const SIGNED: bool, const T: usize>(
+    cols: &Columns,
+    joints: usize,
+    fields: usize,
+    idx: &[[u32; MAX_LANES]; 4],
+    ws: &[[f32; MAX_LANES]; 4],
+) -> [L; ROW] {
+    // Explicit loops (no `array::from_fn` closures): everything here must inline into the
+    // backend's `#[target_feature]` function.
+    let mut f = [L::zero(); ROW];
+    let mut w = [L::zero(); 4];
+    for s in 0..K {
+        w[s] = L::load(&ws[s]);
+    }
+    if SIGNED {
+        let mut q = [[L::zero(); 4]; 4];
+        for c in 0..4 {
+            let v = L::lookup::<K, T>(cols, joints, c, idx);
+            for s in 0..K {
+                q[s][c] = v[s];
+            }
+        }
+        let zero = L::zero();
+        let mut pivot = q[K - 1];
+        for s in (0..K - 1).rev() {
+            let m = zero.lt(w[s]);
+            for c in 0..4 {
+                pivot[c] = L::select(m, q[s][c], pivot[c]);
+            }
+        }
+        let mut sw = w;
+        for s in 0..K {
+            let d = q[s][3].mul_add(
+                pivot[3],
+                q[s][2].mul_add(pivot[2], q[s][1].mul_add(pivot[1], q[s][0].mul(pivot[0]))),
+            );
+            sw[s] = L::select(d.lt(zero), w[s].neg(), w[s]);
+        }
+        for c in 0..4 {
+            for s in 0..K {
+                f[c] = q[s][c].mul_add(sw[s], f[c]);
+            }
+        }
+        for c in 4..fields {
+            let v = L::lookup::<K, T>(cols, joints, c, idx);
+            let ww = if c < 8 { &sw } else { &w };
+            for s in 0..K {
+                f[c] = v[s].mul_add(ww[s], f[c]);
+            }
+        }
+    } else {
+        for c in 0..fields {
+            let v = L::lookup::<K, T>(cols, joints, c, idx);
+            for s in 0..K {
+                f[c] = v[s].mul_add(w[s], f[c]);
+            }
+        }
+    }
+    f
 }
 
 #[inline(always)]
@@ -456,4 +551,122 @@ fn dqs_vector<L: Lanes>(
         }
     }
     (out, n)
+}
+
+#[cfg(test)]
+mod tests {
+    //! The kernels' internal choices give what the path they replace gives: the register
+    //! lookup of small palettes (by field) the rows and transposes, bit for bit; the coherent
+    //! DQS blend (no sign alignment) the sign-aligning one.
+    use super::super::{DqPalette, MatrixPalette, Skin};
+    use crate::{Backend, DualQuat, Engine, Points};
+    use glam::{Affine3A, Quat, Vec3};
+
+    fn lcg(s: &mut u64) -> f32 {
+        *s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((*s >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
+    }
+
+    fn setup(joints: usize, angle: f32) -> (Skin, Vec<Affine3A>) {
+        let mut s = 5u64;
+        let mats: Vec<Affine3A> = (0..joints)
+            .map(|_| {
+                let axis = Vec3::new(lcg(&mut s), lcg(&mut s), lcg(&mut s)).normalize_or(Vec3::X);
+                let t = Vec3::new(lcg(&mut s), lcg(&mut s), lcg(&mut s));
+                Affine3A::from_rotation_translation(
+                    Quat::from_axis_angle(axis, angle * lcg(&mut s)),
+                    t,
+                )
+            })
+            .collect();
+        let n = 1000 + 7;
+        let pos: Vec<Vec3> = (0..n)
+            .map(|_| Vec3::new(lcg(&mut s), lcg(&mut s), lcg(&mut s)))
+            .collect();
+        let jj: Vec<[u8; 4]> = (0..n)
+            .map(|_| {
+                [0; 4].map(|_| ((lcg(&mut s) + 1.0) * 0.5 * joints as f32) as u8 % joints as u8)
+            })
+            .collect();
+        let ww: Vec<[f32; 4]> = (0..n)
+            .map(|_| {
+                let w = [0; 4].map(|_| lcg(&mut s).abs() + 0.01);
+                let t: f32 = w.iter().sum();
+                w.map(|x| x / t)
+            })
+            .collect();
+        let skin = Skin::builder(&pos)
+            .normals(&pos)
+            .joints_u8(&jj)
+            .weights_f32(&ww)
+            .build(joints)
+            .unwrap();
+        (skin, mats)
+    }
+
+    fn run(
+        e: &Engine,
+        skin: &Skin,
+        lbs: Option<&MatrixPalette>,
+        dqs: Option<&DqPalette>,
+    ) -> Vec<Vec3> {
+        let (mut p, mut n) = (Points::zeros(skin.len()), Points::zeros(skin.len()));
+        match (lbs, dqs) {
+            (Some(l), _) => e.skin_lbs(skin, l, &mut p, Some(&mut n)).unwrap(),
+            (_, Some(d)) => e.skin_dqs(skin, d, &mut p, Some(&mut n)).unwrap(),
+            _ => unreachable!(),
+        }
+        let mut v = p.to_vec3s();
+        v.extend(n.to_vec3s());
+        v
+    }
+
+    #[test]
+    fn register_lookup_equals_rows_and_coherent_equals_signed() {
+        for b in Backend::available() {
+            let e = Engine::new().serial().with_backend(b).unwrap();
+            for (joints, angle) in [(12, 3.0), (30, 0.5), (64, 3.0), (64, 0.5)] {
+                let (skin, mats) = setup(joints, angle);
+                let lp = MatrixPalette::from_affines(&mats);
+                let mut rows = lp.clone();
+                rows.cols = None;
+                assert_eq!(
+                    run(&e, &skin, Some(&lp), None),
+                    run(&e, &skin, Some(&rows), None)
+                );
+                let dqs: Vec<DualQuat> = mats
+                    .iter()
+                    .enumerate()
+                    .map(|(j, m)| {
+                        let (_, r, t) = m.to_scale_rotation_translation();
+                        let d = DualQuat::from_rotation_translation(r, t);
+                        if j % 2 == 1 {
+                            -d
+                        } else {
+                            d
+                        }
+                    })
+                    .collect();
+                let dp = DqPalette::from_dual_quats(&dqs).unwrap();
+                assert_eq!(
+                    dp.is_coherent(),
+                    angle < 1.0,
+                    "{joints} joints, angle {angle}"
+                );
+                let mut drows = dp.clone();
+                drows.cols = None;
+                let got = run(&e, &skin, None, Some(&dp));
+                assert_eq!(got, run(&e, &skin, None, Some(&drows)), "{b:?} {joints}");
+                if dp.coherent {
+                    let mut signed = dp.clone();
+                    signed.coherent = false;
+                    for (a, c) in got.iter().zip(run(&e, &skin, None, Some(&signed))) {
+                        assert!(a.abs_diff_eq(c, 1e-6), "{b:?} {joints}: {a} vs {c}");
+                    }
+                }
+            }
+        }
+    }
 }

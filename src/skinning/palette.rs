@@ -6,7 +6,7 @@
 //! turns joint matrices into dual quaternions plus a uniform scale.
 
 use crate::error::Error;
-use crate::kernel::lanes::Row;
+use crate::kernel::lanes::{Columns, Row, COLUMN_JOINTS};
 use crate::DualQuat;
 use glam::{Affine3A, DMat3, DQuat, DVec3, Quat, Vec3};
 
@@ -30,6 +30,8 @@ pub const JOINT_TOLERANCE: f64 = 1e-3;
 pub struct MatrixPalette {
     pub(crate) mats: Vec<Affine3A>,
     pub(crate) table: Vec<Row>,
+    /// The table by field, for palettes of up to [`COLUMN_JOINTS`] joints.
+    pub(crate) cols: Option<Box<Columns>>,
     pub(crate) rigid: bool,
 }
 
@@ -55,6 +57,7 @@ impl MatrixPalette {
         }
         Self {
             mats: mats.to_vec(),
+            cols: columns(&table),
             table,
             rigid,
         }
@@ -112,6 +115,8 @@ pub struct DqPalette {
     pub(crate) dqs: Vec<DualQuat>,
     pub(crate) scales: Vec<f32>,
     pub(crate) table: Vec<Row>,
+    /// The table by field, for palettes of up to [`COLUMN_JOINTS`] joints.
+    pub(crate) cols: Option<Box<Columns>>,
     pub(crate) unit_scale: bool,
     /// Every pair of the table's (canonical) real parts has a dot above [`COHERENT_MIN_DOT`]:
     /// Kavan's sign alignment then never flips anything, and the kernels skip it.
@@ -186,6 +191,7 @@ impl DqPalette {
         Self {
             dqs,
             scales,
+            cols: columns(&table),
             table,
             unit_scale,
             coherent,
@@ -227,8 +233,24 @@ impl DqPalette {
     }
 }
 
+/// The table by field (`cols[f][j] = table[j][f]`) when it has at most [`COLUMN_JOINTS`]
+/// rows.
+fn columns(table: &[Row]) -> Option<Box<Columns>> {
+    if table.len() > COLUMN_JOINTS {
+        return None;
+    }
+    let mut c = Box::new(Columns([[0.0; COLUMN_JOINTS]; STRIDE]));
+    for (j, r) in table.iter().enumerate() {
+        for f in 0..STRIDE {
+            c.0[f][j] = r.0[f];
+        }
+    }
+    Some(c)
+}
+
 /// [`DqPalette::is_coherent`] of a table: every pair of real parts with a dot above
 /// [`COHERENT_MIN_DOT`] (a fixed-length inner loop over real-part columns, which vectorises).
+#[allow(clippy::needless_range_loop, reason = "slot- and lane-indexed parallel arrays")]
 fn coherent(table: &[Row]) -> bool {
     let n = table.len();
     if n > COHERENT_MAX_JOINTS {

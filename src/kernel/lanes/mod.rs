@@ -173,6 +173,7 @@ pub(crate) trait Lanes: Copy {
     /// (clamped here to the last row, so any offset is safe), `mul_add` in slot order, the
     /// weight broadcast from `ws`. This version indexes (with its bounds checks); the x86
     /// backends clamp a slot's offsets with one vector minimum and load rows unchecked.
+    #[allow(clippy::needless_range_loop, reason = "slot- and lane-indexed parallel arrays")]
     #[inline(always)]
     fn blend_rows<const K: usize>(
         table: &[Row],
@@ -199,6 +200,7 @@ pub(crate) trait Lanes: Copy {
     /// [`blend_rows`](Self::blend_rows) for dual-quaternion rows (real xyzw, dual xyzw,
     /// scale, 1, zeros): fields 0..8 with the sign-aligned weights `sws`, fields 8.. with the
     /// weights as stored `ws`, so `rows[l][8] = Σ w s` and `rows[l][9] = Σ w`.
+    #[allow(clippy::needless_range_loop, reason = "slot- and lane-indexed parallel arrays")]
     #[inline(always)]
     fn blend_rows_dq<const K: usize>(
         table: &[Row],
@@ -249,6 +251,36 @@ pub(crate) trait Lanes: Copy {
             Self::load(&b)
         })
     }
+    /// Joints up to which this backend's [`lookup`](Self::lookup) runs from registers (by
+    /// permutes); 0 when it has no such lookup and the kernels blend rows instead.
+    const LOOKUP_JOINTS: usize = 0;
+    /// Field `f` of joint `idx[s][l]` for each lane and slot `s < K` (slots past `K` zero),
+    /// from a palette of `joints` joints by field. Indices must be below `joints` (the
+    /// kernels clamp them when they stage them); this version clamps again, the AVX-512 one
+    /// permutes registers, so no index reads outside the palette either way.
+    /// This version reads one float a lane; AVX-512 loads the field's vectors once and
+    /// permutes them by each slot's index lanes.
+    ///
+    /// `T` is the number of 16-joint blocks the palette spans (1, 2 or 4: `joints` at most 16,
+    /// 32 or 64), a constant so the backend's code has no per-field branches.
+    #[inline(always)]
+    fn lookup<const K: usize, const T: usize>(
+        cols: &Columns,
+        joints: usize,
+        f: usize,
+        idx: &[[u32; MAX_LANES]; 4],
+    ) -> [Self; 4] {
+        let last = joints.clamp(1, COLUMN_JOINTS) - 1;
+        let mut out = [Self::zero(); 4];
+        for (s, o) in out.iter_mut().enumerate().take(K) {
+            let mut b = [0.0f32; MAX_LANES];
+            for (x, &j) in b.iter_mut().zip(idx[s].iter()).take(Self::N) {
+                *x = cols.0[f][(j as usize).min(last)];
+            }
+            *o = Self::load(&b);
+        }
+        out
+    }
     /// `N` rows (lanes) to [`ROW`] vectors: vector `f` holds field `f` of every lane.
     #[inline(always)]
     fn transpose_rows(rows: &[Row; MAX_LANES]) -> [Self; ROW] {
@@ -273,6 +305,16 @@ pub(crate) const ROW: usize = 16;
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(64))]
 pub(crate) struct Row(pub [f32; ROW]);
+
+/// Joints a [`Columns`] palette holds: palettes up to this size are also kept by field, for
+/// [`Lanes::lookup`].
+pub(crate) const COLUMN_JOINTS: usize = 64;
+
+/// A palette by field: `0[f][j]` is field `f` of joint `j` (joints past the palette's are
+/// zero), each field four AVX-512 vectors of 16 joints.
+#[derive(Clone, Debug, PartialEq)]
+#[repr(C, align(64))]
+pub(crate) struct Columns(pub [[f32; COLUMN_JOINTS]; ROW]);
 // ---- END skinning ----
 
 /// One vector's worth of a workload: `I` input columns to `O` output columns.
