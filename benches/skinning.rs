@@ -66,13 +66,17 @@ struct Data {
 
 /// `n` vertices with 4 influences. Joints 0..32 are rotations with `w > 0` within 60° of each
 /// other; joints 32..64 are the same motions as dual quaternions of the other sign (so the
-/// skinned results do not depend on the pattern, only the sign flips do).
-fn data(n: usize, flips: Flips, denormal: bool) -> Data {
+/// skinned results do not depend on the pattern, only the sign flips do). Such a palette is
+/// coherent (`DqPalette::is_coherent`: DQS blends without per-vertex sign alignment). With
+/// `wide`, the rotations take any angle up to ±3 rad instead: not coherent, so DQS aligns
+/// every influence to its vertex's pivot (the general kernel).
+fn data_wide(n: usize, flips: Flips, denormal: bool, wide: bool) -> Data {
     let mut r = Rng(42);
+    let amp = if wide { 3.0 } else { 0.5 };
     let half: Vec<(Quat, Vec3)> = (0..JOINTS / 2)
         .map(|_| {
             let axis = r.vec3(1.0).normalize_or(Vec3::X);
-            (Quat::from_axis_angle(axis, 0.5 * r.signed()), r.vec3(2.0))
+            (Quat::from_axis_angle(axis, amp * r.signed()), r.vec3(2.0))
         })
         .collect();
     let mut dqs = Vec::new();
@@ -324,6 +328,11 @@ fn set_ftz_daz(on: bool) {
     let _ = on;
 }
 
+/// [`data_wide`] with the coherent palette.
+fn data(n: usize, flips: Flips, denormal: bool) -> Data {
+    data_wide(n, flips, denormal, false)
+}
+
 fn ratios() {
     let quick = std::env::args().any(|a| a == "--quick");
     let sizes: &[usize] = if quick {
@@ -335,6 +344,8 @@ fn ratios() {
     println!("skinning, same-run ratios: {nrounds} interleaved rounds, median and spread; 4 influences (u8 indices, f32 weights), position + normal, {JOINTS} joints, random sign flips");
     for &n in sizes {
         let d = data(n, Flips::Random, false);
+        let dw = data_wide(n, Flips::Random, false, true);
+        let dw = &dw;
         let o = std::cell::RefCell::new(Outs {
             p: Points::zeros(n),
             n: Points::zeros(n),
@@ -390,6 +401,22 @@ fn ratios() {
                 }),
             ));
         }
+        // The general DQS kernel (a palette that is not coherent: per-vertex sign alignment),
+        // for the detected backend.
+        for (name, e) in [
+            ("serial", Engine::new().serial()),
+            ("parallel", Engine::new().parallel()),
+        ] {
+            v.push((
+                format!("dqs {}-{name}, wide palette (not coherent)", e.backend()),
+                Box::new(move || {
+                    let mut o = o.borrow_mut();
+                    let o = &mut *o;
+                    e.skin_dqs(&dw.skin, &dw.dqs, &mut o.p, Some(&mut o.n))
+                        .unwrap();
+                }),
+            ));
+        }
         let names: Vec<String> = v.iter().map(|x| x.0.clone()).collect();
         let s = rounds(n, nrounds, &mut v);
         report(&format!("N = {n}"), &names, &s, &[("lbs", 0), ("dqs", 2)]);
@@ -399,19 +426,24 @@ fn ratios() {
     let e = Engine::new().serial();
     let mut names = Vec::new();
     let mut v: Vec<Variant<'static>> = Vec::new();
-    for (flips, den) in [
-        (Flips::None, false),
-        (Flips::Random, false),
-        (Flips::All, false),
-        (Flips::Random, true),
+    for (flips, den, wide) in [
+        (Flips::None, false, false),
+        (Flips::Random, false, false),
+        (Flips::All, false, false),
+        (Flips::Random, true, false),
+        (Flips::None, false, true),
+        (Flips::Random, false, true),
+        (Flips::All, false, true),
     ] {
-        let d = data(n, flips, den);
+        let d = data_wide(n, flips, den, wide);
+        assert_eq!(d.dqs.is_coherent(), !wide);
         let mut p = Points::zeros(n);
         let mut nn = Points::zeros(n);
         let mut aos = vec![(Vec3::ZERO, Vec3::ZERO); n];
         let name = format!(
-            "{flips:?} flips{}",
-            if den { ", denormal weights" } else { "" }
+            "{flips:?} flips{}{}",
+            if den { ", denormal weights" } else { "" },
+            if wide { ", wide (not coherent)" } else { "" }
         );
         names.push(format!("dqs {} {name}", e.backend()));
         names.push(format!("lbs {} {name}", e.backend()));

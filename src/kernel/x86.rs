@@ -341,7 +341,10 @@ impl Lanes for F32x8 {
     fn gather_real(table: &[lanes::Row], offs: &[u32; lanes::MAX_LANES]) -> [Self; 4] {
         Self::gather_real_hw(table, offs)
     }
-    #[allow(clippy::needless_range_loop, reason = "slot- and lane-indexed parallel arrays")]
+    #[allow(
+        clippy::needless_range_loop,
+        reason = "slot- and lane-indexed parallel arrays"
+    )]
     #[inline(always)]
     fn blend_rows<const K: usize>(
         table: &[lanes::Row],
@@ -782,7 +785,10 @@ impl Lanes for F32x16 {
         }
         out
     }
-    #[allow(clippy::needless_range_loop, reason = "slot- and lane-indexed parallel arrays")]
+    #[allow(
+        clippy::needless_range_loop,
+        reason = "slot- and lane-indexed parallel arrays"
+    )]
     #[inline(always)]
     fn blend_rows<const K: usize>(
         table: &[lanes::Row],
@@ -890,7 +896,10 @@ struct Offsets([[u32; 16]; 4]);
 /// `offs` (element offsets `row * 16`) of slots `0..K`, each clamped to the table's last row
 /// with a vector minimum: every clamped offset + 16 is inside `table`. Panics on an empty
 /// table.
-#[allow(clippy::needless_range_loop, reason = "slot- and lane-indexed parallel arrays")]
+#[allow(
+    clippy::needless_range_loop,
+    reason = "slot- and lane-indexed parallel arrays"
+)]
 #[inline(always)]
 fn clamp_offsets<const K: usize>(table: &[lanes::Row], offs: &[[u32; 16]; 4]) -> Offsets {
     assert!(!table.is_empty() && table.len() <= u32::MAX as usize / 16);

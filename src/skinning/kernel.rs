@@ -383,7 +383,10 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, const K: usize, const SIGNED: bo
 /// sign alignment as in the row path (pivot = first slot with `w > 0`, a slot negated where
 /// its real part has a negative dot with the pivot's; fields 8.. keep the stored weight).
 /// The same operations in the same order as the row path, so the same results.
-#[allow(clippy::needless_range_loop, reason = "slot- and lane-indexed parallel arrays")]
+#[allow(
+    clippy::needless_range_loop,
+    reason = "slot- and lane-indexed parallel arrays"
+)]
 #[inline(always)]
 fn blend_columns<L: Lanes, const K: usize, const SIGNED: bool, const T: usize>(
     cols: &Columns,

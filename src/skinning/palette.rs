@@ -250,7 +250,10 @@ fn columns(table: &[Row]) -> Option<Box<Columns>> {
 
 /// [`DqPalette::is_coherent`] of a table: every pair of real parts with a dot above
 /// [`COHERENT_MIN_DOT`] (a fixed-length inner loop over real-part columns, which vectorises).
-#[allow(clippy::needless_range_loop, reason = "slot- and lane-indexed parallel arrays")]
+#[allow(
+    clippy::needless_range_loop,
+    reason = "slot- and lane-indexed parallel arrays"
+)]
 fn coherent(table: &[Row]) -> bool {
     let n = table.len();
     if n > COHERENT_MAX_JOINTS {

@@ -173,7 +173,10 @@ pub(crate) trait Lanes: Copy {
     /// (clamped here to the last row, so any offset is safe), `mul_add` in slot order, the
     /// weight broadcast from `ws`. This version indexes (with its bounds checks); the x86
     /// backends clamp a slot's offsets with one vector minimum and load rows unchecked.
-    #[allow(clippy::needless_range_loop, reason = "slot- and lane-indexed parallel arrays")]
+    #[allow(
+        clippy::needless_range_loop,
+        reason = "slot- and lane-indexed parallel arrays"
+    )]
     #[inline(always)]
     fn blend_rows<const K: usize>(
         table: &[Row],
@@ -200,7 +203,10 @@ pub(crate) trait Lanes: Copy {
     /// [`blend_rows`](Self::blend_rows) for dual-quaternion rows (real xyzw, dual xyzw,
     /// scale, 1, zeros): fields 0..8 with the sign-aligned weights `sws`, fields 8.. with the
     /// weights as stored `ws`, so `rows[l][8] = Σ w s` and `rows[l][9] = Σ w`.
-    #[allow(clippy::needless_range_loop, reason = "slot- and lane-indexed parallel arrays")]
+    #[allow(
+        clippy::needless_range_loop,
+        reason = "slot- and lane-indexed parallel arrays"
+    )]
     #[inline(always)]
     fn blend_rows_dq<const K: usize>(
         table: &[Row],
