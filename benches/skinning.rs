@@ -13,187 +13,13 @@ use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use criterion::{BenchmarkId, Criterion, Throughput};
-use dualquat::glam::{Affine3A, Mat3A, Quat, Vec3, Vec3A, Vec4};
-use dualquat::skinning::{DqPalette, MatrixPalette, Skin};
-use dualquat::{Backend, DualQuat, Engine, Points};
-use rayon::prelude::*;
+use dualquat::glam::Vec3;
+use dualquat::{Backend, Engine, Points};
 
-const JOINTS: usize = 64;
-
-/// The seeded SplitMix64 the tests share (`tests/rng`); this file adds its samplers.
-#[allow(dead_code)]
-#[path = "../tests/rng/mod.rs"]
-mod rng;
-use rng::Rng;
-
-impl Rng {
-    fn unit(&mut self) -> f32 {
-        (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
-    }
-    fn signed(&mut self) -> f32 {
-        self.unit() * 2.0 - 1.0
-    }
-    fn vec3(&mut self, s: f32) -> Vec3 {
-        Vec3::new(self.signed(), self.signed(), self.signed()) * s
-    }
-}
-
-/// Which influences get a real part on the other hemisphere from the pivot's.
-#[derive(Clone, Copy, PartialEq, Debug)]
-enum Flips {
-    None,
-    Random,
-    All,
-}
-
-/// The game programmer's vertex.
-#[derive(Clone, Copy)]
-struct Vertex {
-    pos: Vec3,
-    nrm: Vec3,
-    joints: [u8; 4],
-    weights: [f32; 4],
-}
-
-struct Data {
-    verts: Vec<Vertex>,
-    skin: Skin,
-    mats: Vec<Affine3A>,
-    lbs: MatrixPalette,
-    dqs: DqPalette,
-    qq: Vec<(Quat, Quat)>,
-}
-
-/// `n` vertices with 4 influences. Joints 0..32 are rotations with `w > 0` within 60° of each
-/// other; joints 32..64 are the same motions as dual quaternions of the other sign (so the
-/// skinned results do not depend on the pattern, only the sign flips do). Such a palette is
-/// coherent (`DqPalette::is_coherent`: DQS blends without per-vertex sign alignment). With
-/// `wide`, the rotations take any angle up to ±3 rad instead: not coherent, so DQS aligns
-/// every influence to its vertex's pivot (the general kernel).
-fn data_wide(n: usize, flips: Flips, denormal: bool, wide: bool) -> Data {
-    let mut r = Rng(42);
-    let amp = if wide { 3.0 } else { 0.5 };
-    let half: Vec<(Quat, Vec3)> = (0..JOINTS / 2)
-        .map(|_| {
-            let axis = r.vec3(1.0).normalize_or(Vec3::X);
-            (Quat::from_axis_angle(axis, amp * r.signed()), r.vec3(2.0))
-        })
-        .collect();
-    let mut dqs = Vec::new();
-    let mut mats = Vec::new();
-    for s in [1.0f32, -1.0] {
-        for &(q, t) in &half {
-            let d = DualQuat::from_rotation_translation(q, t);
-            dqs.push(if s > 0.0 { d } else { -d });
-            mats.push(Affine3A::from_rotation_translation(q, t));
-        }
-    }
-    let mut verts = Vec::with_capacity(n);
-    for _ in 0..n {
-        let mut j = [0u8; 4];
-        for (s, j) in j.iter_mut().enumerate() {
-            let base = (r.next_u64() % 32) as u8;
-            let other = match flips {
-                Flips::None => false,
-                Flips::All => s > 0,
-                Flips::Random => r.next_u64() & 1 == 1,
-            };
-            *j = base + if other { 32 } else { 0 };
-        }
-        let mut w = [r.unit() + 0.1, r.unit(), r.unit(), r.unit()];
-        if denormal {
-            w[3] = 1e-40; // a denormal weight in the last slot
-        }
-        let sum: f32 = w.iter().sum();
-        let w = w.map(|x| x / sum);
-        let w = if denormal {
-            [w[0], w[1], w[2], 1e-40]
-        } else {
-            w
-        };
-        verts.push(Vertex {
-            pos: r.vec3(1.0),
-            nrm: r.vec3(1.0).normalize_or(Vec3::Y),
-            joints: j,
-            weights: w,
-        });
-    }
-    let pos: Vec<Vec3> = verts.iter().map(|v| v.pos).collect();
-    let nrm: Vec<Vec3> = verts.iter().map(|v| v.nrm).collect();
-    let jj: Vec<[u8; 4]> = verts.iter().map(|v| v.joints).collect();
-    let ww: Vec<[f32; 4]> = verts.iter().map(|v| v.weights).collect();
-    let skin = Skin::builder(&pos)
-        .normals(&nrm)
-        .joints_u8(&jj)
-        .weights_f32(&ww)
-        .build(JOINTS)
-        .expect("skin");
-    let qq = dqs.iter().map(|d| (d.real, d.dual)).collect();
-    Data {
-        verts,
-        skin,
-        lbs: MatrixPalette::from_affines(&mats),
-        dqs: DqPalette::from_dual_quats(&dqs).expect("unit"),
-        mats,
-        qq,
-    }
-}
-
-/// The LBS a game programmer writes with glam: blend the matrices, transform.
-#[inline(never)]
-fn glam_lbs(pal: &[Affine3A], verts: &[Vertex], out: &mut [(Vec3, Vec3)]) {
-    for (v, o) in verts.iter().zip(out) {
-        let mut m = Mat3A::ZERO;
-        let mut t = Vec3A::ZERO;
-        for k in 0..4 {
-            let a = &pal[v.joints[k] as usize];
-            let w = v.weights[k];
-            m += a.matrix3 * w;
-            t += a.translation * w;
-        }
-        *o = (
-            Vec3::from(m * Vec3A::from(v.pos) + t),
-            Vec3::from(m * Vec3A::from(v.nrm)),
-        );
-    }
-}
-
-/// The DQS a game programmer writes with glam: `if dot < 0` sign flips.
-#[inline(never)]
-fn glam_dqs(pal: &[(Quat, Quat)], verts: &[Vertex], out: &mut [(Vec3, Vec3)]) {
-    for (v, o) in verts.iter().zip(out) {
-        let pivot = pal[v.joints[0] as usize].0;
-        let mut br = Vec4::ZERO;
-        let mut bd = Vec4::ZERO;
-        for k in 0..4 {
-            let (r, d) = pal[v.joints[k] as usize];
-            let mut w = v.weights[k];
-            if r.dot(pivot) < 0.0 {
-                w = -w;
-            }
-            br += Vec4::from(r) * w;
-            bd += Vec4::from(d) * w;
-        }
-        let inv = 1.0 / br.length();
-        let r = Quat::from_vec4(br * inv);
-        let d = bd * inv;
-        let rv = Vec3::new(r.x, r.y, r.z);
-        let dv = Vec3::new(d.x, d.y, d.z);
-        let t = 2.0 * (r.w * dv - d.w * rv + rv.cross(dv));
-        *o = (r * v.pos + t, r * v.nrm);
-    }
-}
-
-fn par_glam<F: Fn(&[Vertex], &mut [(Vec3, Vec3)]) + Sync>(
-    f: F,
-    verts: &[Vertex],
-    out: &mut [(Vec3, Vec3)],
-) {
-    verts
-        .par_chunks(16 * 1024)
-        .zip(out.par_chunks_mut(16 * 1024))
-        .for_each(|(v, o)| f(v, o));
-}
+/// The data and the glam loops live in the harness the throughput example shares (this
+/// bench uses only its `skin` module; the harness allows the rest to go unused).
+mod harness;
+use harness::skin::{data, data_wide, glam_dqs, glam_lbs, par_glam, Flips, JOINTS};
 
 struct Outs {
     p: Points,
@@ -326,11 +152,6 @@ fn set_ftz_daz(on: bool) {
     }
     #[cfg(not(target_arch = "x86_64"))]
     let _ = on;
-}
-
-/// [`data_wide`] with the coherent palette.
-fn data(n: usize, flips: Flips, denormal: bool) -> Data {
-    data_wide(n, flips, denormal, false)
 }
 
 fn ratios() {

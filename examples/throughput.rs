@@ -23,7 +23,7 @@
 #[path = "../benches/harness/mod.rs"]
 mod harness;
 
-use dualquat::glam::{Quat, Vec3};
+use dualquat::glam::{Affine3A, Quat, Vec3};
 use dualquat::{validate, Backend, DualQuat, DualQuats, Engine, Error, Points};
 use harness::{cli::Args, report::Runner, workloads::Family};
 
@@ -45,6 +45,7 @@ fn main() -> Result<(), Error> {
     points(&mut run)?;
     batches(&mut run)?;
     layouts(&mut run)?;
+    skinning(&mut run)?;
     run.finish();
     Ok(())
 }
@@ -161,5 +162,56 @@ fn layouts(run: &mut Runner) -> Result<(), Error> {
     });
     println!("AoS, columns, strided: max abs {worst:.1e} vs DualQuat::transform_point3");
     run.family(Family::Layout);
+    Ok(())
+}
+
+/// Skinning: linear-blend and dual-quaternion skinning of a mesh with 4 influences a vertex
+/// (`lbs`, `dqs`; the glam AoS loops a game programmer writes are the peers).
+fn skinning(run: &mut Runner) -> Result<(), Error> {
+    use dualquat::skinning::{validate as skin_validate, DqPalette, MatrixPalette, Skin};
+    if run.selected(Family::Skinning).is_empty() {
+        return Ok(());
+    }
+    println!("\n# Skinning (LBS, DQS)");
+    // Two joints: the second turned 90° about x; a vertex halfway between them.
+    let joints = [
+        Affine3A::IDENTITY,
+        Affine3A::from_rotation_translation(
+            Quat::from_rotation_x(std::f32::consts::FRAC_PI_2),
+            Vec3::Y,
+        ),
+    ];
+    let (_, cloud) = sample(1000);
+    let w: Vec<[f32; 4]> = (0..cloud.len())
+        .map(|i| {
+            let t = (i % 11) as f32 / 10.0;
+            [1.0 - t, t, 0.0, 0.0]
+        })
+        .collect();
+    let skin = Skin::builder(&cloud)
+        .joints_u8(&vec![[0, 1, 0, 0]; cloud.len()])
+        .weights_f32(&w)
+        .influences(2)
+        .build(joints.len())?;
+    let (lbs, dqs) = (
+        MatrixPalette::from_affines(&joints),
+        DqPalette::from_affines(&joints)?,
+    );
+    let engine = Engine::new();
+    let mut out = Points::zeros(skin.len());
+    engine.skin_lbs(&skin, &lbs, &mut out, None)?;
+    engine.skin_dqs(&skin, &dqs, &mut out, None)?;
+    let b = Backend::detect();
+    let (rl, rd) = (
+        skin_validate::skin_lbs(b, &skin, &lbs)?,
+        skin_validate::skin_dqs(b, &skin, &dqs)?,
+    );
+    println!(
+        "{} vertices: {b} vs reference, LBS max abs {:.1e}, DQS max abs {:.1e}",
+        skin.len(),
+        rl.max_abs,
+        rd.max_abs
+    );
+    run.family(Family::Skinning);
     Ok(())
 }

@@ -119,3 +119,26 @@ pub fn owned<'a, T: 'a>(
     let run = Box::new(move || f(bb(&mut buf)));
     Call { out, run }
 }
+
+/// A skinning call of the engine: the skin (`d.skin()`) to positions and normals (the shared
+/// outputs); the check compares positions.
+pub fn skin_call<'a>(d: &'a Data, f: impl Fn(&mut Points, &mut Points) + 'a) -> Call<'a> {
+    let (mut p, mut n) = (Points::zeros(d.n), Points::zeros(d.n));
+    f(&mut p, &mut n);
+    let out = Some(Output::Points(p.to_vec3s()));
+    let run = Box::new(move || {
+        let o = &mut *d.skin_out();
+        f(bb(&mut o.0), bb(&mut o.1));
+    });
+    Call { out, run }
+}
+
+/// A glam skinning loop: AoS `(position, normal)` out.
+pub fn skin_aos_call<'a>(d: &'a Data, f: impl Fn(&mut [(Vec3, Vec3)]) + 'a) -> Call<'a> {
+    let mut o = vec![(Vec3::ZERO, Vec3::ZERO); d.n];
+    f(&mut o);
+    let out = Some(Output::Points(o.iter().map(|x| x.0).collect()));
+    drop(o);
+    let run = Box::new(move || f(bb(&mut d.skin_aos_out()[..])));
+    Call { out, run }
+}

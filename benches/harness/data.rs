@@ -54,6 +54,8 @@ pub enum Needs {
     Pairs,
     /// One batch off the unit manifold (`a`).
     Unnormalized,
+    /// A skinned mesh and its palettes (`skin()`, [`super::skin::data`]).
+    Skin,
 }
 
 /// The inputs of one table, and the buffers its timed calls write (shared by every cell, so
@@ -80,6 +82,9 @@ pub struct Data {
     cols_in: OnceCell<Columns>,
     cols_io: OnceCell<RefCell<Columns>>,
     strided_io: OnceCell<RefCell<Vec<f32>>>,
+    skin: OnceCell<super::skin::SkinData>,
+    skin_out: OnceCell<RefCell<(Points, Points)>>,
+    skin_aos_out: OnceCell<RefCell<Vec<(Vec3, Vec3)>>>,
 }
 
 /// Three plain `Vec<f32>` a user owns; each column starts 1, 2, 3 floats into its allocation
@@ -129,7 +134,7 @@ impl Data {
         let pts: Vec<Vec3> = (0..n).map(|_| rng.vec3(100.0)).collect();
         let mut gen = |f: fn(&mut Rng) -> DualQuat| (0..n).map(|_| f(&mut rng)).collect();
         let (a, b): (Vec<DualQuat>, Vec<DualQuat>) = match needs {
-            Needs::Points => (Vec::new(), Vec::new()),
+            Needs::Points | Needs::Skin => (Vec::new(), Vec::new()),
             Needs::Each => (gen(Rng::rigid), Vec::new()),
             Needs::Pairs => (gen(Rng::rigid), gen(Rng::rigid)),
             Needs::Unnormalized => (gen(Rng::unnormalized), Vec::new()),
@@ -143,6 +148,13 @@ impl Data {
                 .map(|(p, q)| p.length().max(q.translation().length()).max(1.0))
                 .collect(),
             Needs::Pairs | Needs::Unnormalized => Vec::new(),
+            // Bind positions in the unit cube, joint translations in the ±2 cube.
+            Needs::Skin => vec![1.0 + 2.0 * 3f32.sqrt(); n],
+        };
+        let pts = if needs == Needs::Skin {
+            Vec::new()
+        } else {
+            pts
         };
         Data {
             n,
@@ -164,7 +176,28 @@ impl Data {
             cols_in: OnceCell::new(),
             cols_io: OnceCell::new(),
             strided_io: OnceCell::new(),
+            skin: OnceCell::new(),
+            skin_out: OnceCell::new(),
+            skin_aos_out: OnceCell::new(),
         }
+    }
+
+    /// The skinned mesh of the `lbs` / `dqs` tables (`n` vertices, coherent palette).
+    pub fn skin(&self) -> &super::skin::SkinData {
+        self.skin
+            .get_or_init(|| super::skin::data(self.n, super::skin::Flips::Random, false))
+    }
+    /// The shared outputs (positions, normals) of the engine's skinning calls.
+    pub fn skin_out(&self) -> RefMut<'_, (Points, Points)> {
+        cell(&self.skin_out, || {
+            (Points::zeros(self.n), Points::zeros(self.n))
+        })
+    }
+    /// The shared output of the glam skinning loops.
+    pub fn skin_aos_out(&self) -> RefMut<'_, Vec<(Vec3, Vec3)>> {
+        cell(&self.skin_aos_out, || {
+            vec![(Vec3::ZERO, Vec3::ZERO); self.n]
+        })
     }
 
     /// The shared output of out-of-place `Points` calls.

@@ -11,6 +11,7 @@ pub mod cli;
 pub mod data;
 pub mod peers;
 pub mod report;
+pub mod skin;
 pub mod stream;
 pub mod timing;
 pub mod workloads;

@@ -9,10 +9,11 @@ use dualquat::{DualQuat, Engine};
 use rayon::prelude::*;
 
 use super::call::{
-    cols_in_place, cols_out, dq_vec_out, owned, soa_in_place, soa_out, strided_in_place,
-    vec3s_in_place, vec3s_out, Call,
+    cols_in_place, cols_out, dq_vec_out, owned, skin_aos_call, soa_in_place, soa_out,
+    strided_in_place, vec3s_in_place, vec3s_out, Call,
 };
 use super::data::{Data, Output};
+use super::skin::{glam_dqs, glam_lbs, par_glam};
 use super::workloads::{Peer, SCLERP_T};
 
 /// Points a rayon task of the AoS peers.
@@ -485,4 +486,46 @@ pub const UV_MAT: Peer = Peer {
     name: "ultraviolet Mat3x8 + t (SoA x8)",
     parallel: false,
     make: |d| uv_call(d, false),
+};
+
+// --- skinning: the glam AoS loops a game programmer writes ------------------------------------
+
+pub const GLAM_LBS: Peer = Peer {
+    id: "glam-lbs-aos",
+    name: "glam LBS loop (Affine3A palette, AoS vertices)",
+    parallel: false,
+    make: |d| skin_aos_call(d, move |o| glam_lbs(bb(&d.skin().mats), &d.skin().verts, o)),
+};
+
+pub const GLAM_LBS_PAR: Peer = Peer {
+    id: "glam-lbs-aos-rayon",
+    name: "glam LBS loop (rayon)",
+    parallel: true,
+    make: |d| {
+        skin_aos_call(d, move |o| {
+            let s = d.skin();
+            let m = bb(&s.mats);
+            par_glam(|v, x| glam_lbs(m, v, x), &s.verts, o)
+        })
+    },
+};
+
+pub const GLAM_DQS: Peer = Peer {
+    id: "glam-dqs-aos",
+    name: "glam DQS loop ((Quat, Quat) palette, if dot < 0)",
+    parallel: false,
+    make: |d| skin_aos_call(d, move |o| glam_dqs(bb(&d.skin().qq), &d.skin().verts, o)),
+};
+
+pub const GLAM_DQS_PAR: Peer = Peer {
+    id: "glam-dqs-aos-rayon",
+    name: "glam DQS loop (rayon)",
+    parallel: true,
+    make: |d| {
+        skin_aos_call(d, move |o| {
+            let s = d.skin();
+            let q = bb(&s.qq);
+            par_glam(|v, x| glam_dqs(q, v, x), &s.verts, o)
+        })
+    },
 };

@@ -7,7 +7,8 @@ use std::hint::black_box as bb;
 use dualquat::Engine;
 
 use super::call::{
-    cols_in_place, cols_out, dqs_out, soa_in_place, soa_out, strided_in_place, vec3s_in_place, Call,
+    cols_in_place, cols_out, dqs_out, skin_call, soa_in_place, soa_out, strided_in_place,
+    vec3s_in_place, Call,
 };
 use super::data::{Data, Needs};
 use super::peers as p;
@@ -24,6 +25,8 @@ pub enum Family {
     Batch,
     /// The caller's own memory: AoS `Vec3`s, three `f32` columns, interleaved vertices.
     Layout,
+    /// Skinning: LBS and DQS of a mesh with 4 influences a vertex.
+    Skinning,
 }
 
 /// What the streaming reference of a workload is.
@@ -76,7 +79,7 @@ impl Spec {
 
 const OK: &str = "the harness passes consistent lengths";
 
-pub static WORKLOADS: [Spec; 12] = [
+pub static WORKLOADS: [Spec; 14] = [
     // --- one DQ x SoA points -----------------------------------------------------------------
     Spec {
         key: "oop",
@@ -273,5 +276,39 @@ pub static WORKLOADS: [Spec; 12] = [
         },
         peers: &[p::GLAM_STRIDED8, p::GLAM_STRIDED8_PAR],
         baseline: "glam-affine3a-strided",
+    },
+    Spec {
+        key: "lbs",
+        family: Family::Skinning,
+        title: "linear-blend skinning, 4 influences (u8, f32), position + normal, 64 joints (skin_lbs)",
+        bytes: 68,
+        unit: "vtx",
+        needs: Needs::Skin,
+        stream: Stream::Copy,
+        engine: |e, d| {
+            skin_call(d, move |p, n| {
+                let s = d.skin();
+                e.skin_lbs(&s.skin, bb(&s.lbs), p, Some(n)).expect(OK)
+            })
+        },
+        peers: &[p::GLAM_LBS, p::GLAM_LBS_PAR],
+        baseline: "glam-lbs-aos",
+    },
+    Spec {
+        key: "dqs",
+        family: Family::Skinning,
+        title: "dual-quaternion skinning, 4 influences (u8, f32), position + normal, 64 joints (skin_dqs)",
+        bytes: 68,
+        unit: "vtx",
+        needs: Needs::Skin,
+        stream: Stream::Copy,
+        engine: |e, d| {
+            skin_call(d, move |p, n| {
+                let s = d.skin();
+                e.skin_dqs(&s.skin, bb(&s.dqs), p, Some(n)).expect(OK)
+            })
+        },
+        peers: &[p::GLAM_DQS, p::GLAM_DQS_PAR],
+        baseline: "glam-dqs-aos",
     },
 ];
