@@ -58,6 +58,9 @@ impl Engine {
     /// position is `c(s p)` with `s = Σ wᵢ sᵢ / Σ wᵢ` the blended uniform scale of the joints
     /// (1 for a palette of rigid motions), the normal `real(c) n` (unit when `n` is).
     ///
+    /// On a palette whose joints all lie in one hemisphere ([`DqPalette::is_coherent`]) the
+    /// sign test negates nothing, so the kernels skip it; the results are the same.
+    ///
     /// Errors: as [`skin_lbs`](Self::skin_lbs).
     pub fn skin_dqs(
         &self,

@@ -1,11 +1,11 @@
 //! LBS and DQS written once, generic over [`Lanes`], and their dispatch.
 //!
 //! Provides: [`Chunk`] (the columns of one piece of a skinning call, [`Split`] for
-//! `par::for_each`), the per-vector kernels [`lbs_vector`] / [`dqs_vector`], the driver
-//! [`drive`] (full vectors, then one masked tail whose padding lanes carry weight 1 on
-//! joint 0, so no lane computes on garbage or denormals), and [`dispatch`] (one `match` on the
-//! backend per chunk: the reference per vertex through the algebra types, the SIMD backends
-//! through `#[target_feature]` entry points in `kernel::x86`).
+//! `par::for_each`), [`Work`] (the [`Workload`]: the reference per vertex through the algebra
+//! types, the SIMD backends through [`drive`]), the driver [`drive`] / `walk` (full vectors,
+//! then one masked tail whose padding lanes carry weight 1 on joint 0, so no lane computes on
+//! garbage or denormals), the two ways to the blended fields ([`blend_columns`] by register
+//! lookup, or rows and a transpose) and the per-vector math [`lbs_vector`] / [`dqs_vector`].
 //!
 //! Every vertex goes through the same operations wherever it lands (full vector, tail, any
 //! chunk), so parallel output is bit-identical to serial output.
@@ -171,9 +171,11 @@ impl<I: JointIndex, W: WeightElem> Work<'_, I, W> {
     }
 }
 
-/// Walks the chunk a vector at a time (the last one partial): per lane, the blended palette
-/// row of its influences ([`Lanes::blend_row`] / [`Lanes::blend_row_dq`], padding lanes
-/// joint 0 with weight 1), the rows transposed to one vector a field, then the SoA math.
+/// Walks the chunk a vector at a time (the last one partial, its padding lanes joint 0 with
+/// weight 1): the blended fields of every lane by the backend's register lookup
+/// ([`blend_columns`], palettes of up to [`Lanes::LOOKUP_JOINTS`] joints) or by rows
+/// ([`Lanes::blend_rows`] / [`Lanes::blend_rows_dq`], then [`Lanes::transpose_rows`]), then
+/// the SoA math. DQS aligns signs per vertex only on a palette that is not coherent.
 #[inline(always)]
 fn drive<L: Lanes, I: JointIndex, W: WeightElem>(pal: Pal<'_>, k: usize, mut c: Chunk<'_, I, W>) {
     let n = c.out_pos[0].len();
