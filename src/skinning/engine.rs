@@ -9,10 +9,11 @@ use crate::par::Cost;
 use crate::Engine;
 
 /// What a vertex costs (SoA, 4 influences, position + normal: 68 bytes read and written) for
-/// the engine's parallel decision.
-pub(crate) const LBS_COST: Cost = Cost { bytes: 68, ns: 4.0 };
-/// As [`LBS_COST`], DQS.
-pub(crate) const DQS_COST: Cost = Cost { bytes: 68, ns: 8.0 };
+/// the engine's parallel decision: the arithmetic is what the AVX-512 kernel measures in L2
+/// (about 3.5 ns a vertex in all, 64 joints) less the bytes' share at L2 bandwidth.
+pub(crate) const LBS_COST: Cost = Cost { bytes: 68, ns: 2.4 };
+/// As [`LBS_COST`], DQS (about 3.1 ns a vertex in all).
+pub(crate) const DQS_COST: Cost = Cost { bytes: 68, ns: 2.0 };
 
 impl Engine {
     /// Linear-blend skinning: `positions[i] = Σ wᵢ Mᵢ p` over the skin's influences, with the
