@@ -349,6 +349,7 @@ impl Lanes for F32x8 {
     fn blend_rows<const K: usize>(
         table: &[lanes::Row],
         offs: &[[u32; 16]; 4],
+        sws: &[[f32; 16]; 4],
         ws: &[[f32; 16]; 4],
         rows: &mut [lanes::Row; 16],
     ) {
@@ -359,33 +360,6 @@ impl Lanes for F32x8 {
         for (l, out) in rows.iter_mut().enumerate().take(8) {
             // SAFETY: AVX + FMA present (module docs); every `o[s][l]` is at most
             // `(len - 1) * 16` (`clamp_offsets`), so the 16 floats from it are in the table.
-            unsafe {
-                let (mut a, mut b) = (_mm256_setzero_ps(), _mm256_setzero_ps());
-                for s in 0..K {
-                    let r = base.add(o.0[s][l] as usize);
-                    let w = _mm256_set1_ps(ws[s][l]);
-                    a = _mm256_fmadd_ps(_mm256_loadu_ps(r), w, a);
-                    b = _mm256_fmadd_ps(_mm256_loadu_ps(r.add(8)), w, b);
-                }
-                _mm256_store_ps(out.0.as_mut_ptr(), a);
-                _mm256_store_ps(out.0.as_mut_ptr().add(8), b);
-            }
-        }
-    }
-    #[inline(always)]
-    fn blend_rows_dq<const K: usize>(
-        table: &[lanes::Row],
-        offs: &[[u32; 16]; 4],
-        sws: &[[f32; 16]; 4],
-        ws: &[[f32; 16]; 4],
-        rows: &mut [lanes::Row; 16],
-    ) {
-        let (o, base) = (
-            clamp_offsets::<K>(table, offs),
-            table.as_ptr().cast::<f32>(),
-        );
-        for (l, out) in rows.iter_mut().enumerate().take(8) {
-            // SAFETY: as in `blend_rows`.
             unsafe {
                 let (mut a, mut b) = (_mm256_setzero_ps(), _mm256_setzero_ps());
                 for s in 0..K {
@@ -793,31 +767,6 @@ impl Lanes for F32x16 {
     fn blend_rows<const K: usize>(
         table: &[lanes::Row],
         offs: &[[u32; 16]; 4],
-        ws: &[[f32; 16]; 4],
-        rows: &mut [lanes::Row; 16],
-    ) {
-        let (o, base) = (
-            clamp_offsets::<K>(table, offs),
-            table.as_ptr().cast::<f32>(),
-        );
-        for (l, out) in rows.iter_mut().enumerate() {
-            // SAFETY: AVX-512F present (module docs); every `o[s][l]` is at most
-            // `(len - 1) * 16` (`clamp_offsets`), so the 16 floats from it are in the table;
-            // `out` is a 64-byte aligned row.
-            unsafe {
-                let mut a = _mm512_setzero_ps();
-                for s in 0..K {
-                    let r = _mm512_loadu_ps(base.add(o.0[s][l] as usize));
-                    a = _mm512_fmadd_ps(r, _mm512_set1_ps(ws[s][l]), a);
-                }
-                _mm512_store_ps(out.0.as_mut_ptr(), a);
-            }
-        }
-    }
-    #[inline(always)]
-    fn blend_rows_dq<const K: usize>(
-        table: &[lanes::Row],
-        offs: &[[u32; 16]; 4],
         sws: &[[f32; 16]; 4],
         ws: &[[f32; 16]; 4],
         rows: &mut [lanes::Row; 16],
@@ -826,18 +775,26 @@ impl Lanes for F32x16 {
             clamp_offsets::<K>(table, offs),
             table.as_ptr().cast::<f32>(),
         );
+        let same = core::ptr::eq(sws, ws);
         for (l, out) in rows.iter_mut().enumerate() {
-            // SAFETY: as in `blend_rows`.
+            // SAFETY: AVX-512F present (module docs); every `o[s][l]` is at most
+            // `(len - 1) * 16` (`clamp_offsets`), so the 16 floats from it are in the table;
+            // `out` is a 64-byte aligned row.
             unsafe {
                 let mut a = _mm512_setzero_ps();
                 for s in 0..K {
                     let r = _mm512_loadu_ps(base.add(o.0[s][l] as usize));
-                    // Fields 0..8 (the dual quaternion) by the signed weight, 8.. as stored.
-                    let w = _mm512_mask_blend_ps(
-                        0xFF00,
-                        _mm512_set1_ps(sws[s][l]),
-                        _mm512_set1_ps(ws[s][l]),
-                    );
+                    // Fields 0..8 (the dual quaternion) by the signed weight, 8.. as stored
+                    // (one broadcast when both are the same weights).
+                    let w = if same {
+                        _mm512_set1_ps(ws[s][l])
+                    } else {
+                        _mm512_mask_blend_ps(
+                            0xFF00,
+                            _mm512_set1_ps(sws[s][l]),
+                            _mm512_set1_ps(ws[s][l]),
+                        )
+                    };
                     a = _mm512_fmadd_ps(r, w, a);
                 }
                 _mm512_store_ps(out.0.as_mut_ptr(), a);

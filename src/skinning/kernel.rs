@@ -174,7 +174,7 @@ impl<I: JointIndex, W: WeightElem> Work<'_, I, W> {
 /// Walks the chunk a vector at a time (the last one partial, its padding lanes joint 0 with
 /// weight 1): the blended fields of every lane by the backend's register lookup
 /// ([`blend_columns`], palettes of up to [`Lanes::LOOKUP_JOINTS`] joints) or by rows
-/// ([`Lanes::blend_rows`] / [`Lanes::blend_rows_dq`], then [`Lanes::transpose_rows`]), then
+/// ([`Lanes::blend_rows`], then [`Lanes::transpose_rows`]), then
 /// the SoA math. DQS aligns signs per vertex only on a palette that is not coherent.
 #[inline(always)]
 fn drive<L: Lanes, I: JointIndex, W: WeightElem>(pal: Pal<'_>, k: usize, mut c: Chunk<'_, I, W>) {
@@ -351,9 +351,9 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, const K: usize, const SIGNED: bo
                     );
                     L::select(d.lt(zero), w[s].neg(), w[s]).store(&mut sws[s]);
                 }
-                L::blend_rows_dq::<K>(table, offs, sws, ws, &mut rows);
+                L::blend_rows::<K>(table, offs, sws, ws, &mut rows);
             } else {
-                L::blend_rows::<K>(table, offs, ws, &mut rows);
+                L::blend_rows::<K>(table, offs, ws, ws, &mut rows);
             }
             L::transpose_rows(&rows)
         };

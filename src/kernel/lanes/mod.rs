@@ -168,47 +168,20 @@ pub(crate) trait Lanes: Copy {
     }
 
     // ---- BEGIN skinning (issue 7): lane methods of the LBS/DQS kernels (src/skinning) ----
-    /// The blended palette row of each of the `N` lanes: `rows[l] = Σ_{s<K} ws[s][l] ·
-    /// row(offs[s][l])`, where `offs` are element offsets `joint * ROW` into the table
-    /// (clamped here to the last row, so any offset is safe), `mul_add` in slot order, the
-    /// weight broadcast from `ws`. This version indexes (with its bounds checks); the x86
-    /// backends clamp a slot's offsets with one vector minimum and load rows unchecked.
+    /// The blended palette row of each of the `N` lanes: `rows[l] = Σ_{s<K} w · row(offs[s][l])`
+    /// with `w = sws[s][l]` for fields 0..8 and `ws[s][l]` for fields 8.. (`mul_add` in slot
+    /// order, the weights broadcast). `offs` are element offsets `joint * ROW` into the table,
+    /// clamped here to the last row, so any offset is safe. DQS passes its sign-aligned
+    /// weights as `sws` (the dual quaternion's 8 fields) and the stored ones as `ws` (scale and
+    /// 1, so `rows[l][8] = Σ w s`, `rows[l][9] = Σ w`); a plain blend passes `ws` twice. This
+    /// version indexes (with its bounds checks); the x86 backends clamp a slot's offsets with
+    /// one vector minimum and load rows unchecked.
     #[allow(
         clippy::needless_range_loop,
         reason = "slot- and lane-indexed parallel arrays"
     )]
     #[inline(always)]
     fn blend_rows<const K: usize>(
-        table: &[Row],
-        offs: &[[u32; MAX_LANES]; 4],
-        ws: &[[f32; MAX_LANES]; 4],
-        rows: &mut [Row; MAX_LANES],
-    ) {
-        let last = table.len().saturating_sub(1);
-        let v = ROW / Self::N;
-        for (l, out) in rows.iter_mut().enumerate().take(Self::N) {
-            let mut acc = [Self::zero(); ROW];
-            for s in 0..K {
-                let row = &table[(offs[s][l] as usize / ROW).min(last)].0;
-                let w = Self::splat(ws[s][l]);
-                for c in 0..v {
-                    acc[c] = Self::load(&row[c * Self::N..]).mul_add(w, acc[c]);
-                }
-            }
-            for c in 0..v {
-                acc[c].store(&mut out.0[c * Self::N..]);
-            }
-        }
-    }
-    /// [`blend_rows`](Self::blend_rows) for dual-quaternion rows (real xyzw, dual xyzw,
-    /// scale, 1, zeros): fields 0..8 with the sign-aligned weights `sws`, fields 8.. with the
-    /// weights as stored `ws`, so `rows[l][8] = Σ w s` and `rows[l][9] = Σ w`.
-    #[allow(
-        clippy::needless_range_loop,
-        reason = "slot- and lane-indexed parallel arrays"
-    )]
-    #[inline(always)]
-    fn blend_rows_dq<const K: usize>(
         table: &[Row],
         offs: &[[u32; MAX_LANES]; 4],
         sws: &[[f32; MAX_LANES]; 4],
