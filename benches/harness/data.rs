@@ -131,7 +131,12 @@ impl Data {
     pub fn new(n: usize, needs: Needs) -> Data {
         let mut rng = Rng(0x5EED_0000 + n as u64);
         let q = rng.rigid();
-        let pts: Vec<Vec3> = (0..n).map(|_| rng.vec3(100.0)).collect();
+        // The skinning tables read their own mesh (`skin()`), not these points.
+        let pts: Vec<Vec3> = if needs == Needs::Skin {
+            Vec::new()
+        } else {
+            (0..n).map(|_| rng.vec3(100.0)).collect()
+        };
         let mut gen = |f: fn(&mut Rng) -> DualQuat| (0..n).map(|_| f(&mut rng)).collect();
         let (a, b): (Vec<DualQuat>, Vec<DualQuat>) = match needs {
             Needs::Points | Needs::Skin => (Vec::new(), Vec::new()),
@@ -150,11 +155,6 @@ impl Data {
             Needs::Pairs | Needs::Unnormalized => Vec::new(),
             // Bind positions in the unit cube, joint translations in the ±2 cube.
             Needs::Skin => vec![1.0 + 2.0 * 3f32.sqrt(); n],
-        };
-        let pts = if needs == Needs::Skin {
-            Vec::new()
-        } else {
-            pts
         };
         Data {
             n,

@@ -250,12 +250,9 @@ fn stage<L: Lanes, I: JointIndex, W: WeightElem>(
     }
 }
 
-/// The per-slot row indices and weights of one vector.
+/// One vector's per-slot values (row offsets or joint indices, weights), on a cache line.
 #[repr(C, align(64))]
-struct Staging {
-    offs: [[u32; MAX_LANES]; 4],
-    ws: [[f32; MAX_LANES]; 4],
-}
+struct Aligned<T>(T);
 
 #[inline(always)]
 fn walk<L: Lanes, I: JointIndex, W: WeightElem, const K: usize, const SIGNED: bool>(
@@ -270,11 +267,11 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, const K: usize, const SIGNED: bo
     let mut rows = [Row([0.0f32; ROW]); MAX_LANES];
     // Cache-line aligned, so a vector store of a slot's lanes is never split across lines
     // and the per-lane loads that follow are forwarded from it.
-    let mut st = Staging {
-        offs: [[0u32; MAX_LANES]; 4],
-        ws: [[0.0f32; MAX_LANES]; 4],
-    };
-    let Staging { offs, ws } = &mut st;
+    let (mut offs, mut ws) = (
+        Aligned([[0u32; MAX_LANES]; 4]),
+        Aligned([[0.0f32; MAX_LANES]; 4]),
+    );
+    let (offs, ws) = (&mut offs.0, &mut ws.0);
     let mul = if cols.is_some() { 1 } else { ROW as u32 };
     let joints = last as usize + 1;
     let fields = match pal {
@@ -323,11 +320,8 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, const K: usize, const SIGNED: bo
                 // Kavan's sign alignment for the whole vector: the real parts of every slot's
                 // joint, the pivot (the first slot with w > 0) by selects, then each weight
                 // negated where its real part has a negative dot with the pivot's (a select).
-                let mut sws = Staging {
-                    offs: [[0u32; MAX_LANES]; 4],
-                    ws: *ws,
-                };
-                let sws = &mut sws.ws;
+                let mut sws = Aligned(*ws);
+                let sws = &mut sws.0;
                 let q: [[L; 4]; 4] = core::array::from_fn(|s| {
                     if s < K {
                         L::gather_real(table, &offs[s])
@@ -472,29 +466,41 @@ fn lbs_vector<L: Lanes>(
     vn: [L; 3],
     nrm: bool,
 ) -> ([L; 3], [L; 3]) {
-    let [x, y, z] = v;
-    let mut p = [L::zero(); 3];
-    for (r, o) in p.iter_mut().enumerate() {
-        *o = z.mul_add(
-            a[4 * r + 2],
-            y.mul_add(a[4 * r + 1], x.mul_add(a[4 * r], a[4 * r + 3])),
-        );
+    let row = |r: usize| [a[4 * r], a[4 * r + 1], a[4 * r + 2]];
+    let m = [row(0), row(1), row(2)];
+    let t = [a[3], a[7], a[11]];
+    if !nrm || rigid {
+        return affine(&m, t, v, vn, nrm);
     }
+    let (p, _) = affine(&m, t, v, vn, false);
+    // Columns of A: c_j = (a[j], a[4 + j], a[8 + j]); cof(A) = [c1×c2, c2×c0, c0×c1].
+    let col = |j: usize| [a[j], a[4 + j], a[8 + j]];
+    let (c0, c1, c2) = (col(0), col(1), col(2));
+    let (k0, k1, k2) = (cross(c1, c2), cross(c2, c0), cross(c0, c1));
+    let [nx, ny, nz] = vn;
     let mut n = [L::zero(); 3];
-    if nrm {
-        let [nx, ny, nz] = vn;
-        if rigid {
-            for (r, o) in n.iter_mut().enumerate() {
-                *o = nz.mul_add(a[4 * r + 2], ny.mul_add(a[4 * r + 1], nx.mul(a[4 * r])));
-            }
-        } else {
-            // Columns of A: c_j = (a[j], a[4 + j], a[8 + j]); cof(A) = [c1×c2, c2×c0, c0×c1].
-            let col = |j: usize| [a[j], a[4 + j], a[8 + j]];
-            let (c0, c1, c2) = (col(0), col(1), col(2));
-            let (k0, k1, k2) = (cross(c1, c2), cross(c2, c0), cross(c0, c1));
-            for (r, o) in n.iter_mut().enumerate() {
-                *o = nz.mul_add(k2[r], ny.mul_add(k1[r], nx.mul(k0[r])));
-            }
+    for (r, o) in n.iter_mut().enumerate() {
+        *o = nz.mul_add(k2[r], ny.mul_add(k1[r], nx.mul(k0[r])));
+    }
+    (p, n)
+}
+
+/// `p' = M v + t` and (with `nrm`) `n' = M vn` for a 3x3 matrix `m` by rows: the last step of
+/// both LBS (the blended matrix) and DQS (the rotation of the blended dual quaternion).
+#[inline(always)]
+fn affine<L: Lanes>(
+    m: &[[L; 3]; 3],
+    t: [L; 3],
+    v: [L; 3],
+    vn: [L; 3],
+    nrm: bool,
+) -> ([L; 3], [L; 3]) {
+    let mut p = [L::zero(); 3];
+    let mut n = [L::zero(); 3];
+    for r in 0..3 {
+        p[r] = v[2].mul_add(m[r][2], v[1].mul_add(m[r][1], v[0].mul_add(m[r][0], t[r])));
+        if nrm {
+            n[r] = vn[2].mul_add(m[r][2], vn[1].mul_add(m[r][1], vn[0].mul(m[r][0])));
         }
     }
     (p, n)
@@ -544,18 +550,11 @@ fn dqs_vector<L: Lanes>(
         let sc = b[8].div(b[9]);
         p = [p[0].mul(sc), p[1].mul(sc), p[2].mul(sc)];
     }
-    let mut out = [L::zero(); 3];
+    let mut t = [L::zero(); 3];
     for c in 0..3 {
-        let t = w.mul_add(dv[c], dw.neg_mul_add(rv[c], rxd[c])).mul(k);
-        out[c] = p[2].mul_add(m[c][2], p[1].mul_add(m[c][1], p[0].mul_add(m[c][0], t)));
+        t[c] = w.mul_add(dv[c], dw.neg_mul_add(rv[c], rxd[c])).mul(k);
     }
-    let mut n = [L::zero(); 3];
-    if nrm {
-        for c in 0..3 {
-            n[c] = vn[2].mul_add(m[c][2], vn[1].mul_add(m[c][1], vn[0].mul(m[c][0])));
-        }
-    }
-    (out, n)
+    affine(&m, t, p, vn, nrm)
 }
 
 #[cfg(test)]
