@@ -128,7 +128,7 @@ fn columns_in_place_and_out_of_place_on_offset_slices() {
 fn strided_points_and_vectors() {
     let mut rng = Rng(12);
     for b in Backend::available() {
-        for stride in [3usize, 4, 7, 8] {
+        for stride in [3usize, 4, 6, 7, 8, 12] {
             for offset in [0usize, 1, 2, 17] {
                 for n in LENGTHS {
                     if n > 1000 && offset > 1 {

@@ -460,6 +460,13 @@ fn transpose_in_lanes(r: [__m512; 4]) -> [F32x16; 3] {
     }
 }
 
+/// The floats that [`Lanes::load_strided`] of 16 points at `stride` reads on AVX-512: up to
+/// the last point's `z` for stride 8, one float further otherwise.
+#[inline(always)]
+fn strided_span(stride: usize) -> usize {
+    15 * stride + if stride == 8 { 3 } else { 4 }
+}
+
 /// The inverse of [`transpose_in_lanes`] for `x, y, z` (the 4th float of each point is
 /// left undefined: the callers store only the first three).
 #[inline(always)]
@@ -518,61 +525,78 @@ impl Lanes for F32x16 {
 
     #[inline(always)]
     fn load_strided(s: &[f32], stride: usize, m: usize) -> [Self; 3] {
-        if m < 16 || stride < 4 || 15 * stride + 4 > s.len() {
+        if m < 16 || stride < 4 || strided_span(stride) > s.len() {
             return lanes::gather_strided(s, stride, m);
         }
-        if stride == 4 {
-            // 16 points are 4 whole vectors: r[k], 128-bit lane j, is point 4 k + j, and the
-            // same in-lane transpose gives lane 4 j + k = point 4 k + j (a fixed permutation
-            // of the lanes, undone by `store_strided`; lanes are independent in a kernel).
-            let r: [Self; 4] = core::array::from_fn(|k| Self::load(&s[16 * k..16 * k + 16]));
-            return transpose_in_lanes(r.map(|v| v.0));
-        }
         let p = s.as_ptr();
-        // Register r[q], 128-bit lane j, holds the 4 floats at point 4 j + q (x y z and the
-        // float after z); a 4x4 transpose inside each 128-bit lane gives x, y, z with
-        // lane i = point i.
-        // SAFETY: AVX-512F present (module docs). Each 128-bit load reads the 4 floats at
-        // p + i * stride, i <= 15, in bounds (checked above).
-        unsafe {
-            let r: [__m512; 4] = core::array::from_fn(|q| {
-                let at = |j: usize| _mm_loadu_ps(p.add((4 * j + q) * stride));
-                let a = _mm512_castps128_ps512(at(0));
-                let a = _mm512_insertf32x4::<1>(a, at(1));
-                let a = _mm512_insertf32x4::<2>(a, at(2));
-                _mm512_insertf32x4::<3>(a, at(3))
-            });
-            transpose_in_lanes(r)
-        }
+        // Each register r[k] holds 4 points, one per 128-bit lane (x y z and one more
+        // float); a 4x4 transpose inside each 128-bit lane gives x, y, z. Which point lands
+        // in which lane is a fixed permutation of the 16, undone by `store_strided` (lanes
+        // are independent in a kernel). The loads may read floats between the points (all
+        // inside `s`); `store_strided` writes none of them.
+        // SAFETY (all three cases): AVX-512F present (module docs); every float read lies
+        // in p[..strided_span(stride)], in bounds (checked above): whole vectors at
+        // p + 16 k (stride 4) and p + 32 k (stride 8), k <= 3; for stride 8 a masked load
+        // at p + 32 k + 12 whose enabled floats are points 4 k + 2 and 4 k + 3 (masked-off
+        // floats are never accessed); otherwise 4 floats at each point.
+        let r: [__m512; 4] = unsafe {
+            match stride {
+                // 4 points a vector: lane j of r[k] is point 4 k + j.
+                4 => core::array::from_fn(|k| _mm512_loadu_ps(p.add(16 * k))),
+                // 2 points a vector (at floats 0 and 8): lanes 0 and 2 of r[k] are points
+                // 4 k and 4 k + 1 from one load; lanes 1 and 3 are 4 k + 2 and 4 k + 3 from
+                // a load 4 floats before point 4 k + 2, merged in.
+                8 => core::array::from_fn(|k| {
+                    let a = _mm512_loadu_ps(p.add(32 * k));
+                    _mm512_mask_loadu_ps(a, 0x7070, p.add(32 * k + 12))
+                }),
+                // Lane j of r[q] is point 4 j + q.
+                _ => core::array::from_fn(|q| {
+                    let at = |j: usize| _mm_loadu_ps(p.add((4 * j + q) * stride));
+                    let a = _mm512_castps128_ps512(at(0));
+                    let a = _mm512_insertf32x4::<1>(a, at(1));
+                    let a = _mm512_insertf32x4::<2>(a, at(2));
+                    _mm512_insertf32x4::<3>(a, at(3))
+                }),
+            }
+        };
+        transpose_in_lanes(r)
     }
 
     #[inline(always)]
     fn store_strided(v: [Self; 3], s: &mut [f32], stride: usize, m: usize) {
-        if m < 16 || stride < 4 || 15 * stride + 4 > s.len() {
+        if m < 16 || stride < 4 || strided_span(stride) > s.len() {
             return lanes::scatter_strided(v, s, stride, m);
         }
         let r = untranspose_in_lanes(v.map(|l| l.0));
-        if stride == 4 {
-            let s = &mut s[..64];
-            for (k, rk) in r.iter().enumerate() {
-                // SAFETY: AVX-512F present (module docs); 16 writable floats at s[16 k..]
-                // (the slice above is 64 long); the mask writes x, y, z of each of the 4
-                // points and leaves their 4th float alone.
-                unsafe { _mm512_mask_storeu_ps(s.as_mut_ptr().add(16 * k), 0x7777, *rk) }
-            }
-            return;
-        }
         let p = s.as_mut_ptr();
-        // SAFETY: AVX-512F + VL present (module docs). `untranspose_in_lanes` puts point
-        // 4 j + q in 128-bit lane j of r[q]; each masked 128-bit store writes only that
-        // point's 3 floats, at p + i * stride + 0..3, i <= 15 (in bounds: checked above).
+        // The inverse of `load_strided`: the same registers, lanes and addresses, each store
+        // masked to the x, y, z of its points, so nothing between the points is written.
+        // SAFETY: AVX-512F + VL present (module docs); every enabled float is the x, y or z
+        // of a point i <= 15, at p + i * stride + 0..3, in bounds (checked above), and
+        // masked-off floats are never accessed.
         unsafe {
-            for (q, rq) in r.iter().enumerate() {
-                let at = |j: usize| p.add((4 * j + q) * stride);
-                _mm_mask_storeu_ps(at(0), 0b0111, _mm512_castps512_ps128(*rq));
-                _mm_mask_storeu_ps(at(1), 0b0111, _mm512_extractf32x4_ps::<1>(*rq));
-                _mm_mask_storeu_ps(at(2), 0b0111, _mm512_extractf32x4_ps::<2>(*rq));
-                _mm_mask_storeu_ps(at(3), 0b0111, _mm512_extractf32x4_ps::<3>(*rq));
+            match stride {
+                4 => {
+                    for (k, rk) in r.iter().enumerate() {
+                        _mm512_mask_storeu_ps(p.add(16 * k), 0x7777, *rk);
+                    }
+                }
+                8 => {
+                    for (k, rk) in r.iter().enumerate() {
+                        _mm512_mask_storeu_ps(p.add(32 * k), 0x0707, *rk);
+                        _mm512_mask_storeu_ps(p.add(32 * k + 12), 0x7070, *rk);
+                    }
+                }
+                _ => {
+                    for (q, rq) in r.iter().enumerate() {
+                        let at = |j: usize| p.add((4 * j + q) * stride);
+                        _mm_mask_storeu_ps(at(0), 0b0111, _mm512_castps512_ps128(*rq));
+                        _mm_mask_storeu_ps(at(1), 0b0111, _mm512_extractf32x4_ps::<1>(*rq));
+                        _mm_mask_storeu_ps(at(2), 0b0111, _mm512_extractf32x4_ps::<2>(*rq));
+                        _mm_mask_storeu_ps(at(3), 0b0111, _mm512_extractf32x4_ps::<3>(*rq));
+                    }
+                }
             }
         }
     }
