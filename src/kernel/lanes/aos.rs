@@ -1,7 +1,7 @@
 //! The AoS paths (`x, y, z` triples) and the AoS <-> SoA transposes.
 
 use super::kernels::{AffineK, RotateK};
-use super::{map_in_place, Kernel, Lanes, MAX_LANES};
+use super::{interleaved, map_in_place, Kernel, Lanes, MAX_LANES};
 use crate::kernel::Affine;
 
 /// Points per block of the AoS paths: 3 KiB of stack SoA, L1-sized with the AoS block.
@@ -19,14 +19,14 @@ fn aos_map<L: Lanes, K: Kernel<L, 3, 3>>(k: &K, src: Option<&[f32]>, dst: &mut [
     if L::NATIVE_XYZ {
         let g = 3 * L::N;
         let full = dst.len() / g * g;
-        let mut i = 0;
-        while i < full {
+        let bytes = 4 * full * if src.is_some() { 2 } else { 1 };
+        for v in interleaved(full / g, bytes) {
+            let i = v * g;
             let x = match src {
                 Some(s) => L::load_xyz(&s[i..i + g]),
                 None => L::load_xyz(&dst[i..i + g]),
             };
             L::store_xyz(k.apply(x), &mut dst[i..i + g]);
-            i += g;
         }
         if full < dst.len() {
             // the last `len % N` points through a zero-padded stack vector of points
@@ -156,10 +156,14 @@ pub(crate) fn strided_in_place<L: Lanes>(
     rotate_only: bool,
 ) {
     let count = crate::kernel::workloads::strided_count(buf.len(), stride);
+    let bytes = 4 * buf.len();
     let affine = AffineK::<L>::new(a);
     let rotate = RotateK::<L> { m: affine.m };
-    let mut i = 0;
-    while i < count {
+    // the full vectors, then the last `count % N` points
+    let full = count / L::N;
+    let tail = (full * L::N < count).then_some(full);
+    for v in interleaved(full, bytes).chain(tail) {
+        let i = v * L::N;
         let m = L::N.min(count - i);
         let s = &mut buf[i * stride..];
         let v = L::load_strided(s, stride, m);
@@ -169,6 +173,5 @@ pub(crate) fn strided_in_place<L: Lanes>(
             affine.apply(v)
         };
         L::store_strided(o, s, stride, m);
-        i += m;
     }
 }

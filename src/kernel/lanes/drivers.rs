@@ -258,3 +258,88 @@ pub(crate) fn map_in_place<L: Lanes, K: Kernel<L, O, O>, const O: usize>(
         }
     }
 }
+
+/// Memory streams that [`interleaved`] walks side by side.
+pub(crate) const STREAMS: usize = 4;
+
+/// Data (read plus written) from which [`interleaved`] walks several streams: past L2.
+pub(crate) const STREAMS_MIN_BYTES: usize = 1 << 20;
+
+/// Every `v` in `0..n`, once each. When the `n` steps move `bytes` or more (from
+/// [`STREAMS_MIN_BYTES`]), `0..n` is split into [`STREAMS`] contiguous ranges walked side by
+/// side (step `j` of each range in turn), so a one-stream layout (AoS triples, a strided
+/// buffer) keeps several sequential streams in flight, as three columns do. One core's
+/// memory bandwidth is bound by the misses it keeps in flight, and the hardware prefetchers
+/// follow each stream separately: in place at 1e7 on the development machine, one stream
+/// reads and writes at ~19-20 GB/s and four at ~26-29 (ARCHITECTURE.md, "Several
+/// streams"). The steps must be independent (they are vectors of a kernel). An iterator, not
+/// a closure-taking function: a closure's body would not inherit the caller's target
+/// features when it is not inlined.
+#[inline(always)]
+pub(crate) fn interleaved(n: usize, bytes: usize) -> Interleaved {
+    let k = if bytes < STREAMS_MIN_BYTES || n < 2 * STREAMS {
+        1
+    } else {
+        STREAMS
+    };
+    Interleaved {
+        n,
+        per: n.div_ceil(k),
+        k,
+        j: 0,
+        r: 0,
+    }
+}
+
+/// The iterator of [`interleaved`].
+pub(crate) struct Interleaved {
+    n: usize,
+    per: usize,
+    k: usize,
+    j: usize,
+    r: usize,
+}
+
+impl Iterator for Interleaved {
+    type Item = usize;
+    #[inline(always)]
+    fn next(&mut self) -> Option<usize> {
+        while self.j < self.per {
+            let v = self.r * self.per + self.j;
+            self.r += 1;
+            if self.r == self.k {
+                self.r = 0;
+                self.j += 1;
+            }
+            if v < self.n {
+                return Some(v);
+            }
+        }
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn interleaved_visits_every_step_once() {
+        for n in [0, 1, 7, 8, 9, 31, 32, 33, 1000, 1001] {
+            for bytes in [0, STREAMS_MIN_BYTES] {
+                let mut seen = vec![0u32; n];
+                let order: Vec<usize> = interleaved(n, bytes).collect();
+                for &v in &order {
+                    seen[v] += 1;
+                }
+                assert!(seen.iter().all(|&c| c == 1), "n {n} bytes {bytes}");
+                let split = bytes >= STREAMS_MIN_BYTES && n >= 2 * STREAMS;
+                // in order when small; ranges side by side when large
+                assert_eq!(order.windows(2).all(|w| w[0] < w[1]), !split, "n {n}");
+                if split {
+                    assert_eq!(order[1], n.div_ceil(STREAMS));
+                }
+            }
+        }
+    }
+}
