@@ -550,7 +550,8 @@ impl Engine {
 
     /// `p = q.transform_point3(p)` for `count` points inside an interleaved buffer the caller
     /// owns, in floats: point `i` is `buf[offset + i * stride..][..3]` (a vertex buffer with
-    /// other attributes beside the position, say). Nothing else in `buf` is read or written.
+    /// other attributes beside the position, say). Nothing else in `buf` is written (the SIMD
+    /// paths may read the floats between points, never past the view's last `z`).
     /// A `stride` below 3 is [`Error::BadStride`]; a view past the end of `buf` is
     /// [`Error::OutOfBounds`]; either way nothing is touched.
     ///

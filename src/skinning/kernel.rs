@@ -136,7 +136,7 @@ impl<I: JointIndex, W: WeightElem> Workload for Work<'_, I, W> {
 }
 
 impl<I: JointIndex, W: WeightElem> Work<'_, I, W> {
-    /// The oracle: per vertex through [`reference`].
+    /// The oracle: per vertex through [`reference`](mod@reference).
     fn oracle(self) {
         let Chunk {
             pos,

@@ -1,7 +1,8 @@
 //! Joint palettes: [`MatrixPalette`] (LBS) and [`DqPalette`] (DQS).
 //!
 //! Provides: both palettes with their scalar form (for the reference) and a flat table the
-//! SIMD kernels gather from (one row of [`LBS_STRIDE`] / [`DQS_STRIDE`] floats per joint), the
+//! SIMD kernels read (one 64-byte [`Row`] per joint, and [`Columns`] by field for palettes of
+//! up to [`COLUMN_JOINTS`] joints), the
 //! rigidity test that picks how LBS transforms normals, and the polar decomposition that
 //! turns joint matrices into dual quaternions plus a uniform scale.
 

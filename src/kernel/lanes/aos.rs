@@ -12,7 +12,9 @@ pub(crate) const AOS_BLOCK: usize = 256;
 struct Block([f32; AOS_BLOCK]);
 
 /// AoS points, a vector at a time through [`Lanes::load_xyz`] / [`Lanes::store_xyz`] when
-/// those are native shuffles (the last `len % N` points through a zero-padded stack vector);
+/// those are native shuffles (as several memory streams past
+/// [`STREAMS_MIN_BYTES`](super::STREAMS_MIN_BYTES), see [`interleaved`]; the last `len % N`
+/// points through a zero-padded stack vector);
 /// for the other lane types, 256 points at a time through L1-sized stack columns.
 #[inline(always)]
 fn aos_map<L: Lanes, K: Kernel<L, 3, 3>>(k: &K, src: Option<&[f32]>, dst: &mut [f32]) {
@@ -146,8 +148,11 @@ pub(crate) fn interleave3<L: Lanes>(cols: [&[f32]; 3], flat: &mut [f32]) {
 
 /// Points `stride` (> 3) floats apart in `buf` (element `i`'s `x` at `i * stride`; `buf`
 /// ends with the last element's `z`), in place, a vector of points at a time through
-/// [`Lanes::load_strided`] / [`Lanes::store_strided`] (masked loads and stores on AVX-512 and
-/// AVX2) and the column kernels; nothing between the points is read or written.
+/// [`Lanes::load_strided`] / [`Lanes::store_strided`] (whole-vector loads and masked stores
+/// on AVX-512, masked loads and stores on AVX2) and the column kernels; nothing between the
+/// points is written (AVX-512 may read it) and nothing past the last `z` is read. Past
+/// [`STREAMS_MIN_BYTES`](super::STREAMS_MIN_BYTES) the vectors are walked as several memory
+/// streams (see [`interleaved`]).
 #[inline(always)]
 pub(crate) fn strided_in_place<L: Lanes>(
     a: &Affine,
