@@ -7,6 +7,9 @@
 #   scripts/native_vs_default.sh                       # oop, inplace at N = 64, 1e3, 1e7
 #   PAIRS=5 ROUNDS=7 SIZES=64,1e3 WORKLOADS=oop scripts/native_vs_default.sh
 #   NO_BUILD=1 scripts/native_vs_default.sh            # reuse both binaries
+#   NO_BUILD=1 NATIVE_BIN=/tmp/old/throughput NATIVE_NAME=old scripts/native_vs_default.sh
+#                                                      # this build against another binary
+#                                                      # (an older commit's, say)
 #
 # Issue 6's target: default within 5 % of native (ratio >= 0.95) at N = 64, 1e3 and 1e7.
 set -euo pipefail
@@ -20,8 +23,10 @@ WORKLOADS=${WORKLOADS:-oop,inplace}
 # baseline loops.
 ROWS=${ROWS:-'^(avx512|avx2|portable)-|^glam-affine3a-aos(-in-place)?$'}
 
-default=target/release/examples/throughput
-native=target/native/release/examples/throughput
+default=${DEFAULT_BIN:-target/release/examples/throughput}
+native=${NATIVE_BIN:-target/native/release/examples/throughput}
+dname=${DEFAULT_NAME:-default}
+nname=${NATIVE_NAME:-native}
 if [ -z "${NO_BUILD:-}" ]; then
   cargo build --release --example throughput
   RUSTFLAGS="-C target-cpu=native" cargo build --release --example throughput --target-dir target/native
@@ -33,7 +38,7 @@ run() { # build-name binary
   "$2" --workload "$WORKLOADS" --sizes "$SIZES" --rounds "$ROUNDS" --tsv 2>/dev/null \
     | awk -v b="$1" -F'\t' '$1 == "tsv" { print b "\t" $2 "\t" $3 "\t" $4 "\t" $5 "\t" $6 }' >> "$tmp/all"
 }
-echo "# default vs native: $PAIRS pairs, workloads $WORKLOADS, sizes $SIZES, $ROUNDS rounds a run; $(uptime)"
+echo "# $dname vs $nname: $PAIRS pairs, workloads $WORKLOADS, sizes $SIZES, $ROUNDS rounds a run; $(uptime)"
 for i in $(seq "$PAIRS"); do
   if [ $((i % 2)) -eq 1 ]; then
     run default "$default"; run native "$native"
@@ -44,7 +49,7 @@ for i in $(seq "$PAIRS"); do
 done
 
 # Median over the runs of each (build, workload, N, row): M items/s back to back and idle.
-awk -F'\t' -v rows="$ROWS" '
+awk -F'\t' -v rows="$ROWS" -v dname="$dname" -v nname="$nname" '
   function median(s,   v, k, i, j, t) {
     k = split(s, v, " ")
     for (i = 2; i <= k; i++) { t = v[i] + 0; for (j = i - 1; j >= 1 && v[j] + 0 > t; j--) v[j + 1] = v[j]; v[j + 1] = t }
@@ -57,7 +62,7 @@ awk -F'\t' -v rows="$ROWS" '
     if ($6 != "-") idle[$1, key] = idle[$1, key] " " $6
   }
   END {
-    printf "%-8s %9s %-34s %10s %10s %7s %10s %10s %7s\n", "workload", "N", "row", "default", "native", "d/n", "idle def", "idle nat", "d/n"
+    printf "%-8s %9s %-34s %10s %10s %7s %10s %10s %7s\n", "workload", "N", "row", dname, nname, "d/n", "idle " dname, "idle " nname, "d/n"
     for (i = 1; i <= n; i++) {
       split(order[i], f, "\t")
       d = median(b2b["default", order[i]]); m = median(b2b["native", order[i]])

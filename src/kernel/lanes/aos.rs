@@ -11,6 +11,17 @@ pub(crate) const AOS_BLOCK: usize = 256;
 #[repr(C, align(64))]
 struct Block([f32; AOS_BLOCK]);
 
+/// The vector of AoS points at `dst[i..i + 3 N]` (`src` the same range when given).
+#[inline(always)]
+fn aos_vector<L: Lanes, K: Kernel<L, 3, 3>>(k: &K, src: Option<&[f32]>, dst: &mut [f32], i: usize) {
+    let g = 3 * L::N;
+    let x = match src {
+        Some(s) => L::load_xyz(&s[i..i + g]),
+        None => L::load_xyz(&dst[i..i + g]),
+    };
+    L::store_xyz(k.apply(x), &mut dst[i..i + g]);
+}
+
 /// AoS points, a vector at a time through [`Lanes::load_xyz`] / [`Lanes::store_xyz`] when
 /// those are native shuffles (as several memory streams past
 /// [`STREAMS_MIN_BYTES`](super::STREAMS_MIN_BYTES), see [`interleaved`]; the last `len % N`
@@ -22,13 +33,17 @@ fn aos_map<L: Lanes, K: Kernel<L, 3, 3>>(k: &K, src: Option<&[f32]>, dst: &mut [
         let g = 3 * L::N;
         let full = dst.len() / g * g;
         let bytes = 4 * full * if src.is_some() { 2 } else { 1 };
-        for v in interleaved(full / g, bytes) {
-            let i = v * g;
-            let x = match src {
-                Some(s) => L::load_xyz(&s[i..i + g]),
-                None => L::load_xyz(&dst[i..i + g]),
-            };
-            L::store_xyz(k.apply(x), &mut dst[i..i + g]);
+        match interleaved(full / g, bytes) {
+            Some(order) => {
+                for v in order {
+                    aos_vector(k, src, dst, v * g);
+                }
+            }
+            None => {
+                for i in (0..full).step_by(g) {
+                    aos_vector(k, src, dst, i);
+                }
+            }
         }
         if full < dst.len() {
             // the last `len % N` points through a zero-padded stack vector of points
@@ -163,20 +178,43 @@ pub(crate) fn strided_in_place<L: Lanes>(
     let count = crate::kernel::workloads::strided_count(buf.len(), stride);
     let bytes = 4 * buf.len();
     let affine = AffineK::<L>::new(a);
-    let rotate = RotateK::<L> { m: affine.m };
-    // the full vectors, then the last `count % N` points
     let full = count / L::N;
-    let tail = (full * L::N < count).then_some(full);
-    for v in interleaved(full, bytes).chain(tail) {
-        let i = v * L::N;
-        let m = L::N.min(count - i);
-        let s = &mut buf[i * stride..];
-        let v = L::load_strided(s, stride, m);
-        let o = if rotate_only {
-            rotate.apply(v)
-        } else {
-            affine.apply(v)
-        };
-        L::store_strided(o, s, stride, m);
+    match interleaved(full, bytes) {
+        Some(order) => {
+            for v in order {
+                strided_vector(&affine, rotate_only, buf, stride, v * L::N, L::N);
+            }
+            if full * L::N < count {
+                strided_vector(&affine, rotate_only, buf, stride, full * L::N, count % L::N);
+            }
+        }
+        None => {
+            let mut i = 0;
+            while i < count {
+                let m = L::N.min(count - i);
+                strided_vector(&affine, rotate_only, buf, stride, i, m);
+                i += m;
+            }
+        }
     }
+}
+
+/// The `m <= N` points of a strided buffer from point `i` on, in place.
+#[inline(always)]
+fn strided_vector<L: Lanes>(
+    affine: &AffineK<L>,
+    rotate_only: bool,
+    buf: &mut [f32],
+    stride: usize,
+    i: usize,
+    m: usize,
+) {
+    let s = &mut buf[i * stride..];
+    let v = L::load_strided(s, stride, m);
+    let o = if rotate_only {
+        RotateK::<L> { m: affine.m }.apply(v)
+    } else {
+        affine.apply(v)
+    };
+    L::store_strided(o, s, stride, m);
 }

@@ -265,37 +265,33 @@ pub(crate) const STREAMS: usize = 4;
 /// Data (read plus written) from which [`interleaved`] walks several streams: past L2.
 pub(crate) const STREAMS_MIN_BYTES: usize = 1 << 20;
 
-/// Every `v` in `0..n`, once each. When the `n` steps move `bytes` or more (from
-/// [`STREAMS_MIN_BYTES`]), `0..n` is split into [`STREAMS`] contiguous ranges walked side by
-/// side (step `j` of each range in turn), so a one-stream layout (AoS triples, a strided
-/// buffer) keeps several sequential streams in flight, as three columns do. One core's
+/// The order in which to walk `n` independent steps (vectors of a kernel) that move `bytes`:
+/// `None` below [`STREAMS_MIN_BYTES`] (walk `0..n` in order: a plain loop is cheaper), else
+/// every `v` in `0..n` once, `0..n` split into [`STREAMS`] contiguous ranges walked side by
+/// side (step `j` of each range in turn). A one-stream layout (AoS triples, a strided
+/// buffer) then keeps several sequential streams in flight, as three columns do: one core's
 /// memory bandwidth is bound by the misses it keeps in flight, and the hardware prefetchers
-/// follow each stream separately: in place at 1e7 on the development machine, one stream
-/// reads and writes at ~19-20 GB/s and four at ~26-29 (ARCHITECTURE.md, "Several
-/// streams"). The steps must be independent (they are vectors of a kernel). An iterator, not
-/// a closure-taking function: a closure's body would not inherit the caller's target
-/// features when it is not inlined.
+/// follow each stream separately (in place at 1e7 on the development machine, one stream
+/// reads and writes at ~19-20 GB/s and four at ~26; ARCHITECTURE.md, "Several streams").
+/// An iterator, not a function taking a closure: a closure's body that is not inlined would
+/// not get the caller's target features.
 #[inline(always)]
-pub(crate) fn interleaved(n: usize, bytes: usize) -> Interleaved {
-    let k = if bytes < STREAMS_MIN_BYTES || n < 2 * STREAMS {
-        1
-    } else {
-        STREAMS
-    };
-    Interleaved {
+pub(crate) fn interleaved(n: usize, bytes: usize) -> Option<Interleaved> {
+    if bytes < STREAMS_MIN_BYTES || n < 2 * STREAMS {
+        return None; // the caller walks 0..n in order (a plain loop is cheaper)
+    }
+    Some(Interleaved {
         n,
-        per: n.div_ceil(k),
-        k,
+        per: n.div_ceil(STREAMS),
         j: 0,
         r: 0,
-    }
+    })
 }
 
 /// The iterator of [`interleaved`].
 pub(crate) struct Interleaved {
     n: usize,
     per: usize,
-    k: usize,
     j: usize,
     r: usize,
 }
@@ -307,7 +303,7 @@ impl Iterator for Interleaved {
         while self.j < self.per {
             let v = self.r * self.per + self.j;
             self.r += 1;
-            if self.r == self.k {
+            if self.r == STREAMS {
                 self.r = 0;
                 self.j += 1;
             }
@@ -328,7 +324,10 @@ mod tests {
         for n in [0, 1, 7, 8, 9, 31, 32, 33, 1000, 1001] {
             for bytes in [0, STREAMS_MIN_BYTES] {
                 let mut seen = vec![0u32; n];
-                let order: Vec<usize> = interleaved(n, bytes).collect();
+                let order: Vec<usize> = match interleaved(n, bytes) {
+                    Some(it) => it.collect(),
+                    None => (0..n).collect(),
+                };
                 for &v in &order {
                     seen[v] += 1;
                 }
