@@ -40,8 +40,10 @@ fn aos_map<L: Lanes, K: Kernel<L, 3, 3>>(k: &K, src: Option<&[f32]>, dst: &mut [
                 }
             }
             None => {
-                for i in (0..full).step_by(g) {
+                let mut i = 0;
+                while i < full {
                     aos_vector(k, src, dst, i);
+                    i += g;
                 }
             }
         }
