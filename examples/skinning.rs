@@ -154,6 +154,7 @@ fn run_model(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
         path,
         &LoadOptions {
             renormalize: a.renormalize,
+            ..LoadOptions::default()
         },
     )?;
     let anim = a
@@ -256,6 +257,7 @@ fn run_instances(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
         path,
         &LoadOptions {
             renormalize: a.renormalize,
+            ..LoadOptions::default()
         },
     )?;
     let sk = model.skeleton();

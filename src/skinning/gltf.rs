@@ -12,13 +12,13 @@
 //! than declared, accessors outside their buffers, sparse accessors, morph targets, a vertex
 //! with more than 4 non-zero influences, node cycles.
 
-use super::{Skeleton, Skin, Trs};
+pub use super::gltf_mesh::Instance;
+use super::{gltf_accessors, gltf_mesh, Skeleton, Skin, Trs};
 use crate::error::Error;
 use glam::{Affine3A, Mat4, Quat, Vec3};
 use gltf::accessor::{DataType, Dimensions};
 use gltf::animation::util::ReadOutputs;
 use gltf::animation::{Interpolation, Property};
-use gltf::Semantic;
 use std::path::Path;
 
 fn err(m: impl Into<String>) -> Error {
@@ -84,6 +84,10 @@ pub struct LoadOptions {
     /// stored, as glTF requires them to sum to 1; unorm8 weights often sum to 0.996-1.004).
     /// The skin then holds `f32` weights.
     pub renormalize: bool,
+    /// For a vertex with more than 4 non-zero influences (`JOINTS_1` / `WEIGHTS_1` and
+    /// up): keep the 4 largest and divide them by their sum, as game engines do (off by
+    /// default: such a vertex is an error). The skin then holds `f32` weights.
+    pub keep_largest_four: bool,
 }
 
 /// Where each channel of one animation was last sampled: one per instance playing it
@@ -105,15 +109,13 @@ impl Cursor {
 /// The skinned mesh of a glTF file with its skeleton and animations.
 #[derive(Clone, Debug)]
 pub struct Model {
-    skin: Skin,
-    primitives: Vec<Primitive>,
-    triangles: Vec<[u32; 3]>,
+    instances: Vec<Instance>,
+    gltf_skin: usize,
     parents: Vec<Option<usize>>,
     rest: Vec<Trs>,
     joints: Vec<usize>,
     ibms: Vec<Affine3A>,
     animations: Vec<Animation>,
-    mesh_node: usize,
     skeleton: Skeleton,
 }
 
@@ -143,11 +145,64 @@ impl Model {
         base: Option<&Path>,
         options: &LoadOptions,
     ) -> Result<Model, Error> {
-        let g = gltf::Gltf::from_slice(bytes).map_err(|e| err(format!("malformed file: {e}")))?;
-        let doc = &g.document;
-        if doc.accessors().any(|a| a.sparse().is_some()) {
-            return Err(err("sparse accessors are not supported"));
+        let mut first = Self::load_models(bytes, base, options, true)?;
+        Ok(first.swap_remove(0))
+    }
+
+    /// Every skinned node of a `.gltf` or `.glb` file: one [`Model`] per glTF skin that a
+    /// node with a mesh uses, in the order of each skin's first such node in `nodes`; each
+    /// model's [`instances`](Self::instances) are the nodes using that skin, in `nodes`
+    /// order, sharing its skeleton (so one palette a frame skins them all).
+    pub fn load_all(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Vec<Model>, Error> {
+        let path = path.as_ref();
+        let bytes =
+            std::fs::read(path).map_err(|e| err(format!("cannot read {}: {e}", path.display())))?;
+        Self::from_slice_all(&bytes, path.parent(), options)
+    }
+
+    /// [`load_all`](Self::load_all) of a file held in memory.
+    pub fn from_slice_all(
+        bytes: &[u8],
+        base: Option<&Path>,
+        options: &LoadOptions,
+    ) -> Result<Vec<Model>, Error> {
+        Self::load_models(bytes, base, options, false)
+    }
+
+    /// The model of `models` (from [`load_all`](Self::load_all)) with the instance `key`
+    /// names, holding only that instance: `key` is a skinned node's exact name, else its
+    /// index in the file's `nodes` in decimal. Error: no such instance (the message lists
+    /// them).
+    pub fn pick(models: Vec<Model>, key: &str) -> Result<Model, Error> {
+        let mut list = Vec::new();
+        for m in &models {
+            for i in &m.instances {
+                list.push(format!(
+                    "{} `{}`",
+                    i.node(),
+                    i.name().unwrap_or("(unnamed)")
+                ));
+            }
         }
+        for m in models {
+            if let Some(i) = m.find_instance(key) {
+                return Ok(m.only_instance(i).expect("found"));
+            }
+        }
+        Err(err(format!(
+            "no skinned node `{key}` (the skinned nodes: {})",
+            list.join(", ")
+        )))
+    }
+
+    fn load_models(
+        bytes: &[u8],
+        base: Option<&Path>,
+        options: &LoadOptions,
+        only_first: bool,
+    ) -> Result<Vec<Model>, Error> {
+        let g = parse(bytes)?;
+        let doc = &g.document;
         check_accessors(doc)?;
         // Buffers, each at least as long as declared.
         let mut buffers: Vec<Vec<u8>> = Vec::new();
@@ -171,7 +226,7 @@ impl Model {
             }
             buffers.push(data);
         }
-        let get = |b: gltf::Buffer<'_>| buffers.get(b.index()).map(Vec::as_slice);
+        gltf_accessors::check_all(doc, &buffers)?;
 
         // Node hierarchy.
         let n_nodes = doc.nodes().len();
@@ -206,12 +261,44 @@ impl Model {
             })
             .collect();
 
-        // The skinned mesh node.
-        let node = doc
-            .nodes()
-            .find(|n| n.mesh().is_some() && n.skin().is_some())
-            .ok_or_else(|| err("no node has both a mesh and a skin"))?;
-        let (mesh, gskin) = (node.mesh().expect("checked"), node.skin().expect("checked"));
+        // The skinned mesh nodes, grouped by skin in the order of each skin's first node.
+        let mut groups: Vec<(gltf::Skin<'_>, Vec<gltf::Node<'_>>)> = Vec::new();
+        for n in doc.nodes() {
+            if let (Some(_), Some(s)) = (n.mesh(), n.skin()) {
+                match groups.iter_mut().find(|g| g.0.index() == s.index()) {
+                    Some(g) => g.1.push(n),
+                    None => groups.push((s, vec![n])),
+                }
+            }
+        }
+        if groups.is_empty() {
+            return Err(err("no node has both a mesh and a skin"));
+        }
+        if only_first {
+            groups.truncate(1);
+        }
+        let mut models = Vec::with_capacity(groups.len());
+        for (gskin, nodes) in &groups {
+            models.push(Self::load_group(
+                doc, &buffers, &parents, &rest, gskin, nodes, options,
+            )?);
+        }
+        Ok(models)
+    }
+
+    /// The model of glTF skin `gskin` and the skinned nodes `nodes` that use it.
+    #[allow(clippy::too_many_arguments)]
+    fn load_group(
+        doc: &gltf::Document,
+        buffers: &[Vec<u8>],
+        parents: &[Option<usize>],
+        rest: &[Trs],
+        gskin: &gltf::Skin<'_>,
+        nodes: &[gltf::Node<'_>],
+        options: &LoadOptions,
+    ) -> Result<Model, Error> {
+        let get = |b: gltf::Buffer<'_>| buffers.get(b.index()).map(Vec::as_slice);
+        let n_nodes = parents.len();
         let joints: Vec<usize> = gskin.joints().map(|j| j.index()).collect();
         if joints.is_empty() {
             return Err(err("the skin has no joints"));
@@ -220,18 +307,16 @@ impl Model {
             None => vec![Affine3A::IDENTITY; joints.len()],
             Some(a) => {
                 check_type(
-                    Some(a),
+                    Some(a.clone()),
                     "inverseBindMatrices",
                     Dimensions::Mat4,
                     &[DataType::F32],
                 )?;
-                let it = gskin
-                    .reader(get)
-                    .read_inverse_bind_matrices()
-                    .ok_or_else(|| err("inverse bind matrices lie outside their buffer"))?;
-                let m: Vec<Affine3A> = it
-                    .map(|m| Affine3A::from_mat4(Mat4::from_cols_array_2d(&m)))
-                    .collect();
+                let m: Vec<Affine3A> =
+                    gltf_accessors::read_floats::<16>(&a, buffers, "inverseBindMatrices")?
+                        .iter()
+                        .map(|m| Affine3A::from_mat4(Mat4::from_cols_array(m)))
+                        .collect();
                 if m.len() != joints.len() {
                     return Err(err(format!(
                         "{} inverse bind matrices for {} joints",
@@ -296,192 +381,11 @@ impl Model {
             ibms.clone(),
         )?;
 
-        // Primitives, concatenated.
-        let mut pos = Vec::new();
-        let mut nrm: Vec<Vec3> = Vec::new();
-        let mut all_normals = true;
-        let mut ji: Vec<[u16; 4]> = Vec::new();
-        let mut wf: Vec<[f32; 4]> = Vec::new();
-        let mut wu8: Vec<[u8; 4]> = Vec::new();
-        let mut wu16: Vec<[u16; 4]> = Vec::new();
-        let mut wkind: Option<u8> = None; // 0 f32, 1 unorm8, 2 unorm16, 3 mixed
-        let mut u16_indices = false;
-        let mut prims = Vec::new();
-        let mut tris = Vec::new();
-        for (pi, p) in mesh.primitives().enumerate() {
-            if p.morph_targets().len() > 0 {
-                return Err(err(format!(
-                    "primitive {pi} has morph targets (not supported)"
-                )));
-            }
-            let f32s = [DataType::F32];
-            check_type(
-                p.get(&Semantic::Positions),
-                "POSITION",
-                Dimensions::Vec3,
-                &f32s,
-            )?;
-            check_type(p.get(&Semantic::Normals), "NORMAL", Dimensions::Vec3, &f32s)?;
-            check_type(
-                p.indices(),
-                "indices",
-                Dimensions::Scalar,
-                &[DataType::U8, DataType::U16, DataType::U32],
-            )?;
-            let mut k = 0;
-            while p.get(&Semantic::Joints(k)).is_some() || p.get(&Semantic::Weights(k)).is_some() {
-                check_type(
-                    p.get(&Semantic::Joints(k)),
-                    "JOINTS_n",
-                    Dimensions::Vec4,
-                    &[DataType::U8, DataType::U16],
-                )?;
-                check_type(
-                    p.get(&Semantic::Weights(k)),
-                    "WEIGHTS_n",
-                    Dimensions::Vec4,
-                    &[DataType::F32, DataType::U8, DataType::U16],
-                )?;
-                k += 1;
-            }
-            let r = p.reader(get);
-            let ppos: Vec<Vec3> = r
-                .read_positions()
-                .ok_or_else(|| {
-                    err(format!(
-                        "primitive {pi}: no POSITION (or outside its buffer)"
-                    ))
-                })?
-                .map(Vec3::from)
-                .collect();
-            let n = ppos.len();
-            let first = pos.len();
-            match r.read_normals() {
-                Some(it) if all_normals => {
-                    let v: Vec<Vec3> = it.map(Vec3::from).collect();
-                    if v.len() != n {
-                        return Err(err(format!(
-                            "primitive {pi}: {} normals for {n} positions",
-                            v.len()
-                        )));
-                    }
-                    nrm.extend(v);
-                }
-                _ => all_normals = false,
-            }
-            // Influences of every JOINTS_n / WEIGHTS_n set, compacted to the non-zero ones.
-            let mut inf: Vec<Vec<(u16, f32, u16, u8)>> = vec![Vec::new(); n];
-            let mut set = 0;
-            while let Some(jr) = r.read_joints(set) {
-                if jr_is_u16(&p, set) {
-                    u16_indices = true;
-                }
-                let jv: Vec<[u16; 4]> = jr.into_u16().collect();
-                let kind = weight_kind(&p, set).ok_or_else(|| {
-                    err(format!(
-                        "primitive {pi}: JOINTS_{set} without WEIGHTS_{set}"
-                    ))
-                })?;
-                wkind = Some(match wkind {
-                    None => kind,
-                    Some(k) if k == kind => k,
-                    Some(_) => 3,
-                });
-                let wr = r.read_weights(set).ok_or_else(|| {
-                    err(format!("primitive {pi}: WEIGHTS_{set} outside its buffer"))
-                })?;
-                let (wv, raw): (Vec<[f32; 4]>, Vec<[u16; 4]>) = match wr {
-                    gltf::mesh::util::ReadWeights::U8(it) => it
-                        .map(|w| (w.map(|c| f32::from(c) / 255.0), w.map(u16::from)))
-                        .unzip(),
-                    gltf::mesh::util::ReadWeights::U16(it) => {
-                        it.map(|w| (w.map(|c| f32::from(c) / 65535.0), w)).unzip()
-                    }
-                    gltf::mesh::util::ReadWeights::F32(it) => it.map(|w| (w, [0; 4])).unzip(),
-                };
-                if jv.len() != n || wv.len() != n {
-                    return Err(err(format!(
-                        "primitive {pi}: {} joints and {} weights for {n} positions (set {set})",
-                        jv.len(),
-                        wv.len()
-                    )));
-                }
-                for i in 0..n {
-                    for s in 0..4 {
-                        if wv[i][s] != 0.0 || set == 0 {
-                            inf[i].push((jv[i][s], wv[i][s], raw[i][s], s as u8));
-                        }
-                    }
-                }
-                set += 1;
-            }
-            if set == 0 {
-                return Err(err(format!("primitive {pi}: no JOINTS_0 / WEIGHTS_0")));
-            }
-            for (i, v) in inf.iter_mut().enumerate() {
-                if set > 1 {
-                    v.retain(|e| e.1 != 0.0);
-                }
-                if v.len() > 4 {
-                    return Err(err(format!(
-                        "vertex {} has {} non-zero influences (at most 4 supported)",
-                        first + i,
-                        v.len()
-                    )));
-                }
-                let mut j = [0u16; 4];
-                let mut w = [0f32; 4];
-                let mut r16 = [0u16; 4];
-                for (s, e) in v.iter().enumerate() {
-                    j[s] = e.0;
-                    w[s] = e.1;
-                    r16[s] = e.2;
-                }
-                ji.push(j);
-                wf.push(w);
-                wu8.push(r16.map(|c| c.min(255) as u8));
-                wu16.push(r16);
-            }
-            // Triangles (mode TRIANGLES only), as model-wide vertex indices.
-            if p.mode() == gltf::mesh::Mode::Triangles {
-                let idx: Vec<u32> = match r.read_indices() {
-                    Some(it) => it.into_u32().collect(),
-                    None => (0..n as u32).collect(),
-                };
-                for t in idx.chunks_exact(3) {
-                    if t.iter().all(|&k| (k as usize) < n) {
-                        tris.push([t[0], t[1], t[2]].map(|k| k + first as u32));
-                    } else {
-                        return Err(err(format!(
-                            "primitive {pi}: a vertex index is out of range"
-                        )));
-                    }
-                }
-            }
-            pos.extend(ppos);
-            prims.push(Primitive {
-                first_vertex: first,
-                vertex_count: n,
-            });
-        }
-        let mut b = Skin::builder(&pos);
-        if all_normals && nrm.len() == pos.len() {
-            b = b.normals(&nrm);
-        }
-        b = if u16_indices || joints.len() > 256 {
-            b.joints_u16(&ji)
-        } else {
-            b.joints_u8(&ji.iter().map(|j| j.map(|c| c as u8)).collect::<Vec<_>>())
-        };
-        b = match wkind {
-            Some(1) => b.weights_unorm8(&wu8),
-            Some(2) => b.weights_unorm16(&wu16),
-            _ => b.weights_f32(&wf),
-        };
-        let skin = b
-            .influences(4)
-            .renormalize(options.renormalize)
-            .build(joints.len())?;
+        // Every node of the group, its mesh skinned by this skin.
+        let instances = nodes
+            .iter()
+            .map(|n| gltf_mesh::load_instance(n, buffers, joints.len(), options))
+            .collect::<Result<Vec<_>, Error>>()?;
 
         // Animations.
         let mut animations = Vec::new();
@@ -573,35 +477,74 @@ impl Model {
             });
         }
         Ok(Model {
-            skin,
-            primitives: prims,
-            triangles: tris,
-            parents,
-            rest,
+            instances,
+            gltf_skin: gskin.index(),
+            parents: parents.to_vec(),
+            rest: rest.to_vec(),
             joints,
             ibms,
             animations,
-            mesh_node: node.index(),
             skeleton,
         })
     }
 
-    /// The skin: every primitive's vertices, in primitive order, with 4 influence slots.
+    /// The first instance's skin (see [`instances`](Self::instances)): every primitive's
+    /// vertices, in primitive order, with 4 influence slots.
     #[must_use]
     pub fn skin(&self) -> &Skin {
-        &self.skin
+        &self.instances[0].skin
     }
 
-    /// The primitives' vertex ranges.
+    /// The first instance's primitives' vertex ranges.
     #[must_use]
     pub fn primitives(&self) -> &[Primitive] {
-        &self.primitives
+        &self.instances[0].primitives
     }
 
-    /// The triangles of the TRIANGLES primitives, as indices into the skin's vertices.
+    /// The first instance's triangles (of its TRIANGLES, TRIANGLE_STRIP and TRIANGLE_FAN
+    /// primitives), as indices into its skin's vertices.
     #[must_use]
     pub fn triangles(&self) -> &[[u32; 3]] {
-        &self.triangles
+        &self.instances[0].triangles
+    }
+
+    /// The nodes with a mesh and this model's skin, in `nodes` order (at least one; the
+    /// first is the one [`skin`](Self::skin), [`mesh_node`](Self::mesh_node) and the like
+    /// describe). They share the skeleton: [`joint_matrices`](Self::joint_matrices),
+    /// [`sample_into`](Self::sample_into) and the palettes built from them skin every one.
+    #[must_use]
+    pub fn instances(&self) -> &[Instance] {
+        &self.instances
+    }
+
+    /// The instance whose node is named exactly `key`, else the one whose index in the
+    /// file's `nodes` `key` spells in decimal.
+    #[must_use]
+    pub fn find_instance(&self, key: &str) -> Option<usize> {
+        self.instances
+            .iter()
+            .position(|i| i.name() == Some(key))
+            .or_else(|| {
+                let n = key.parse::<usize>().ok()?;
+                self.instances.iter().position(|i| i.node() == n)
+            })
+    }
+
+    /// This model with only instance `i` (`None`: no such instance).
+    #[must_use]
+    pub fn only_instance(mut self, i: usize) -> Option<Model> {
+        if i >= self.instances.len() {
+            return None;
+        }
+        let keep = self.instances.swap_remove(i);
+        self.instances = vec![keep];
+        Some(self)
+    }
+
+    /// The index of this model's skin in the file's `skins`.
+    #[must_use]
+    pub fn gltf_skin(&self) -> usize {
+        self.gltf_skin
     }
 
     /// Joints of the skin (the palette length).
@@ -613,7 +556,7 @@ impl Model {
     /// The index in `nodes` of the skinned mesh node.
     #[must_use]
     pub fn mesh_node(&self) -> usize {
-        self.mesh_node
+        self.instances[0].node
     }
 
     /// The skeleton of the skin: its joints and their ancestors, parents first, with names,
@@ -873,19 +816,34 @@ fn slerp_shortest(a: Quat, b: Quat, u: f32) -> Quat {
     Quat::from_vec4(glam::Vec4::from(a) * wa + glam::Vec4::from(b) * wb).normalize()
 }
 
-fn jr_is_u16(p: &gltf::Primitive<'_>, set: u32) -> bool {
-    p.get(&gltf::Semantic::Joints(set))
-        .is_some_and(|a| a.data_type() == gltf::accessor::DataType::U16)
-}
-
-/// 0 f32, 1 unorm8, 2 unorm16.
-fn weight_kind(p: &gltf::Primitive<'_>, set: u32) -> Option<u8> {
-    p.get(&gltf::Semantic::Weights(set))
-        .map(|a| match a.data_type() {
-            gltf::accessor::DataType::U8 => 1,
-            gltf::accessor::DataType::U16 => 2,
-            _ => 0,
-        })
+/// Parses and validates the JSON, with one exception to the `gltf` crate's validation: a
+/// required `KHR_mesh_quantization` is accepted (its attribute types are decoded here).
+fn parse(bytes: &[u8]) -> Result<gltf::Gltf, Error> {
+    use gltf::json::validation::Validate;
+    let g = gltf::Gltf::from_slice_without_validation(bytes)
+        .map_err(|e| err(format!("malformed file: {e}")))?;
+    let root = g.document.as_json();
+    let ours: Vec<String> = root
+        .extensions_required
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| e.as_str() == "KHR_mesh_quantization")
+        .map(|(i, e)| format!("extensionsRequired[{i}] = \"{e}\""))
+        .collect();
+    let mut errors = Vec::new();
+    root.validate(root, gltf::json::Path::new, &mut |path, e| {
+        let path = path();
+        if !(e == gltf::json::validation::Error::Unsupported
+            && ours.iter().any(|o| o == path.as_str()))
+        {
+            errors.push(format!("{path}: {e}"));
+        }
+    });
+    if errors.is_empty() {
+        Ok(g)
+    } else {
+        Err(err(format!("malformed file: {}", errors.join("; "))))
+    }
 }
 
 fn read_uri(uri: &str, base: Option<&Path>) -> Result<Vec<u8>, Error> {

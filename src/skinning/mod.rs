@@ -19,6 +19,10 @@ pub mod demo;
 mod engine;
 #[cfg(feature = "gltf")]
 pub mod gltf;
+#[cfg(feature = "gltf")]
+mod gltf_accessors;
+#[cfg(feature = "gltf")]
+mod gltf_mesh;
 pub mod interleaved;
 pub(crate) mod kernel;
 mod output;
