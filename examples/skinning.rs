@@ -2,13 +2,17 @@
 //!
 //! ```text
 //! cargo run --release --example skinning -- MODEL.{gltf,glb} --animation NAME_OR_INDEX \
-//!     --time SECONDS --method lbs|dqs --obj OUT.obj [--png OUT.png]
+//!     --time SECONDS --method lbs|dqs --obj OUT.obj [--png OUT.png] [--node NAME_OR_INDEX]
 //! cargo run --release --example skinning [-- --png OUT.png]   # the built-in cylinder
 //! cargo run --release --example skinning -- MODEL --instances N [--method lbs|dqs] \
 //!     [--animation NAME_OR_INDEX] [--frames F]                # a game's frame loop
 //! ```
 //!
-//! `--renormalize` divides each vertex's weights by their sum when loading (off: as stored).
+//! `--renormalize` divides each vertex's weights by their sum when loading (off: as stored);
+//! `--keep-largest-four` keeps the 4 largest influences of a vertex that has more (and
+//! renormalises them; off: such a vertex is an error). Every node with a mesh and a skin is
+//! skinned and drawn (instances sharing a skin share its palette); `--node NAME_OR_INDEX`
+//! picks one: a node's exact name, else its index in the file's `nodes`.
 //! NAME_OR_INDEX is an animation's exact name, else its decimal index (without
 //! `--animation`: the rest pose). OUT.obj gets one `v x y z` line per vertex (world space,
 //! primitive order then vertex order, shortest round-trip digits) and the triangles as `f`
@@ -30,7 +34,7 @@ use std::time::Instant;
 use tiny_skia::{Color, FillRule, Paint, PathBuilder, Pixmap, Transform};
 
 const USAGE: &str = "usage: skinning MODEL.{gltf,glb} --animation NAME_OR_INDEX --time SECONDS \
-                     --method lbs|dqs --obj OUT.obj [--png OUT.png]\n       skinning MODEL --instances N [--method lbs|dqs] [--animation NAME_OR_INDEX] [--frames F]   (frame loop)\n       skinning [--png OUT.png]   (built-in twisted cylinder, LBS and DQS side by side)";
+                     --method lbs|dqs --obj OUT.obj [--png OUT.png] [--node NAME_OR_INDEX]\n       skinning MODEL --instances N [--method lbs|dqs] [--animation NAME_OR_INDEX] [--frames F]   (frame loop)\n       skinning [--png OUT.png]   (built-in twisted cylinder, LBS and DQS side by side)";
 
 #[path = "../tests/alloc_count/mod.rs"]
 mod alloc_count;
@@ -47,6 +51,8 @@ struct Args {
     instances: Option<usize>,
     frames: Option<usize>,
     renormalize: bool,
+    keep_largest_four: bool,
+    node: Option<String>,
 }
 
 fn parse() -> Result<Args, String> {
@@ -86,6 +92,8 @@ fn parse() -> Result<Args, String> {
             "--obj" => a.obj = Some(val("--obj")?),
             "--png" => a.png = Some(val("--png")?),
             "--renormalize" => a.renormalize = true,
+            "--keep-largest-four" => a.keep_largest_four = true,
+            "--node" => a.node = Some(val("--node")?),
             "-h" | "--help" => return Err(String::new()),
             _ if s.starts_with("--") => return Err(format!("unknown option {s}")),
             _ if a.model.is_none() => a.model = Some(s),
@@ -150,28 +158,34 @@ fn run_model(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
         .obj
         .as_deref()
         .ok_or("--obj OUT.obj is required with a MODEL")?;
-    let model = Model::load_with(
-        path,
-        &LoadOptions {
-            renormalize: a.renormalize,
-            ..LoadOptions::default()
-        },
-    )?;
+    let models = load_models(a)?;
     let anim = a
         .animation
         .as_deref()
-        .map(|k| find_animation(&model, k))
+        .map(|k| find_animation(&models[0], k))
         .transpose()?;
-    let mats = model.joint_matrices(anim, a.time);
-    let v = skin_with(model.skin(), &mats, method)?;
-    write_obj(obj, &v, model.triangles())?;
+    // Every instance (or the one --node picks), skinned by its model's palette, in one
+    // vertex list.
+    let (mut v, mut tris) = (Vec::new(), Vec::new());
+    let mut joints = 0;
+    for model in &models {
+        let mats = model.joint_matrices(anim, a.time);
+        joints += model.joint_count();
+        for inst in model.instances() {
+            let base = u32::try_from(v.len())?;
+            tris.extend(inst.triangles().iter().map(|t| t.map(|k| k + base)));
+            v.extend(skin_with(inst.skin(), &mats, method)?);
+        }
+    }
+    write_obj(obj, &v, &tris)?;
     println!(
-        "{path}: {} vertices, {} joints, {} by {method} at t = {} s -> {obj}",
+        "{path}: {} skinned node(s) of {} skin(s), {} vertices, {joints} joints, {} by {method} at t = {} s -> {obj}",
+        models.iter().map(|m| m.instances().len()).sum::<usize>(),
+        models.len(),
         v.len(),
-        model.joint_count(),
         anim.map_or("rest pose".to_string(), |i| format!(
             "animation {i} ({})",
-            model.animations()[i].name.as_deref().unwrap_or("unnamed")
+            models[0].animations()[i].name.as_deref().unwrap_or("unnamed")
         )),
         a.time
     );
@@ -179,11 +193,11 @@ fn run_model(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
         let mut pm = Pixmap::new(800, 800).ok_or("pixmap")?;
         pm.fill(Color::from_rgba8(250, 250, 247, 255));
         let view = view_matrix(30.0, -15.0);
-        let flat = vec![[200u8, 120, 70]; model.triangles().len()];
+        let flat = vec![[200u8, 120, 70]; tris.len()];
         draw_mesh(
             &mut pm,
             &v,
-            model.triangles(),
+            &tris,
             &flat,
             view,
             fit(&v, view),
@@ -193,6 +207,21 @@ fn run_model(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
         println!("picture -> {png}");
     }
     Ok(())
+}
+
+/// The models of every skinned node of `a.model` (one per glTF skin, each with the nodes
+/// using it as instances), or, with `--node NAME_OR_INDEX`, the one model holding only that
+/// node.
+fn load_models(a: &Args) -> Result<Vec<Model>, Box<dyn std::error::Error>> {
+    let options = LoadOptions {
+        renormalize: a.renormalize,
+        keep_largest_four: a.keep_largest_four,
+    };
+    let models = Model::load_all(a.model.as_deref().expect("checked"), &options)?;
+    Ok(match a.node.as_deref() {
+        Some(key) => vec![Model::pick(models, key)?],
+        None => models,
+    })
 }
 
 /// The model's animation named or numbered `key`, or an error listing them.

@@ -990,22 +990,32 @@ fn broken_gltf_files_are_errors_not_panics() {
     let short = text.replacen("\"byteLength\" : 168", "\"byteLength\" : 999", 1);
     let e = Model::from_slice(short.as_bytes(), None).unwrap_err();
     assert!(e.to_string().contains("truncated"), "{e}");
-    // Morph targets and sparse accessors: refused with a clear message.
+    // Morph targets: applied at the default weights (none given: zeros, the base mesh);
+    // tests/skinning_loader.rs checks non-zero weights.
     let morph = text.replacen(
         "\"indices\" : 0",
         "\"indices\" : 0, \"targets\" : [ { \"POSITION\" : 1 } ]",
         1,
     );
-    let e = Model::from_slice(morph.as_bytes(), None).unwrap_err();
-    assert!(e.to_string().contains("morph"), "{e}");
+    assert_ne!(morph, text);
+    let base = Model::from_slice(text.as_bytes(), None).unwrap();
+    let m = Model::from_slice(morph.as_bytes(), None).unwrap();
+    assert_eq!(
+        m.skin().positions().to_vec3s(),
+        base.skin().positions().to_vec3s()
+    );
     let sparse = text.replacen(
         "\"count\" : 10,\n    \"type\" : \"VEC3\",",
         "\"count\" : 10, \"sparse\" : { \"count\" : 1, \"indices\" : { \"bufferView\" : 4, \"componentType\" : 5125 }, \"values\" : { \"bufferView\" : 4 } },\n    \"type\" : \"VEC3\",",
         1,
     );
     assert_ne!(sparse, text);
-    let e = Model::from_slice(sparse.as_bytes(), None).unwrap_err();
-    assert!(e.to_string().contains("sparse"), "{e}");
+    // Sparse accessors are decoded (glTF 2.0 §3.6.2.3): view 4 starts with the key times
+    // 0, 0.5, 1 (u32 index 0 = the bits of 0.0), so vertex 0 becomes (0, 0.5, 1).
+    let m = Model::from_slice(sparse.as_bytes(), None).unwrap();
+    let p = m.skin().positions().to_vec3s();
+    assert_eq!(p[0], Vec3::new(0.0, 0.5, 1.0));
+    assert_eq!(p[1..], base.skin().positions().to_vec3s()[1..]);
     // Key times that go backwards: an error, not a panic when sampling.
     let back = text.replacen("\"input\" : 5", "\"input\" : 6", 1);
     assert!(Model::from_slice(back.as_bytes(), None).is_err());

@@ -284,8 +284,7 @@ pub(crate) fn load_instance(
     let skin = inf
         .apply(b, joint_count)
         .renormalize(options.renormalize)
-        .build(joint_count)
-        .map_err(|e| err(format!("{who}: {e}")))?;
+        .build(joint_count)?; // the builder's own error (e.g. Error::JointOutOfRange), as before
     Ok(Instance {
         node: node.index(),
         name: node.name().map(str::to_string),
@@ -328,9 +327,8 @@ pub(crate) fn triangulate(
     let mut push = |t: [u32; 3]| out.push(t.map(|k| k + base));
     match mode {
         Mode::Triangles => {
-            if idx.len() % 3 != 0 {
-                return Err(format!("{} indices is not a whole number of triangles", idx.len()));
-            }
+            // A count that is not a multiple of 3 (invalid glTF): the last 1 or 2 indices
+            // make no triangle and are ignored, as before.
             for t in idx.chunks_exact(3) {
                 push([t[0], t[1], t[2]]);
             }
