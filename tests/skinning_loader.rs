@@ -521,3 +521,35 @@ fn non_finite_key_times_are_refused() {
         assert!(e.contains("not finite"), "{f}: {e}");
     }
 }
+
+#[test]
+fn non_finite_sample_time_is_refused() {
+    let m = Model::load("tests/data/simple_skin_assimp.gltf").unwrap();
+    let mut cursor = m.cursor(0).unwrap();
+    let mut local = m.skeleton().rest_pose().to_vec();
+    for t in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+        assert!(m.sample_into(t, &mut cursor, &mut local).is_err(), "{t}");
+    }
+    assert_eq!(local, m.skeleton().rest_pose());
+}
+
+// ---------------------------------------------------------------- extensions
+
+#[test]
+fn required_extensions_other_than_quantization_are_refused() {
+    let text = std::fs::read_to_string(path("simple_skin_u16_positions.gltf")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["extensionsRequired"] =
+        serde_json::json!(["KHR_mesh_quantization", "KHR_draco_mesh_compression"]);
+    let e = Model::from_slice(v.to_string().as_bytes(), None)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("extensionsRequired[1]") && e.contains("KHR_draco_mesh_compression"),
+        "{e}"
+    );
+    assert!(!e.contains("extensionsRequired[0]"), "{e}");
+    // Without declaring the extension, the integer positions still decode.
+    v["extensionsRequired"] = serde_json::json!([]);
+    assert!(Model::from_slice(v.to_string().as_bytes(), None).is_ok());
+}

@@ -1,16 +1,28 @@
 //! Skinned meshes and animations of glTF 2.0 files (feature `gltf`).
 //!
-//! Provides [`Model`]: the skinned mesh of the first node, in `nodes` order, that has both a
-//! `mesh` and a `skin` (every primitive, concatenated in primitive order), its joints and
-//! inverse bind matrices, the node hierarchy, and the animations, sampled by the glTF 2.0
-//! rules: LINEAR (rotations by shortest-path slerp), STEP and CUBICSPLINE, with `t` clamped
-//! to each channel's own time range. [`Model::joint_matrices`] gives `M_j = G_j · IBM_j`, with
+//! Provides [`Model`]: one glTF skin with every node that has a mesh and that skin (its
+//! [`Instance`]s, sharing the skeleton: one palette a frame skins them all), the skin's
+//! joints and inverse bind matrices, the node hierarchy, and the animations, sampled by the
+//! glTF 2.0 rules: LINEAR (rotations by shortest-path slerp), STEP and CUBICSPLINE, with `t`
+//! clamped to each channel's own time range. [`Model::load`] gives the model of the first
+//! skinned node in `nodes` order, [`Model::load_all`] one model per skin, [`Model::pick`]
+//! the one node named or numbered. [`Model::joint_matrices`] gives `M_j = G_j · IBM_j`, with
 //! `G_j` joint `j`'s global transform from the scene root (non-joint ancestors included);
 //! the skinned mesh node's own transform is ignored, as glTF 2.0 says.
 //!
+//! Decoded (`gltf_accessors.rs`, `gltf_mesh.rs`): sparse accessors wherever they are
+//! (§3.6.2.3); KHR_mesh_quantization (integer and normalized positions, normals, tangents,
+//! weights; for a skinned mesh the dequantisation is in the inverse bind matrices, as the
+//! extension says, so nothing more is applied here); TRIANGLE_STRIP and TRIANGLE_FAN as
+//! triangle lists; morph targets at the default weights (the node's, else the mesh's);
+//! `JOINTS_n` / `WEIGHTS_n` sets compacted to a vertex's non-zero influences.
+//!
 //! Refused with [`Error::Gltf`], never a panic: malformed or truncated files, buffers shorter
-//! than declared, accessors outside their buffers, sparse accessors, morph targets, a vertex
-//! with more than 4 non-zero influences, node cycles.
+//! than declared, accessors or sparse blocks outside their buffers, sparse indices out of
+//! order or range, points and lines primitives, morph weights that do not match the targets,
+//! a vertex with more than 4 non-zero influences (unless [`LoadOptions::keep_largest_four`]),
+//! non-finite or decreasing key times, node cycles, required extensions other than
+//! KHR_mesh_quantization.
 
 pub use super::gltf_mesh::Instance;
 use super::{gltf_accessors, gltf_mesh, Skeleton, Skin, Trs};
@@ -833,9 +845,14 @@ fn parse(bytes: &[u8]) -> Result<gltf::Gltf, Error> {
     let mut errors = Vec::new();
     root.validate(root, gltf::json::Path::new, &mut |path, e| {
         let path = path();
-        if !(e == gltf::json::validation::Error::Unsupported
-            && ours.iter().any(|o| o == path.as_str()))
-        {
+        let unsupported = e == gltf::json::validation::Error::Unsupported;
+        if unsupported && path.as_str().starts_with("extensionsRequired[") {
+            if !ours.iter().any(|o| o == path.as_str()) {
+                errors.push(format!(
+                    "{path}: a required extension that is not supported"
+                ));
+            }
+        } else {
             errors.push(format!("{path}: {e}"));
         }
     });
