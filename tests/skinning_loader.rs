@@ -434,6 +434,12 @@ fn integer_positions_with_the_dequantisation_in_the_inverse_bind_matrices() {
 
 #[test]
 fn more_than_four_influences_error_or_keep_the_four_largest() {
+    // MERGE (8 influences, gltf_mesh::MAX_INFLUENCES = 8): the default load then succeeds;
+    // replace the three error assertions below by
+    //     let m = load("influences8.gltf");
+    //     assert_eq!(influences(m.skin(), 3).len(), 8);
+    //     assert!(max_dist(&lbs(m.skin(), &m, None, 0.0), &vec3s(&x["skinned_all"])) < 1e-5);
+    // (with `x` read first) and keep the rest: keep_largest_four still keeps 4.
     let e = load_err("influences8.gltf", &LoadOptions::default());
     assert!(e.contains("vertex 2") && e.contains("6 non-zero"), "{e}");
     assert!(e.contains("keep_largest_four"), "{e}");
@@ -552,4 +558,53 @@ fn required_extensions_other_than_quantization_are_refused() {
     // Without declaring the extension, the integer positions still decode.
     v["extensionsRequired"] = serde_json::json!([]);
     assert!(Model::from_slice(v.to_string().as_bytes(), None).is_ok());
+}
+
+// ---------------------------------------------------------------- robustness
+
+/// Every asset here cut short, and with bytes of its binary data or its JSON numbers
+/// changed: an error or a model, never a panic.
+#[test]
+fn damaged_assets_are_errors_not_panics() {
+    let mut names: Vec<String> = std::fs::read_dir(DIR)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|n| n.ends_with(".gltf") || n.ends_with(".glb"))
+        .collect();
+    names.sort();
+    let dir: &std::path::Path = DIR.as_ref();
+    let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        seed
+    };
+    for name in &names {
+        let bytes = std::fs::read(dir.join(name)).unwrap();
+        for k in 1..24 {
+            let cut = bytes.len() * k / 24;
+            let r = std::panic::catch_unwind(|| {
+                Model::from_slice(&bytes[..cut], Some(dir)).map(|_| ())
+            });
+            assert!(r.is_ok(), "{name} cut at {cut}: panicked");
+        }
+        for _ in 0..200 {
+            let mut b = bytes.clone();
+            if name.ends_with(".glb") {
+                // A byte of the BIN chunk (past the JSON chunk).
+                let json = u32::from_le_bytes([b[12], b[13], b[14], b[15]]) as usize;
+                let start = 20 + json + 8;
+                let i = start + (next() as usize) % (b.len() - start);
+                b[i] = next() as u8;
+            } else {
+                // A digit of the JSON (counts, offsets, indices, component types).
+                let digits: Vec<usize> = (0..b.len()).filter(|&i| b[i].is_ascii_digit()).collect();
+                let i = digits[(next() as usize) % digits.len()];
+                b[i] = b'0' + (next() % 10) as u8;
+            }
+            let r = std::panic::catch_unwind(|| Model::from_slice(&b, Some(dir)).map(|_| ()));
+            assert!(r.is_ok(), "{name}: a changed byte panicked");
+        }
+    }
 }

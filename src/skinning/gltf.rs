@@ -835,6 +835,39 @@ fn parse(bytes: &[u8]) -> Result<gltf::Gltf, Error> {
     let g = gltf::Gltf::from_slice_without_validation(bytes)
         .map_err(|e| err(format!("malformed file: {e}")))?;
     let root = g.document.as_json();
+    // gltf-json's own POSITION check indexes `accessors` before the index is validated
+    // (a panic on a bad index): checked here first.
+    for (mi, m) in root.meshes.iter().enumerate() {
+        for (pi, p) in m.primitives.iter().enumerate() {
+            for (sem, a) in &p.attributes {
+                if a.value() >= root.accessors.len() {
+                    return Err(err(format!(
+                        "malformed file: meshes[{mi}].primitives[{pi}] attribute {sem:?} names accessor {}, of {}",
+                        a.value(),
+                        root.accessors.len()
+                    )));
+                }
+            }
+        }
+    }
+    // Nor does it check animation channel targets (`Channel::target().node()` unwraps).
+    for (ai, a) in root.animations.iter().enumerate() {
+        for (ci, c) in a.channels.iter().enumerate() {
+            let bad_path = !matches!(c.target.path, gltf::json::validation::Checked::Valid(_));
+            if c.target.node.value() >= root.nodes.len() || bad_path {
+                return Err(err(format!(
+                    "malformed file: animations[{ai}].channels[{ci}] targets node {} ({} nodes){}",
+                    c.target.node.value(),
+                    root.nodes.len(),
+                    if bad_path {
+                        " with an unknown path"
+                    } else {
+                        ""
+                    }
+                )));
+            }
+        }
+    }
     let ours: Vec<String> = root
         .extensions_required
         .iter()
