@@ -13,6 +13,12 @@
 //!   the engine's own parallel policy and threshold ([`Engine::parallel_threshold`]). Its error is f64
 //!   rounding: a few ulps of max(|p|, |t|), 1e-10 m at 1e6 m. This is what the `cloud`
 //!   module uses by default, so LAS integers are the correctly rounded values of the motion.
+//!   The same kernel out of place and on interleaved rows (the layouts numpy hands over):
+//!   [`Engine::transform_dvec3s`] (`&[DVec3]` into `&mut [DVec3]`),
+//!   [`Engine::transform_dvec3_columns`] (three columns into three),
+//!   [`Engine::transform_dvec3_strided_in_place`] and its `_vectors` twin (points `stride`
+//!   elements apart), [`Engine::transform_dvec3_strided`] (strided into strided, each with
+//!   its own stride). Every one gives the bits of the in-place kernels.
 //! - [`Engine::transform_dvec3_columns_local_f32_in_place`]: the same through the engine's
 //!   f32 SIMD kernel in **local frames**: each block of [`GEO_BLOCK`] points is cut into
 //!   runs of consecutive points whose bounding box spans at most 1024 units (metres) on every
@@ -35,7 +41,7 @@
 //!
 //! NaN in a coordinate propagates to that point only.
 
-use crate::error::check_len;
+use crate::error::{check_len, strided_window};
 use crate::kernel::lanes::Lanes;
 use crate::kernel::Workload;
 use crate::par::{Cost, Split};
@@ -112,6 +118,180 @@ impl Engine {
         Ok(())
     }
 
+    /// `dst[i] = q.transform_point3(src[i])` on `&[DVec3]` into `&mut [DVec3]` (equal lengths,
+    /// else [`Error::LengthMismatch`] and nothing is written): the f64 kernel of
+    /// [`transform_dvec3s_in_place`](Self::transform_dvec3s_in_place) out of place, one pass
+    /// over memory (no copy first), the same bits.
+    ///
+    /// ```
+    /// use dualquat::{DDualQuat, Engine};
+    /// use glam::DVec3;
+    /// let src = vec![DVec3::new(5.0e6, 1.0e5, 0.25); 3];
+    /// let mut dst = vec![DVec3::ZERO; 3];
+    /// Engine::new().transform_dvec3s(&DDualQuat::from_translation(DVec3::X), &src, &mut dst)?;
+    /// assert!(dst.iter().all(|p| *p == DVec3::new(5.0e6 + 1.0, 1.0e5, 0.25)));
+    /// # Ok::<(), dualquat::Error>(())
+    /// ```
+    pub fn transform_dvec3s(
+        &self,
+        q: &DDualQuat,
+        src: &[DVec3],
+        dst: &mut [DVec3],
+    ) -> Result<(), Error> {
+        check_len(src.len(), dst.len())?;
+        let a = Affine64::new(q);
+        let n = src.len();
+        self.run((Vec3sRef(src), Vec3s(dst)), n, COST64_OUT, |(s, d)| {
+            Geo64AosOut {
+                a: &a,
+                src: s.0,
+                dst: d.0,
+            }
+        });
+        Ok(())
+    }
+
+    /// `(xo, yo, zo)[i] = q.transform_point3((x, y, z)[i])` from three f64 columns into three
+    /// more (all six of one length, else [`Error::LengthMismatch`] and nothing is written):
+    /// the f64 kernel of
+    /// [`transform_dvec3_columns_in_place`](Self::transform_dvec3_columns_in_place) out of
+    /// place, the same bits.
+    ///
+    /// ```
+    /// use dualquat::{DDualQuat, Engine};
+    /// use glam::DVec3;
+    /// let (x, y, z) = ([637_012.345], [851_234.567], [412.5]);
+    /// let (mut xo, mut yo, mut zo) = ([0.0], [0.0], [0.0]);
+    /// let q = DDualQuat::from_translation(DVec3::new(0.0, 0.0, 1.0));
+    /// Engine::new().transform_dvec3_columns(&q, &x, &y, &z, &mut xo, &mut yo, &mut zo)?;
+    /// assert_eq!((xo, yo, zo), (x, y, [413.5]));
+    /// # Ok::<(), dualquat::Error>(())
+    /// ```
+    #[allow(clippy::too_many_arguments)]
+    pub fn transform_dvec3_columns(
+        &self,
+        q: &DDualQuat,
+        x: &[f64],
+        y: &[f64],
+        z: &[f64],
+        xo: &mut [f64],
+        yo: &mut [f64],
+        zo: &mut [f64],
+    ) -> Result<(), Error> {
+        let n = x.len();
+        for l in [y.len(), z.len(), xo.len(), yo.len(), zo.len()] {
+            check_len(n, l)?;
+        }
+        let a = Affine64::new(q);
+        self.run(
+            (ColsRef64([x, y, z]), Cols64([xo, yo, zo])),
+            n,
+            COST64_OUT,
+            |(s, d)| Geo64Out {
+                a: &a,
+                src: s.0,
+                dst: d.0,
+            },
+        );
+        Ok(())
+    }
+
+    /// `p = q.transform_point3(p)` for `count` f64 points inside an interleaved buffer the
+    /// caller owns, in elements: point `i` is `buf[offset + i * stride..][..3]` (rows of a
+    /// wider array, a record with other fields beside the position). The f64 kernel of
+    /// [`transform_dvec3s_in_place`](Self::transform_dvec3s_in_place) (the same bits), split
+    /// across cores by the engine's policy; nothing else in `buf` is read or written. A
+    /// `stride` below 3 is [`Error::BadStride`], a view past the end of `buf`
+    /// [`Error::OutOfBounds`]; either way nothing is touched.
+    ///
+    /// ```
+    /// use dualquat::{DDualQuat, Engine, Error};
+    /// use glam::DVec3;
+    /// // x, y, z at offset 1 of 4-element records (a tag before them)
+    /// let mut buf = [7.0, 1.0, 2.0, 3.0, 7.0, 4.0, 5.0, 6.0];
+    /// let e = Engine::new();
+    /// e.transform_dvec3_strided_in_place(&DDualQuat::from_translation(DVec3::X), &mut buf, 1, 4, 2)?;
+    /// assert_eq!(buf, [7.0, 2.0, 2.0, 3.0, 7.0, 5.0, 5.0, 6.0]);
+    /// assert!(matches!(e.transform_dvec3_strided_in_place(&DDualQuat::IDENTITY, &mut buf, 1, 4, 3),
+    ///                  Err(Error::OutOfBounds { .. })));
+    /// # Ok::<(), dualquat::Error>(())
+    /// ```
+    pub fn transform_dvec3_strided_in_place(
+        &self,
+        q: &DDualQuat,
+        buf: &mut [f64],
+        offset: usize,
+        stride: usize,
+        count: usize,
+    ) -> Result<(), Error> {
+        self.f64_strided(q, buf, offset, stride, count, false)
+    }
+
+    /// [`transform_dvec3_strided_in_place`](Self::transform_dvec3_strided_in_place) for
+    /// directions or normals: `v = R v` (rotation only, not renormalised).
+    pub fn transform_dvec3_strided_vectors_in_place(
+        &self,
+        q: &DDualQuat,
+        buf: &mut [f64],
+        offset: usize,
+        stride: usize,
+        count: usize,
+    ) -> Result<(), Error> {
+        self.f64_strided(q, buf, offset, stride, count, true)
+    }
+
+    /// `count` f64 points from one interleaved buffer into another, each with its own stride
+    /// (in elements): point `i` is read from `src[i * src_stride..][..3]` and written to
+    /// `dst[i * dst_stride..][..3]` (slice each buffer at its first point's `x`). Any stride
+    /// of at least 3 on either side (3 is C-order `(n, 3)` rows); nothing else in `dst` is
+    /// written. The f64 kernel of [`transform_dvec3s`](Self::transform_dvec3s), the same
+    /// bits. A stride below 3 is [`Error::BadStride`], a view past the end of either buffer
+    /// [`Error::OutOfBounds`]; either way nothing is written.
+    ///
+    /// ```
+    /// use dualquat::{DDualQuat, Engine};
+    /// use glam::DVec3;
+    /// // the x, y, z of (n, 5) records into packed (n, 3) rows
+    /// let src = [1.0, 2.0, 3.0, -1.0, -1.0, 4.0, 5.0, 6.0, -1.0, -1.0];
+    /// let mut dst = [0.0; 6];
+    /// Engine::new().transform_dvec3_strided(&DDualQuat::from_translation(DVec3::Z), &src, 5, &mut dst, 3, 2)?;
+    /// assert_eq!(dst, [1.0, 2.0, 4.0, 4.0, 5.0, 7.0]);
+    /// # Ok::<(), dualquat::Error>(())
+    /// ```
+    pub fn transform_dvec3_strided(
+        &self,
+        q: &DDualQuat,
+        src: &[f64],
+        src_stride: usize,
+        dst: &mut [f64],
+        dst_stride: usize,
+        count: usize,
+    ) -> Result<(), Error> {
+        let sw = strided_window(src.len(), 0, src_stride, count)?;
+        let dw = strided_window(dst.len(), 0, dst_stride, count)?;
+        if count == 0 {
+            return Ok(());
+        }
+        let a = Affine64::new(q);
+        let parts = (
+            StridedRef64 {
+                buf: &src[sw],
+                stride: src_stride,
+            },
+            Strided64 {
+                buf: &mut dst[dw],
+                stride: dst_stride,
+            },
+        );
+        let cost = strided_cost64(src_stride.max(dst_stride));
+        self.run(parts, count, cost, |(s, d)| Geo64StridedOut {
+            a: &a,
+            src: s,
+            dst: d,
+        });
+        Ok(())
+    }
+
     /// `p = q.transform_point3(p)` on three f64 columns through the engine's f32 SIMD kernel
     /// in local frames: per run of consecutive points whose bounding box spans at most 1024
     /// units on every axis (within blocks of 4096 points), `c` = the centre of the run's
@@ -157,6 +337,33 @@ impl Engine {
         Ok(())
     }
 
+    fn f64_strided(
+        &self,
+        q: &DDualQuat,
+        buf: &mut [f64],
+        offset: usize,
+        stride: usize,
+        count: usize,
+        rotate_only: bool,
+    ) -> Result<(), Error> {
+        let win = strided_window(buf.len(), offset, stride, count)?;
+        if count == 0 {
+            return Ok(());
+        }
+        let mut a = Affine64::new(q);
+        if rotate_only {
+            a.t = DVec3::ZERO;
+        }
+        let parts = Strided64 {
+            buf: &mut buf[win],
+            stride,
+        };
+        self.run(parts, count, strided_cost64(stride), |s: Strided64<'_>| {
+            Geo64Strided { a: &a, s }
+        });
+        Ok(())
+    }
+
     fn f64_columns(
         &self,
         q: &DDualQuat,
@@ -183,6 +390,19 @@ impl Engine {
 /// One f64 point in place: 24 bytes read, 24 written, 18 flops (vectorised: well under the
 /// memory time).
 const COST64: Cost = Cost { bytes: 48, ns: 0.1 };
+
+/// One f64 point out of place: 24 bytes read, 24 written and 24 read for ownership of the
+/// output's cache line.
+const COST64_OUT: Cost = Cost { bytes: 72, ns: 0.1 };
+
+/// One f64 point of a strided view: the whole record passes through the caches (read and
+/// written back), `stride` elements of 8 bytes each way.
+fn strided_cost64(stride: usize) -> Cost {
+    Cost {
+        bytes: stride.saturating_mul(16).min(u32::MAX as usize) as u32,
+        ns: 0.2,
+    }
+}
 
 /// A rigid motion as an f64 3x3 matrix (columns) and a translation.
 #[derive(Clone, Copy)]
@@ -255,6 +475,152 @@ impl Workload for Geo64Aos<'_> {
     #[inline(always)]
     fn simd<L: Lanes>(self) {
         self.reference();
+    }
+}
+
+/// [`Geo64`] out of place: the same loop body, reading `src` and writing `dst`.
+struct Geo64Out<'a> {
+    a: &'a Affine64,
+    src: [&'a [f64]; 3],
+    dst: [&'a mut [f64]; 3],
+}
+
+impl Workload for Geo64Out<'_> {
+    #[inline(always)]
+    fn reference(self) {
+        let (c0, c1, c2, t) = (self.a.m.x_axis, self.a.m.y_axis, self.a.m.z_axis, self.a.t);
+        let [x, y, z] = self.src;
+        let [xo, yo, zo] = self.dst;
+        let src = x.iter().zip(y).zip(z);
+        let dst = xo.iter_mut().zip(yo.iter_mut()).zip(zo.iter_mut());
+        for (((a, b), c), ((xo, yo), zo)) in src.zip(dst) {
+            let (a, b, c) = (*a, *b, *c);
+            *xo = c0.x * a + c1.x * b + c2.x * c + t.x;
+            *yo = c0.y * a + c1.y * b + c2.y * c + t.y;
+            *zo = c0.z * a + c1.z * b + c2.z * c + t.z;
+        }
+    }
+    #[inline(always)]
+    fn simd<L: Lanes>(self) {
+        self.reference();
+    }
+}
+
+/// [`Geo64Aos`] out of place.
+struct Geo64AosOut<'a> {
+    a: &'a Affine64,
+    src: &'a [DVec3],
+    dst: &'a mut [DVec3],
+}
+
+impl Workload for Geo64AosOut<'_> {
+    #[inline(always)]
+    fn reference(self) {
+        for (d, s) in self.dst.iter_mut().zip(self.src) {
+            *d = self.a.point(*s);
+        }
+    }
+    #[inline(always)]
+    fn simd<L: Lanes>(self) {
+        self.reference();
+    }
+}
+
+/// [`Geo64Aos`] on a strided view, in place.
+struct Geo64Strided<'a> {
+    a: &'a Affine64,
+    s: Strided64<'a>,
+}
+
+impl Workload for Geo64Strided<'_> {
+    #[inline(always)]
+    fn reference(self) {
+        // Each chunk starts at a point's x and holds at least its three elements (the
+        // window ends at the last point's z).
+        for p in self.s.buf.chunks_mut(self.s.stride) {
+            let v = self.a.point(DVec3::new(p[0], p[1], p[2]));
+            p[..3].copy_from_slice(&v.to_array());
+        }
+    }
+    #[inline(always)]
+    fn simd<L: Lanes>(self) {
+        self.reference();
+    }
+}
+
+/// [`Geo64AosOut`] between two strided views.
+struct Geo64StridedOut<'a> {
+    a: &'a Affine64,
+    src: StridedRef64<'a>,
+    dst: Strided64<'a>,
+}
+
+impl Workload for Geo64StridedOut<'_> {
+    #[inline(always)]
+    fn reference(self) {
+        let src = self.src.buf.chunks(self.src.stride);
+        for (d, s) in self.dst.buf.chunks_mut(self.dst.stride).zip(src) {
+            let v = self.a.point(DVec3::new(s[0], s[1], s[2]));
+            d[..3].copy_from_slice(&v.to_array());
+        }
+    }
+    #[inline(always)]
+    fn simd<L: Lanes>(self) {
+        self.reference();
+    }
+}
+
+/// Three read-only f64 columns, cut together for the engine's parallel split.
+struct ColsRef64<'a>([&'a [f64]; 3]);
+
+impl Split for ColsRef64<'_> {
+    fn split_at(self, mid: usize) -> (Self, Self) {
+        let [x, y, z] = self.0;
+        let (x0, x1) = x.split_at(mid);
+        let (y0, y1) = y.split_at(mid);
+        let (z0, z1) = z.split_at(mid);
+        (ColsRef64([x0, y0, z0]), ColsRef64([x1, y1, z1]))
+    }
+}
+
+/// `&[DVec3]`, cut for the engine's parallel split.
+struct Vec3sRef<'a>(&'a [DVec3]);
+
+impl Split for Vec3sRef<'_> {
+    fn split_at(self, mid: usize) -> (Self, Self) {
+        let (a, b) = self.0.split_at(mid);
+        (Vec3sRef(a), Vec3sRef(b))
+    }
+}
+
+/// f64 points `stride` elements apart in one buffer, from the first point's x to the last
+/// one's z, cut at a point index (as `par::Strided` for f32).
+struct Strided64<'a> {
+    buf: &'a mut [f64],
+    stride: usize,
+}
+
+impl Split for Strided64<'_> {
+    fn split_at(self, mid: usize) -> (Self, Self) {
+        let at = mid.saturating_mul(self.stride).min(self.buf.len());
+        let (a, b) = self.buf.split_at_mut(at);
+        let stride = self.stride;
+        (Strided64 { buf: a, stride }, Strided64 { buf: b, stride })
+    }
+}
+
+/// [`Strided64`], read-only.
+struct StridedRef64<'a> {
+    buf: &'a [f64],
+    stride: usize,
+}
+
+impl Split for StridedRef64<'_> {
+    fn split_at(self, mid: usize) -> (Self, Self) {
+        let at = mid.saturating_mul(self.stride).min(self.buf.len());
+        let (a, b) = self.buf.split_at(at);
+        let stride = self.stride;
+        (StridedRef64 { buf: a, stride }, StridedRef64 { buf: b, stride })
     }
 }
 
@@ -439,6 +805,162 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// Points at survey magnitudes (a 2 km box around (5e5, 5e6, 300) m), deterministic.
+    fn survey(n: usize) -> Vec<DVec3> {
+        (0..n)
+            .map(|i| {
+                let f = i as f64;
+                DVec3::new(
+                    5e5 + 1000.0 * (0.37 * f).sin(),
+                    5e6 + 1000.0 * (0.91 * f + 1.0).cos(),
+                    300.0 + 50.0 * (0.13 * f).sin(),
+                )
+            })
+            .collect()
+    }
+
+    /// The engines to check: every backend, serial and split at every length.
+    fn engines() -> Vec<Engine> {
+        let mut v = Vec::new();
+        for b in crate::Backend::available() {
+            let e = Engine::new().with_backend(b).unwrap();
+            v.push(e.serial());
+            v.push(e.with_parallel_threshold(std::time::Duration::ZERO));
+        }
+        v
+    }
+
+    /// The out-of-place and strided f64 entries give the bits of the in-place column kernel
+    /// (the existing f64 path, itself held to an independent f64 motion in
+    /// tests/cloud_geo.rs), and are within a few ulps of the scalar algebra's
+    /// `transform_point3`, on every backend, serial and parallel, at lengths around the
+    /// lane widths and a large odd one; the elements between strided points are untouched.
+    #[test]
+    fn f64_out_of_place_and_strided_match_the_in_place_kernel() {
+        let q = motion();
+        for n in [0, 1, 3, 4, 5, 8, 9, 17, 1001, 70_001] {
+            let p = survey(n);
+            let [mut x, mut y, mut z] = [0, 1, 2].map(|k| p.iter().map(|v| v[k]).collect::<Vec<f64>>());
+            Engine::new()
+                .serial()
+                .transform_dvec3_columns_in_place(&q, &mut x, &mut y, &mut z)
+                .unwrap();
+            let want: Vec<DVec3> = (0..n).map(|i| DVec3::new(x[i], y[i], z[i])).collect();
+            for (i, v) in p.iter().enumerate() {
+                let exact = q.transform_point3(*v);
+                assert!((want[i] - exact).abs().max_element() <= 8.0 * 5e6 * f64::EPSILON);
+            }
+            for e in engines() {
+                // AoS out of place
+                let mut dst = vec![DVec3::splat(-1.0); n];
+                e.transform_dvec3s(&q, &p, &mut dst).unwrap();
+                assert!(dst == want, "transform_dvec3s, n = {n}");
+                // columns out of place
+                let [sx, sy, sz] = [0, 1, 2].map(|k| p.iter().map(|v| v[k]).collect::<Vec<f64>>());
+                let (mut xo, mut yo, mut zo) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+                e.transform_dvec3_columns(&q, &sx, &sy, &sz, &mut xo, &mut yo, &mut zo)
+                    .unwrap();
+                assert!(xo == x && yo == y && zo == z, "transform_dvec3_columns, n = {n}");
+                // strided in place: offset 2, stride 7, a marker in every other element
+                let (off, st) = (2, 7);
+                let mut buf = vec![f64::from_bits(0x7FF8_dead_beef_0001); off + n * st];
+                for (i, v) in p.iter().enumerate() {
+                    buf[off + i * st..off + i * st + 3].copy_from_slice(&v.to_array());
+                }
+                let before = buf.clone();
+                e.transform_dvec3_strided_in_place(&q, &mut buf, off, st, n)
+                    .unwrap();
+                for (k, (a, b)) in buf.iter().zip(&before).enumerate() {
+                    let in_point = k >= off && (k - off) % st < 3 && (k - off) / st < n;
+                    if in_point {
+                        let (i, c) = ((k - off) / st, (k - off) % st);
+                        assert_eq!(*a, want[i][c], "strided in place, n = {n}, point {i}");
+                    } else {
+                        assert_eq!(a.to_bits(), b.to_bits(), "element {k} between points");
+                    }
+                }
+                // strided into strided (stride 7 into stride 4) and into C-order rows
+                for dst_stride in [3, 4] {
+                    let mut out = vec![-7.0; n * dst_stride];
+                    let src = &before[off..];
+                    e.transform_dvec3_strided(&q, src, st, &mut out, dst_stride, n)
+                        .unwrap();
+                    for i in 0..n {
+                        assert_eq!(out[i * dst_stride..i * dst_stride + 3], want[i].to_array());
+                        if dst_stride == 4 {
+                            assert_eq!(out[i * 4 + 3], -7.0);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Vectors through the strided entry: rotation only, as the vector column kernel.
+    #[test]
+    fn f64_strided_vectors_rotate_only() {
+        let q = motion();
+        let p = survey(33);
+        let [mut x, mut y, mut z] = [0, 1, 2].map(|k| p.iter().map(|v| v[k]).collect::<Vec<f64>>());
+        Engine::new()
+            .transform_dvec3_vector_columns_in_place(&q, &mut x, &mut y, &mut z)
+            .unwrap();
+        let mut buf: Vec<f64> = p.iter().flat_map(|v| [v.x, v.y, v.z, 0.5]).collect();
+        Engine::new()
+            .transform_dvec3_strided_vectors_in_place(&q, &mut buf, 0, 4, p.len())
+            .unwrap();
+        for i in 0..p.len() {
+            assert_eq!(buf[4 * i..4 * i + 4], [x[i], y[i], z[i], 0.5]);
+            let exact = q.transform_vector3(p[i]);
+            assert!((DVec3::new(x[i], y[i], z[i]) - exact).length() < 1e-8);
+        }
+    }
+
+    /// Lengths, strides and bounds are checked before anything is written.
+    #[test]
+    fn f64_entries_check_before_writing() {
+        let q = motion();
+        let e = Engine::new();
+        let src = survey(3);
+        let mut dst = vec![DVec3::ZERO; 2];
+        assert_eq!(
+            e.transform_dvec3s(&q, &src, &mut dst),
+            Err(Error::LengthMismatch {
+                expected: 3,
+                found: 2
+            })
+        );
+        assert!(dst.iter().all(|v| *v == DVec3::ZERO));
+        let (a, mut o) = (vec![1.0; 3], vec![0.0; 3]);
+        let mut short = vec![0.0; 2];
+        assert!(e
+            .transform_dvec3_columns(&q, &a, &a, &a, &mut o.clone(), &mut short, &mut o)
+            .is_err());
+        assert!(o.iter().all(|v| *v == 0.0) && short.iter().all(|v| *v == 0.0));
+        let mut buf = vec![1.0; 10];
+        assert!(matches!(
+            e.transform_dvec3_strided_in_place(&q, &mut buf, 0, 2, 3),
+            Err(Error::BadStride { .. })
+        ));
+        assert!(matches!(
+            e.transform_dvec3_strided_in_place(&q, &mut buf, 2, 4, 3),
+            Err(Error::OutOfBounds { needed: 13, len: 10 })
+        ));
+        let mut out = vec![0.0; 8];
+        assert!(matches!(
+            e.transform_dvec3_strided(&q, &buf, 3, &mut out, 3, 3),
+            Err(Error::OutOfBounds { needed: 9, len: 8 })
+        ));
+        assert!(matches!(
+            e.transform_dvec3_strided(&q, &buf, 5, &mut out, 3, 3),
+            Err(Error::OutOfBounds { needed: 13, len: 10 })
+        ));
+        assert!(buf.iter().all(|v| *v == 1.0) && out.iter().all(|v| *v == 0.0));
+        // no points: any stride, nothing touched
+        e.transform_dvec3_strided_in_place(&q, &mut buf, 0, 0, 0).unwrap();
+        e.transform_dvec3_strided(&q, &[], 0, &mut [], 0, 0).unwrap();
     }
 
     /// Runs are cut where the box would pass the extent, NaN coordinates are left out of the

@@ -2,14 +2,19 @@
 
     python benches/bench.py [--threads 1] [--quick]
 
-1. transform_points on a (1e6, 3) float64 array, in place and out of place, against numpy's
-   `P @ R.T + t` (the usual numpy idiom; BLAS limited to the same thread count);
+1. transform_points on a (1e6, 3) float64 array, in place, into `out=` and into a new array,
+   against numpy's `P @ R.T + t` (the usual numpy idiom; BLAS limited to the same thread
+   count), Open3D's tensor `PointCloud.transform` and legacy `PointCloud.transform` (when
+   open3d is installed), and the Rust engine's own time for each of the three calls
+   (`_engine_seconds`, timed inside Rust);
 2. per-call overhead: transform_points on a (16, 3) array, in place and out of place;
 3. Dask: 16 LAZ tiles through transform_file on a LocalCluster of 1 and of 2 worker processes.
 
-`--threads` sets RAYON_NUM_THREADS and the BLAS thread count before anything is imported
-(default 1: one core against one core). The machine this was written on is shared with other
-builds, so only ratios measured in the same run mean anything.
+`--threads` sets RAYON_NUM_THREADS, the BLAS and OpenMP thread counts before anything is
+imported (default 1: one core against one core), and with 1 pins this process to one CPU for
+parts 1 and 2 (Open3D's own thread pool included; the affinity is restored before Dask starts
+its workers). The machine this was written on is shared with other builds, so only ratios
+measured in the same run mean anything; the load average is printed before each part.
 """
 
 import argparse
@@ -66,6 +71,10 @@ def report(title, res, unit, scale, base=None):
     return meds
 
 
+def load():
+    return "load average " + " ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
 def bench_points():
     rng = np.random.default_rng(1)
     n = 1_000_000
@@ -78,6 +87,8 @@ def bench_points():
     np.testing.assert_allclose(dq.transform_points(q, p), p @ r.T + t, atol=1e-10)
     f32 = p.astype(np.float32)
     f32_out = np.empty_like(f32)
+    fresh = p.copy()
+    engine_out = np.empty_like(p)
     cases = {
         "numpy P @ R.T + t": lambda: p @ r.T + t,
         "numpy into out (matmul, add)": lambda: np.add(np.matmul(p, r.T, out=out), t, out=out),
@@ -85,20 +96,40 @@ def bench_points():
         "transform_points f64 out=": lambda: dq.transform_points(q, p, out=out),
         "transform_points f64 in place": lambda: dq.transform_points(q, inplace, out=inplace),
         "transform_points f32 out=": lambda: dq.transform_points(q, f32, out=f32_out),
+        "Rust engine alone: new array": lambda: native._engine_seconds(q, fresh, 1, mode="new"),
+        "Rust engine alone: out=": lambda: native._engine_seconds(q, fresh, 1, mode="out", out=engine_out),
+        "Rust engine alone: in place": lambda: native._engine_seconds(q, inplace, 1),
     }
+    try:
+        import open3d as o3d
+
+        tensor = o3d.t.geometry.PointCloud(o3d.core.Tensor(p))
+        legacy = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(p))
+        np.testing.assert_allclose(tensor.clone().transform(o3d.core.Tensor(m)).point.positions.numpy(),
+                                   p @ r.T + t, atol=1e-10)
+        cases["Open3D tensor transform (in place)"] = lambda: tensor.transform(o3d.core.Tensor(m))
+        cases["Open3D legacy transform (in place)"] = lambda: legacy.transform(m)
+        o3d_version = o3d.__version__
+    except ImportError as e:
+        o3d_version = f"not installed ({e})"
     res = {name: [] for name in cases}
-    res["Rust engine alone (in place)"] = []
     for _ in range(ROUNDS):
         for name, f in cases.items():
             t0 = time.perf_counter()
-            f()
-            res[name].append(time.perf_counter() - t0)
-        # the same in-place call timed inside Rust (no binding), median of 3
-        res["Rust engine alone (in place)"].append(native._engine_seconds(q, inplace, 3))
-    meds = report(f"(1e6, 3) points, {args.threads} thread(s): ms per call, M points/s = 1000/ms",
-                  res, "ms", 1e3, base="numpy P @ R.T + t")
-    ours, engine = meds["transform_points f64 in place"][0], meds["Rust engine alone (in place)"][0]
-    print(f"  binding in place / Rust engine alone: {ours / engine:.3f}")
+            inner = f()
+            # the engine rows report the time Rust measured, not the call's
+            res[name].append(inner if name.startswith("Rust") else time.perf_counter() - t0)
+    meds = report(f"(1e6, 3) points, {args.threads} thread(s), Open3D {o3d_version}; {load()}: "
+                  "ms per call, M points/s = 1000/ms", res, "ms", 1e3, base="numpy P @ R.T + t")
+    print("  binding / Rust engine alone, same call (medians):")
+    for call, rust in [("transform_points f64 in place", "Rust engine alone: in place"),
+                       ("transform_points f64 out=", "Rust engine alone: out="),
+                       ("transform_points f64 (new array)", "Rust engine alone: new array")]:
+        print(f"    {call:<34} {meds[call][0] / meds[rust][0]:.3f}")
+    if "Open3D tensor transform (in place)" in meds:
+        ours = meds["transform_points f64 in place"][0]
+        for k in ("Open3D tensor transform (in place)", "Open3D legacy transform (in place)"):
+            print(f"  ours in place vs {k}: {meds[k][0] / ours:.2f}x")
     return meds
 
 
@@ -112,7 +143,7 @@ def bench_overhead():
         "numpy P @ R.T + t (16, 3)": lambda: p @ np.eye(3) + q[5:8],
     }
     res = interleaved(cases, ROUNDS, reps=reps)
-    report("per-call overhead: us per call", res, "us", 1e6)
+    report(f"per-call overhead ({load()}): us per call", res, "us", 1e6)
 
 
 def bench_dask():
@@ -145,7 +176,8 @@ def bench_dask():
             cluster.close()
         m1, m2 = statistics.median(times[1]), statistics.median(times[2])
         pts = 16 * len(las.points)
-        print("\nDask: 16 LAZ tiles (1.76 M points) through transform_file, LocalCluster, 1 thread a worker")
+        print(f"\nDask: 16 LAZ tiles (1.76 M points) through transform_file, LocalCluster, 1 thread a "
+              f"worker; {load()} after the runs")
         for w in (1, 2):
             m = statistics.median(times[w])
             print(f"  {w} worker(s): {m:.3f} s median (min {min(times[w]):.3f}, max {max(times[w]):.3f}), "
@@ -156,7 +188,11 @@ def bench_dask():
 if __name__ == "__main__":
     print(f"dualquat backend {dq.backend()}, {dq.num_threads()} rayon thread(s), numpy {np.__version__}, "
           f"{os.cpu_count()} CPUs; load average {os.getloadavg()[0]:.1f}")
+    cpus = os.sched_getaffinity(0)
+    if args.threads == 1:
+        os.sched_setaffinity(0, {min(cpus)})
     bench_points()
     bench_overhead()
+    os.sched_setaffinity(0, cpus)
     if not args.no_dask:
         bench_dask()

@@ -1,14 +1,16 @@
 //! Dual quaternions from and to numpy arrays, and the batch algebra on them.
 //!
 //! This file provides the array readers every function uses ([`read`], [`read_dqs`]: any
-//! array-like, converted to f64 once), numpy-style broadcasting over one batch dimension,
-//! and the Python functions `multiply`, `inverse`, `normalize`, `sclerp`, `from_matrix`,
+//! array-like, converted to f64 once), numpy-style broadcasting over one batch dimension
+//! ([`broadcast`], [`F64s::row`]), the one loop every function runs ([`map_batch`] over
+//! [`per_dq`]'s or a broadcast's elements, then [`outputs`] cutting each result into its
+//! arrays), and the Python functions `multiply`, `inverse`, `normalize`, `sclerp`, `from_matrix`,
 //! `to_matrix`, `from_rotation_translation`, `to_rotation_translation`, `from_screw` and
 //! `to_screw`. Each is the crate's f64 algebra (`DDualQuat`) per element, with the GIL
 //! released and rayon's threads for large batches.
 
 use crate::{numpy as np, Order};
-use dualquat::{DDualQuat, DLine, DScrew, Dual};
+use dualquat::{DDualQuat, DLine, DScrew, Dual, DualQuat};
 use glam::{DMat4, DQuat, DVec3};
 use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
@@ -20,6 +22,24 @@ use rayon::prelude::*;
 pub(crate) struct F64s {
     pub(crate) vals: Vec<f64>,
     pub(crate) batch: Option<usize>,
+    /// The argument was a float32 ndarray (its values are exact in `vals`, but carry float32
+    /// rounding: checks of them use the f32 tolerances).
+    pub(crate) f32: bool,
+}
+
+impl F64s {
+    /// The `width` values of broadcast element `i` (element 0 when not batched or of length
+    /// 1).
+    #[inline]
+    pub(crate) fn row(&self, i: usize, width: usize) -> &[f64] {
+        &self.vals[width * at(self.batch, i)..][..width]
+    }
+
+    /// The elements: the batch length, or 1.
+    #[inline]
+    pub(crate) fn len(&self) -> usize {
+        self.batch.unwrap_or(1)
+    }
 }
 
 fn shape_str(inner: &[usize]) -> String {
@@ -45,6 +65,7 @@ fn batched_str(inner: &[usize]) -> String {
 /// once by numpy; an object that is not numeric raises numpy's own `TypeError`/`ValueError`.
 pub(crate) fn read(obj: &Bound<'_, PyAny>, inner: &[usize], what: &str) -> PyResult<F64s> {
     let py = obj.py();
+    let f32 = obj.cast::<PyArrayDyn<f32>>().is_ok();
     let arr = match obj.cast::<PyArrayDyn<f64>>() {
         Ok(a) => a.clone(),
         Err(_) => {
@@ -91,7 +112,7 @@ pub(crate) fn read(obj: &Bound<'_, PyAny>, inner: &[usize], what: &str) -> PyRes
                 .to_vec()
         }
     };
-    Ok(F64s { vals, batch })
+    Ok(F64s { vals, batch, f32 })
 }
 
 /// One dual quaternion from 8 values in `order`.
@@ -147,13 +168,18 @@ pub(crate) fn read_dqs(obj: &Bound<'_, PyAny>, order: Order, what: &str) -> PyRe
     let a = read(obj, &[8], what)?;
     Ok(match a.batch {
         None | Some(1) => Motion::One(dq_from(&a.vals, order)),
-        Some(_) => Motion::Many(a.vals.chunks_exact(8).map(|c| dq_from(c, order)).collect()),
+        Some(_) => Motion::Many(dqs_of(&a, order)),
     })
+}
+
+/// Every dual quaternion of an (8,) / (n, 8) argument.
+pub(crate) fn dqs_of(a: &F64s, order: Order) -> Vec<DDualQuat> {
+    a.vals.chunks_exact(8).map(|c| dq_from(c, order)).collect()
 }
 
 /// The batch length of arguments with these batch lengths (numpy broadcasting over one
 /// dimension: equal lengths, or 1), `None` when none is batched.
-fn broadcast(lens: &[Option<usize>]) -> PyResult<Option<usize>> {
+pub(crate) fn broadcast(lens: &[Option<usize>]) -> PyResult<Option<usize>> {
     let mut out: Option<usize> = None;
     for &l in lens.iter().flatten() {
         out = match out {
@@ -172,7 +198,7 @@ fn broadcast(lens: &[Option<usize>]) -> PyResult<Option<usize>> {
 
 /// The index into an argument of batch length `b` for output element `i`.
 #[inline]
-fn at(b: Option<usize>, i: usize) -> usize {
+pub(crate) fn at(b: Option<usize>, i: usize) -> usize {
     match b {
         Some(n) if n > 1 => i,
         _ => 0,
@@ -180,7 +206,7 @@ fn at(b: Option<usize>, i: usize) -> usize {
 }
 
 /// Output element `i` (`K` values) for `i < n`, in parallel for large batches, GIL released.
-fn map_batch<const K: usize>(
+pub(crate) fn map_batch<const K: usize>(
     py: Python<'_>,
     n: usize,
     f: impl Fn(usize) -> [f64; K] + Sync + Send,
@@ -195,6 +221,21 @@ fn map_batch<const K: usize>(
     })
 }
 
+/// `f` of each dual quaternion of the (8,) / (n, 8) argument `obj` (named `what`) read in
+/// `order`, `K` values each; and the argument's batch length. The shared body of every
+/// function of one dual-quaternion argument.
+fn per_dq<const K: usize>(
+    py: Python<'_>,
+    obj: &Bound<'_, PyAny>,
+    order: Order,
+    what: &str,
+    f: impl Fn(DDualQuat) -> [f64; K] + Sync + Send,
+) -> PyResult<(Vec<f64>, Option<usize>)> {
+    let a = read(obj, &[8], what)?;
+    let v = map_batch(py, a.len(), |i| f(dq_from(a.row(i, 8), order)));
+    Ok((v, a.batch))
+}
+
 /// An output array of shape `[n] + inner` (or `inner` when `batch` is `None`).
 pub(crate) fn out_array<'py>(
     py: Python<'py>,
@@ -205,6 +246,33 @@ pub(crate) fn out_array<'py>(
     let mut dims: Vec<usize> = batch.into_iter().collect();
     dims.extend_from_slice(inner);
     Ok(PyArray1::from_vec(py, vals).reshape(dims)?.into_any())
+}
+
+/// The arrays of shapes `[n] + inner` in `inners`, cut from rows of `vals` that hold each
+/// output's values one after another (`vals.len()` is the batch length times their sum).
+pub(crate) fn outputs<'py>(
+    py: Python<'py>,
+    vals: &[f64],
+    batch: Option<usize>,
+    inners: &[&[usize]],
+) -> PyResult<Vec<Bound<'py, PyAny>>> {
+    let widths: Vec<usize> = inners.iter().map(|s| s.iter().product()).collect();
+    let row: usize = widths.iter().sum();
+    let n = batch.unwrap_or(1);
+    let mut cols: Vec<Vec<f64>> = widths.iter().map(|w| Vec::with_capacity(w * n)).collect();
+    if row > 0 {
+        for r in vals.chunks_exact(row) {
+            let mut at = 0;
+            for (c, w) in cols.iter_mut().zip(&widths) {
+                c.extend_from_slice(&r[at..at + w]);
+                at += w;
+            }
+        }
+    }
+    cols.into_iter()
+        .zip(inners)
+        .map(|(c, inner)| out_array(py, c, batch, inner))
+        .collect()
 }
 
 /// `a * b` per element (`a` after `b`: `multiply(a, b)` applied to a point is `a(b(p))`).
@@ -219,11 +287,8 @@ fn multiply<'py>(
     let order = Order::parse(order)?;
     let (a, b) = (read(a, &[8], "a")?, read(b, &[8], "b")?);
     let batch = broadcast(&[a.batch, b.batch])?;
-    let n = batch.unwrap_or(1);
-    let v = map_batch(py, n, |i| {
-        let x = dq_from(&a.vals[8 * at(a.batch, i)..], order);
-        let y = dq_from(&b.vals[8 * at(b.batch, i)..], order);
-        dq_to(x * y, order)
+    let v = map_batch(py, batch.unwrap_or(1), |i| {
+        dq_to(dq_from(a.row(i, 8), order) * dq_from(b.row(i, 8), order), order)
     });
     out_array(py, v, batch, &[8])
 }
@@ -237,12 +302,8 @@ fn inverse<'py>(
     order: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
     let order = Order::parse(order)?;
-    let a = read(a, &[8], "a")?;
-    let n = a.batch.unwrap_or(1);
-    let v = map_batch(py, n, |i| {
-        dq_to(dq_from(&a.vals[8 * i..], order).inverse(), order)
-    });
-    out_array(py, v, a.batch, &[8])
+    let (v, batch) = per_dq(py, a, order, "a", |q| dq_to(q.inverse(), order))?;
+    out_array(py, v, batch, &[8])
 }
 
 /// Divides by the dual-number norm (unit real part, real ⟂ dual).
@@ -254,12 +315,8 @@ fn normalize<'py>(
     order: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
     let order = Order::parse(order)?;
-    let a = read(a, &[8], "a")?;
-    let n = a.batch.unwrap_or(1);
-    let v = map_batch(py, n, |i| {
-        dq_to(dq_from(&a.vals[8 * i..], order).normalize(), order)
-    });
-    out_array(py, v, a.batch, &[8])
+    let (v, batch) = per_dq(py, a, order, "a", |q| dq_to(q.normalize(), order))?;
+    out_array(py, v, batch, &[8])
 }
 
 /// Screw linear interpolation `a (a⁻¹ b)^t`, shortest path; inputs normalised first.
@@ -275,11 +332,10 @@ fn sclerp<'py>(
     let order = Order::parse(order)?;
     let (a, b, t) = (read(a, &[8], "a")?, read(b, &[8], "b")?, read(t, &[], "t")?);
     let batch = broadcast(&[a.batch, b.batch, t.batch])?;
-    let n = batch.unwrap_or(1);
-    let v = map_batch(py, n, |i| {
-        let x = dq_from(&a.vals[8 * at(a.batch, i)..], order).normalize();
-        let y = dq_from(&b.vals[8 * at(b.batch, i)..], order).normalize();
-        dq_to(x.sclerp(y, t.vals[at(t.batch, i)]), order)
+    let v = map_batch(py, batch.unwrap_or(1), |i| {
+        let x = dq_from(a.row(i, 8), order).normalize();
+        let y = dq_from(b.row(i, 8), order).normalize();
+        dq_to(x.sclerp(y, t.row(i, 1)[0]), order)
     });
     out_array(py, v, batch, &[8])
 }
@@ -291,6 +347,56 @@ fn mat4_from(v: &[f64]) -> DMat4 {
     DMat4::from_cols_array(&a).transpose()
 }
 
+/// Why matrix `m` (`f32`: read from a float32 array) is not a rigid motion, or `None`. A
+/// float64 matrix is checked in f64 within [`DDualQuat::RIGID_EPSILON`] (1e-9); a float32
+/// one in f32 within [`DualQuat::RIGID_EPSILON`] (1e-4, what float32 storage of a rotation
+/// computed in float32 carries), since its values cannot be orthonormal to 1e-9.
+fn not_rigid(m: &DMat4, f32: bool) -> Option<String> {
+    let (split, eps) = if f32 {
+        let r = DualQuat::try_split_mat4(m.as_mat4()).map(|(s, _)| f64::from(s));
+        (r, f64::from(DualQuat::RIGID_EPSILON))
+    } else {
+        (
+            DDualQuat::try_split_mat4(m).map(|(s, _)| s),
+            DDualQuat::RIGID_EPSILON,
+        )
+    };
+    match split {
+        Err(e) => Some(e.to_string()),
+        Ok(s) if (s - 1.0).abs() > eps => Some(format!(
+            "the matrix has a scale of {s} (a rigid motion has 1)"
+        )),
+        Ok(_) => None,
+    }
+}
+
+/// The rigid motions of the (4, 4) / (n, 4, 4) argument `a` (each the nearest rotation of
+/// its f64 values), or the `ValueError` naming the first matrix that is not one.
+pub(crate) fn rigid_matrices(py: Python<'_>, a: &F64s, what: &str) -> PyResult<Vec<DDualQuat>> {
+    let n = a.len();
+    // Checked first, so a refusal names the first bad matrix.
+    let bad = py.detach(|| {
+        (0..n).find_map(|i| not_rigid(&mat4_from(a.row(i, 16)), a.f32).map(|why| (i, why)))
+    });
+    if let Some((i, why)) = bad {
+        let at = if a.batch.is_some() {
+            format!("{what} {i}")
+        } else {
+            format!("the {what}")
+        };
+        return Err(PyValueError::new_err(format!(
+            "{at} is not a rigid motion: {why}"
+        )));
+    }
+    Ok(py.detach(|| {
+        (0..n)
+            .into_par_iter()
+            .with_min_len(2048)
+            .map(|i| DDualQuat::from_mat4(mat4_from(a.row(i, 16))))
+            .collect()
+    }))
+}
+
 /// Rigid 4x4 matrices to dual quaternions; anything else is a `ValueError` naming the matrix.
 #[pyfunction]
 #[pyo3(signature = (m, *, order = "wxyz"))]
@@ -300,36 +406,10 @@ fn from_matrix<'py>(
     order: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
     let order = Order::parse(order)?;
-    let m = read(m, &[4, 4], "m")?;
-    let n = m.batch.unwrap_or(1);
-    // Checked first, so a refusal names the first bad matrix.
-    let bad = py.detach(|| {
-        (0..n).find_map(|i| {
-            let mat = mat4_from(&m.vals[16 * i..]);
-            match DDualQuat::try_split_mat4(mat) {
-                Err(e) => Some((i, e.to_string())),
-                Ok((s, _)) if (s - 1.0).abs() > DDualQuat::RIGID_EPSILON => Some((
-                    i,
-                    format!("the matrix has a scale of {s} (a rigid motion has 1)"),
-                )),
-                Ok(_) => None,
-            }
-        })
-    });
-    if let Some((i, why)) = bad {
-        let at = if m.batch.is_some() {
-            format!("matrix {i}")
-        } else {
-            "the matrix".into()
-        };
-        return Err(PyValueError::new_err(format!(
-            "{at} is not a rigid motion: {why}"
-        )));
-    }
-    let v = map_batch(py, n, |i| {
-        dq_to(DDualQuat::from_mat4(mat4_from(&m.vals[16 * i..])), order)
-    });
-    out_array(py, v, m.batch, &[8])
+    let a = read(m, &[4, 4], "m")?;
+    let qs = rigid_matrices(py, &a, "matrix")?;
+    let v = map_batch(py, qs.len(), |i| dq_to(qs[i], order));
+    out_array(py, v, a.batch, &[8])
 }
 
 /// Dual quaternions to 4x4 homogeneous matrices (rotation, translation; last row 0 0 0 1).
@@ -341,15 +421,10 @@ fn to_matrix<'py>(
     order: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
     let order = Order::parse(order)?;
-    let a = read(dq, &[8], "dq")?;
-    let n = a.batch.unwrap_or(1);
-    let v = map_batch(py, n, |i| {
-        dq_from(&a.vals[8 * i..], order)
-            .to_mat4()
-            .transpose()
-            .to_cols_array()
-    });
-    out_array(py, v, a.batch, &[4, 4])
+    let (v, batch) = per_dq(py, dq, order, "dq", |q| {
+        q.to_mat4().transpose().to_cols_array()
+    })?;
+    out_array(py, v, batch, &[4, 4])
 }
 
 /// From a rotation quaternion (normalised here) and a translation: "rotate, then translate".
@@ -364,7 +439,6 @@ fn from_rotation_translation<'py>(
     let order = Order::parse(order)?;
     let (q, t) = (read(q, &[4], "q")?, read(t, &[3], "t")?);
     let batch = broadcast(&[q.batch, t.batch])?;
-    let n = batch.unwrap_or(1);
     if let Some(i) = (0..q.vals.len() / 4).find(|&i| {
         let l = DQuat::from_slice(&q.vals[4 * i..]).length();
         !(l > 0.0 && l.is_finite())
@@ -373,9 +447,9 @@ fn from_rotation_translation<'py>(
             "quaternion {i} is zero or not finite: it has no rotation"
         )));
     }
-    let v = map_batch(py, n, |i| {
-        let r = quat_from(&q.vals[4 * at(q.batch, i)..], order);
-        let tr = DVec3::from_slice(&t.vals[3 * at(t.batch, i)..]);
+    let v = map_batch(py, batch.unwrap_or(1), |i| {
+        let r = quat_from(q.row(i, 4), order);
+        let tr = DVec3::from_slice(t.row(i, 3));
         dq_to(DDualQuat::from_rotation_translation(r, tr), order)
     });
     out_array(py, v, batch, &[8])
@@ -390,23 +464,13 @@ fn to_rotation_translation<'py>(
     order: &str,
 ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
     let order = Order::parse(order)?;
-    let a = read(dq, &[8], "dq")?;
-    let n = a.batch.unwrap_or(1);
-    let v = map_batch(py, n, |i| {
-        let q = dq_from(&a.vals[8 * i..], order);
+    let (v, batch) = per_dq(py, dq, order, "dq", |q| {
         let [q0, q1, q2, q3] = quat_to(q.rotation(), order);
         let t = q.translation();
         [q0, q1, q2, q3, t.x, t.y, t.z]
-    });
-    let (mut qs, mut ts) = (Vec::with_capacity(4 * n), Vec::with_capacity(3 * n));
-    for c in v.chunks_exact(7) {
-        qs.extend_from_slice(&c[..4]);
-        ts.extend_from_slice(&c[4..]);
-    }
-    Ok((
-        out_array(py, qs, a.batch, &[4])?,
-        out_array(py, ts, a.batch, &[3])?,
-    ))
+    })?;
+    let mut o = outputs(py, &v, batch, &[&[4], &[3]])?.into_iter();
+    Ok((o.next().unwrap(), o.next().unwrap()))
 }
 
 /// The screw displacement: `angle` about the line through `point` along `direction`, and
@@ -435,14 +499,13 @@ fn from_screw<'py>(
             "direction {i} is zero or not finite: it has no screw axis"
         )));
     }
-    let n = batch.unwrap_or(1);
-    let v = map_batch(py, n, |i| {
-        let dir = DVec3::from_slice(&n_.vals[3 * at(n_.batch, i)..]);
-        let pt = DVec3::from_slice(&p.vals[3 * at(p.batch, i)..]);
+    let v = map_batch(py, batch.unwrap_or(1), |i| {
+        let dir = DVec3::from_slice(n_.row(i, 3));
+        let pt = DVec3::from_slice(p.row(i, 3));
         let q = match DLine::try_from_point_direction(pt, dir) {
             Some(axis) => DDualQuat::from_screw(DScrew::new(
                 axis,
-                Dual::new(th.vals[at(th.batch, i)], d.vals[at(d.batch, i)]),
+                Dual::new(th.row(i, 1)[0], d.row(i, 1)[0]),
             )),
             // A non-finite point (the direction was checked): NaN, never a wrong motion.
             None => DDualQuat::from_array([f64::NAN; 8]),
@@ -467,36 +530,14 @@ fn to_screw<'py>(
     Bound<'py, PyAny>,
 )> {
     let order = Order::parse(order)?;
-    let a = read(dq, &[8], "dq")?;
-    let n = a.batch.unwrap_or(1);
-    let v = map_batch(py, n, |i| {
-        let s = dq_from(&a.vals[8 * i..], order).to_screw();
+    let (v, batch) = per_dq(py, dq, order, "dq", |q| {
+        let s = q.to_screw();
         let (dir, m) = (s.axis.direction(), s.axis.moment());
-        [
-            dir.x,
-            dir.y,
-            dir.z,
-            m.x,
-            m.y,
-            m.z,
-            s.angle.real,
-            s.angle.dual,
-        ]
-    });
-    let mut cols: [Vec<f64>; 4] = Default::default();
-    for c in v.chunks_exact(8) {
-        cols[0].extend_from_slice(&c[..3]);
-        cols[1].extend_from_slice(&c[3..6]);
-        cols[2].push(c[6]);
-        cols[3].push(c[7]);
-    }
-    let [d, m, th, dd] = cols;
-    Ok((
-        out_array(py, d, a.batch, &[3])?,
-        out_array(py, m, a.batch, &[3])?,
-        out_array(py, th, a.batch, &[])?,
-        out_array(py, dd, a.batch, &[])?,
-    ))
+        [dir.x, dir.y, dir.z, m.x, m.y, m.z, s.angle.real, s.angle.dual]
+    })?;
+    let mut o = outputs(py, &v, batch, &[&[3], &[3], &[], &[]])?.into_iter();
+    let mut next = || o.next().unwrap();
+    Ok((next(), next(), next(), next()))
 }
 
 /// Adds this file's functions to the module.

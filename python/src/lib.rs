@@ -10,6 +10,7 @@
 //! - `points.rs`: `transform_points`, `transform_vectors`, `transform_xyz`.
 //! - `files.rs`: `transform_file`.
 //! - `skin.rs`: the `Skin` class (LBS and DQS from arrays).
+//! - `kin.rs`: the `Chain` and `IkResult` classes (URDF or screws; FK, Jacobians, IK).
 //! - `bench.rs`: `_engine_seconds`, the engine's own time of a call, for `benches/bench.py`.
 //!
 //! Every engine call runs with the GIL released (`Python::detach`); rayon's global pool (the
@@ -20,6 +21,7 @@ mod arrays;
 mod bench;
 mod dq;
 mod files;
+mod kin;
 mod points;
 mod skin;
 
@@ -129,6 +131,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     dq::register(m)?;
     files::register(m)?;
     skin::register(m)?;
+    kin::register(m)?;
     bench::register(m)?;
     Ok(())
 }

@@ -5,15 +5,16 @@
 //!
 //! | points | f32 | f64 |
 //! |---|---|---|
-//! | rows, stride 3 (C order) | `transform_strided_in_place` (stride 3 is the AoS kernel); out of place `transform_xyz` | `transform_dvec3s_in_place` |
-//! | rows, stride > 3 | `transform_strided_in_place` | `transform_dvec3s_in_place` on 4096-point blocks gathered in cache |
-//! | columns (F order) | `transform_xyz_columns_in_place`; out of place `transform_xyz_columns` | `transform_dvec3_columns_in_place` |
+//! | rows, stride 3 (C order) | `transform_strided_in_place` (stride 3 is the AoS kernel); out of place `transform_xyz` | `transform_dvec3s_in_place`; out of place `transform_dvec3s` |
+//! | rows, stride > 3 | `transform_strided_in_place` | `transform_dvec3_strided_in_place`; out of place (rows to rows, any strides) `transform_dvec3_strided` |
+//! | columns (F order) | `transform_xyz_columns_in_place`; out of place `transform_xyz_columns` | `transform_dvec3_columns_in_place`; out of place `transform_dvec3_columns` |
 //! | anything else | copied once by numpy into C order, moved, copied back | same |
 //!
-//! Out of place without a direct entry (every f64 case), `points` is copied into `out` and
-//! `out` moved in place: the crate has no out-of-place f64 entry point. Vectors use the
-//! `_vectors` entries where they exist; elsewhere the pure rotation of the motion through the
-//! point entry (`R v + 0`, the same values).
+//! Out of place without a direct entry (f32 rows other than stride 3 to stride 3; rows into
+//! columns or columns into rows, either type), `BLOCK` points at a time are copied into `out`
+//! and moved there in place while in cache. Vectors use the `_vectors` entries where they
+//! exist; elsewhere the pure rotation of the motion through the point entry (`R v + 0`, the
+//! same values).
 
 use crate::arrays::{layout_of, slices, slices_mut, Cols, ColsMut, Layout};
 use crate::dq::{read_dqs, Motion};
@@ -25,7 +26,8 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use rayon::prelude::*;
 
-/// Points of a gathered f64 block (stride > 3 rows).
+/// Points of a block of the fused copy-and-move (out of place between layouts without a
+/// direct entry).
 const BLOCK: usize = 4096;
 /// Out of place in blocks: points from which the blocks are split across threads (below,
 /// waking rayon's workers costs more than it saves).
@@ -122,6 +124,16 @@ fn f32_motion(q: &DDualQuat, vectors: bool) -> DualQuat {
     }
 }
 
+/// The f64 motion, or its pure rotation for vectors (the same values as the `_vectors`
+/// kernels: `R v + 0`).
+fn f64_motion(q: &DDualQuat, vectors: bool) -> DDualQuat {
+    if vectors {
+        DDualQuat::from_rotation(q.real)
+    } else {
+        *q
+    }
+}
+
 impl Float for f64 {
     const NAME: &'static str = "float64";
     fn rows(
@@ -132,30 +144,15 @@ impl Float for f64 {
         n: usize,
         vectors: bool,
     ) -> Result<(), Error> {
-        let q = if vectors {
-            DDualQuat::from_rotation(q.real)
-        } else {
-            *q
-        };
         if stride == 3 {
+            let q = f64_motion(q, vectors);
             return e.transform_dvec3s_in_place(&q, bytemuck::cast_slice_mut(&mut buf[..3 * n]));
         }
-        // Other fields between the points: gather blocks in cache, move, scatter back.
-        let mut tmp = vec![DVec3::ZERO; n.min(BLOCK)];
-        for start in (0..n).step_by(BLOCK) {
-            let m = BLOCK.min(n - start);
-            let t = &mut tmp[..m];
-            for (k, v) in t.iter_mut().enumerate() {
-                let o = (start + k) * stride;
-                *v = DVec3::new(buf[o], buf[o + 1], buf[o + 2]);
-            }
-            e.transform_dvec3s_in_place(&q, t)?;
-            for (k, v) in t.iter().enumerate() {
-                let o = (start + k) * stride;
-                buf[o..o + 3].copy_from_slice(&v.to_array());
-            }
+        if vectors {
+            e.transform_dvec3_strided_vectors_in_place(q, buf, 0, stride, n)
+        } else {
+            e.transform_dvec3_strided_in_place(q, buf, 0, stride, n)
         }
-        Ok(())
     }
     fn cols(e: &Engine, q: &DDualQuat, c: [&mut [f64]; 3], vectors: bool) -> Result<(), Error> {
         let [x, y, z] = c;
@@ -166,13 +163,28 @@ impl Float for f64 {
         }
     }
     fn direct(
-        _: &Engine,
-        _: &DDualQuat,
-        _: &Cols<'_, f64>,
-        _: &mut ColsMut<'_, f64>,
-        _: bool,
+        e: &Engine,
+        q: &DDualQuat,
+        src: &Cols<'_, f64>,
+        dst: &mut ColsMut<'_, f64>,
+        vectors: bool,
     ) -> Option<Result<(), Error>> {
-        None
+        let q = f64_motion(q, vectors);
+        match (src, dst) {
+            (Cols::Rows(s, 3), ColsMut::Rows(d, 3)) => Some(e.transform_dvec3s(
+                &q,
+                bytemuck::cast_slice(s),
+                bytemuck::cast_slice_mut(d),
+            )),
+            (Cols::Rows(s, ss), ColsMut::Rows(d, ds)) => {
+                let n = (s.len() - 3) / ss + 1;
+                Some(e.transform_dvec3_strided(&q, s, *ss, d, *ds, n))
+            }
+            (Cols::Cols([x, y, z]), ColsMut::Cols([xo, yo, zo])) => {
+                Some(e.transform_dvec3_columns(&q, x, y, z, xo, yo, zo))
+            }
+            _ => None,
+        }
     }
     #[inline]
     fn each(q: &DDualQuat, p: [f64; 3], vectors: bool) -> [f64; 3] {

@@ -9,11 +9,14 @@ or returning one has:
 - ``order="xyzw"``: ``[rx, ry, rz, rw, dx, dy, dz, dw]``, glam's (and scipy's scalar-last).
 
 A motion "rotate by r, then translate by t" is ``r + eps * (t r) / 2``; ``transform_points``
-computes ``p' = R p + t``. See ``help(dualquat.transform_points)`` and the stub file
+computes ``p' = R p + t``. Robot arms: ``Chain`` (URDF or screws; FK, Jacobians, IK, one
+configuration or a batch). See ``help(dualquat.transform_points)`` and the stub file
 ``_native.pyi`` for each function's contract.
 """
 
 from ._native import (
+    Chain,
+    IkResult,
     Skin,
     backend,
     from_matrix,
@@ -34,6 +37,8 @@ from ._native import (
 )
 
 __all__ = [
+    "Chain",
+    "IkResult",
     "Skin",
     "backend",
     "from_matrix",

@@ -88,9 +88,12 @@ def sclerp(a: ArrayLike, b: ArrayLike, t: ArrayLike, *, order: Order = "wxyz") -
 
 def from_matrix(m: ArrayLike, *, order: Order = "wxyz") -> F64:
     """``(4, 4)`` or ``(n, 4, 4)`` homogeneous matrices (``p' = M @ [p, 1]``) to dual
-    quaternions. A matrix that is not a rigid motion within 1e-6 (a reflection, a scale, a
-    shear, a last row other than ``0 0 0 1``, NaN) is a ``ValueError`` naming it; the nearest
-    rotation is taken for ones within the tolerance."""
+    quaternions. A matrix that is not a rigid motion (a reflection, a scale, a shear, a last
+    row other than ``0 0 0 1``, NaN) is a ``ValueError`` naming it; the nearest rotation is
+    taken for ones within the tolerance, which follows the array's precision: float64 (and
+    lists, ints) within 1e-9 (the crate's ``DDualQuat::RIGID_EPSILON``), a float32 array
+    within 1e-4 (``DualQuat::RIGID_EPSILON``: a rotation computed and stored in float32
+    carries errors of 1e-7 to 1e-5, never orthonormal to 1e-9). The result is float64."""
 
 def to_matrix(dq: ArrayLike, *, order: Order = "wxyz") -> F64:
     """Dual quaternions to ``(4, 4)`` / ``(n, 4, 4)`` homogeneous matrices."""
@@ -189,3 +192,144 @@ class Skin:
         """Kavan's dual-quaternion linear blending: ``palette`` ``(n_joints, 8)`` dual
         quaternions, or ``(n_joints, 4, 4)`` matrices (rotation times a uniform scale; a
         reflection or non-uniform scale is a ``ValueError`` naming the joint)."""
+
+class IkResult:
+    """The outcome of ``Chain.ik``: for one target, scalars (and ``q`` ``(n,)``); for ``m``
+    targets, arrays of ``m`` (and ``q`` ``(m, n)``). A solve that does not converge is no
+    error: ``success`` is False and ``q`` is the best configuration found."""
+
+    q: F64
+    """The joint values, within the limits."""
+    success: Union[bool, npt.NDArray[np.bool_]]
+    """Both errors within the tolerances."""
+    iterations: Union[int, npt.NDArray[np.int64]]
+    """FK + Jacobian evaluations spent, over all attempts."""
+    restarts: Union[int, npt.NDArray[np.int64]]
+    """Restarts from random configurations within the limits."""
+    position_error: Union[float, F64]
+    """Distance of the tip from the target (metres)."""
+    rotation_error: Union[float, F64]
+    """Angle of the tip's rotation from the target's (radians, in [0, pi])."""
+
+class Chain:
+    """A serial robot arm (``dualquat::kinematics::Chain``): joints from the base, each with a
+    screw axis in the base frame at home, limits and a name, and the tip's home pose ``M``,
+    so that ``T(q) = exp(S1 q1) ... exp(Sn qn) M`` (Lynch & Park's space product of
+    exponentials, modern_robotics' ``FKinSpace``).
+
+    Build it with ``Chain.from_urdf`` or ``Chain.from_screws``. Joint values are radians
+    (revolute, continuous, helical) or metres (prismatic): one configuration ``(n,)`` or a
+    batch ``(m, n)``. Poses are unit dual quaternions ``(8,)`` / ``(m, 8)`` in ``order``
+    (``dualquat.to_matrix`` gives the 4x4). Twists and Jacobian rows are ``[wx, wy, wz, vx,
+    vy, vz]`` (angular first, modern_robotics' order). float64 batches run the crate's f64
+    code split across ``num_threads()`` threads; a float32 ``(m, n)`` batch of ``fk`` and
+    ``jacobian_space`` runs its f32 SIMD batch kernel and returns float32 (a few f32 ulps
+    times the chain's size from the f64 values). The GIL is released around every call.
+    Errors: ``ValueError`` with the crate's message (naming the joint, link or argument);
+    ``FileNotFoundError`` / ``PermissionError`` / ``OSError`` for a URDF file.
+    """
+
+    @staticmethod
+    def from_urdf(
+        source: Union[str, PathLike[str]],
+        base: Optional[str] = None,
+        tip: Optional[str] = None,
+    ) -> "Chain":
+        """The chain from ``base`` to ``tip`` of a URDF: ``source`` a path, or the XML text
+        itself (a str starting with ``<`` after blanks). ``base`` defaults to the root link,
+        ``tip`` to the one deepest link below it (several are an error naming them). Fixed
+        joints fold into the next link; revolute, continuous and prismatic joints become the
+        chain's joints with the URDF's limits; mimic, floating and planar joints on the chain
+        are refused."""
+    @staticmethod
+    def from_screws(
+        home: ArrayLike,
+        screws: ArrayLike,
+        *,
+        lower: Optional[ArrayLike] = None,
+        upper: Optional[ArrayLike] = None,
+        names: Optional[list[str]] = None,
+        kinds: Optional[list[Literal["revolute", "continuous", "prismatic", "helical"]]] = None,
+        order: Order = "wxyz",
+    ) -> "Chain":
+        """The chain of ``screws`` ``(n, 6)`` (one row ``[w, v]`` a joint, in the base frame at
+        home: modern_robotics' ``Slist.T``) with the tip at ``home`` at q = 0 (a dual
+        quaternion ``(8,)`` in ``order``, or a rigid ``(4, 4)`` matrix: modern_robotics'
+        ``M``). ``lower`` / ``upper``: a number or one a joint (default -inf / +inf). ``kinds``
+        default from each screw: ``w = 0`` prismatic (``|v| = 1``), ``w . v = 0`` revolute
+        (continuous with both limits infinite), else helical of pitch ``w . v``; ``|w| = 1``
+        within 1e-9. ``names`` default ``joint1`` ... ``jointn``."""
+    @property
+    def dof(self) -> int:
+        """The number of joints."""
+    def __len__(self) -> int: ...
+    @property
+    def joint_names(self) -> list[str]:
+        """Joint names, from the base."""
+    @property
+    def joint_kinds(self) -> list[str]:
+        """Joint types: "revolute", "continuous", "prismatic" or "helical"."""
+    @property
+    def lower(self) -> F64:
+        """Lower limits ``(n,)`` (-inf for continuous joints)."""
+    @property
+    def upper(self) -> F64:
+        """Upper limits ``(n,)``."""
+    @property
+    def base_link(self) -> str:
+        """The base link's name."""
+    @property
+    def tip_link(self) -> str:
+        """The tip link's name."""
+    @property
+    def link_names(self) -> list[str]:
+        """Each joint's child link, from the base."""
+    def home(self, *, order: Order = "wxyz") -> F64:
+        """The tip's pose at q = 0, ``(8,)``."""
+    def space_screws(self) -> F64:
+        """Screw axes in the base frame at home, ``(n, 6)`` (``Slist.T``)."""
+    def body_screws(self) -> F64:
+        """Screw axes in the tip frame at home, ``(n, 6)`` (``Blist.T``)."""
+    def fk(self, q: ArrayLike, *, order: Order = "wxyz") -> npt.NDArray[np.floating]:
+        """The tip pose: ``(n,)`` -> ``(8,)``, ``(m, n)`` -> ``(m, 8)``. Limits are not
+        applied (see ``clamp``); NaN gives NaN."""
+    def link_frames(self, q: ArrayLike, *, order: Order = "wxyz") -> F64:
+        """Every joint's child link pose: ``(n,)`` -> ``(n, 8)``, ``(m, n)`` -> ``(m, n,
+        8)``."""
+    def jacobian_space(self, q: ArrayLike) -> npt.NDArray[np.floating]:
+        """The space Jacobian (``JacobianSpace``): ``(6, n)`` or ``(m, 6, n)``; column ``i`` is
+        joint ``i``'s screw axis at ``q`` in the base frame."""
+    def jacobian_body(self, q: ArrayLike) -> F64:
+        """The body Jacobian (``JacobianBody``): ``(6, n)`` or ``(m, 6, n)``, float64."""
+    def clamp(self, q: ArrayLike) -> F64:
+        """``q`` clamped to the limits, same shape."""
+    def within_limits(self, q: ArrayLike) -> Union[bool, npt.NDArray[np.bool_]]:
+        """Whether each configuration is within the limits."""
+    def random_configurations(self, m: int, *, seed: int = 1) -> F64:
+        """``(m, n)`` configurations drawn uniformly within the limits (continuous joints in
+        [-pi, pi)) by the crate's seeded generator."""
+    def ik(
+        self,
+        target: ArrayLike,
+        *,
+        seed: Optional[ArrayLike] = None,
+        position_tolerance: float = 1e-6,
+        rotation_tolerance: float = 1e-6,
+        max_iterations: int = 1000,
+        attempt_iterations: int = 40,
+        max_time: Optional[float] = 0.1,
+        min_damping: float = 1e-9,
+        random_seed: int = 1,
+        order: Order = "wxyz",
+    ) -> IkResult:
+        """The joint values that put the tip at ``target``: one pose (a dual quaternion
+        ``(8,)`` in ``order`` or a rigid ``(4, 4)`` matrix) or ``m`` of them (``(m, 8)`` /
+        ``(m, 4, 4)``, solved across ``num_threads()`` threads). Levenberg-Marquardt on the
+        pose error as a twist, every step clamped to the limits, restarting from random
+        configurations within them when an attempt stalls (after ``attempt_iterations``), until
+        both tolerances (metres, radians) are met or ``max_iterations`` (over all attempts)
+        or ``max_time`` seconds (per target; None: no limit) run out. ``seed``: the first
+        attempt's configuration, ``(n,)`` for every target or ``(m, n)`` (default: the middle
+        of each joint's range); ``random_seed`` seeds the restarts (target ``i`` mixes in
+        ``i``, so a batch gives the same results however it is split). ``min_damping``: the
+        least damping (m^2)."""
