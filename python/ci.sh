@@ -15,13 +15,25 @@ echo "== python: fresh venv ($("$py" --version))"
 . "$tmp/venv/bin/activate"
 python -m pip install -q --upgrade pip
 
+# The test dependencies download while the extension compiles (two pip processes on disjoint
+# packages: the build needs none of them, numpy comes with the test set).
+echo "== python: test dependencies (in the background)"
+python -m pip install -q pytest numpy pytransform3d "dask[array]" distributed laspy lazrs \
+  modern_robotics >"$tmp/deps.log" 2>&1 &
+deps=$!
+
 echo "== python: pip install ./python"
 start=$(date +%s)
-python -m pip install -q "$here"
+python -m pip install -q --no-deps "$here"
 echo "   built and installed in $(( $(date +%s) - start )) s"
 
-echo "== python: test dependencies"
-python -m pip install -q pytest numpy pytransform3d "dask[array]" distributed laspy lazrs
+if ! wait "$deps"; then
+  cat "$tmp/deps.log" >&2
+  echo "python CI: installing the test dependencies failed" >&2
+  exit 1
+fi
+# the package's own dependency (numpy >= 1.23) came with the test set
+python -c "import numpy, sys; sys.exit(tuple(map(int, numpy.__version__.split('.')[:2])) < (1, 23))"
 
 echo "== python: pytest python/tests"
 cd "$tmp"

@@ -54,6 +54,38 @@ def test_matrices_match_pytransform3d(rng):
         dq.from_matrix(np.eye(3))
 
 
+def test_from_matrix_float32_with_its_own_tolerance(rng):
+    """float32 matrices are checked in f32 (DualQuat::RIGID_EPSILON, 1e-4), float64 ones in
+    f64 (DDualQuat::RIGID_EPSILON, 1e-9): a rotation computed in float32 is accepted, the
+    same values with an error of 1e-6 in float64 are not, and float32 scales or shears
+    beyond 1e-4 are still refused."""
+    qs = np.array([random_dq(rng) for _ in range(32)])
+    m64 = dq.to_matrix(qs)
+    # the motions rebuilt in float32 arithmetic, as a float32 pipeline would hold them
+    m32 = np.array([pt.transform_from_dual_quaternion(q) for q in qs]).astype(np.float32)
+    m32 = m32 @ np.eye(4, dtype=np.float32)  # one more f32 rounding
+    back = dq.from_matrix(m32)
+    assert back.dtype == np.float64
+    same_motion(back, qs, atol=1e-6 * 20)
+    one = dq.from_matrix(m32[0])
+    assert one.shape == (8,)
+    # off by 1e-6 in float64: refused; the same in float32: accepted
+    off = m64[0].copy()
+    off[0, 0] += 1e-6
+    with pytest.raises(ValueError, match="not a rigid motion"):
+        dq.from_matrix(off)
+    dq.from_matrix(off.astype(np.float32))
+    # 1e-3 scale and a shear are refused in float32 too
+    with pytest.raises(ValueError, match="matrix 2 is not a rigid motion"):
+        bad = m32.copy()
+        bad[2, :3, :3] *= np.float32(1.001)
+        dq.from_matrix(bad)
+    shear = np.eye(4, dtype=np.float32)
+    shear[0, 1] = 1e-3
+    with pytest.raises(ValueError, match="not a rigid motion"):
+        dq.from_matrix(shear)
+
+
 def test_multiply_is_matrix_product_and_matches_pytransform3d(rng):
     a = np.array([random_dq(rng) for _ in range(64)])
     b = np.array([random_dq(rng) for _ in range(64)])

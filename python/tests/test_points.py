@@ -96,12 +96,16 @@ def test_every_layout_out_of_place_and_in_place(rng, dtype, n):
         out = dq.transform_points(q, arr)
         np.testing.assert_allclose(out, expected, atol=tol, rtol=0, err_msg=name)
         np.testing.assert_array_equal(arr, before, err_msg=f"{name}: input changed")
-        # into a given out array of another layout
-        for order in "CF":
-            o = np.zeros((len(base), 3), dtype, order=order)
+        # into a given out array of another layout: C, F, rows of a wider array (its other
+        # fields untouched)
+        for order in "CFW":
+            wide = np.full((len(base), 5), 7.0, dtype)
+            o = wide[:, 1:4] if order == "W" else np.zeros((len(base), 3), dtype, order=order)
             r = dq.transform_points(q, arr, out=o)
             assert r is o
             np.testing.assert_allclose(o, expected, atol=tol, rtol=0, err_msg=f"{name} -> {order}")
+            if order == "W":
+                assert np.all(wide[:, [0, 4]] == 7.0), name
         # in place
         r = dq.transform_points(q, arr, out=arr)
         assert r is arr
