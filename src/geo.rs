@@ -620,7 +620,10 @@ impl Split for StridedRef64<'_> {
         let at = mid.saturating_mul(self.stride).min(self.buf.len());
         let (a, b) = self.buf.split_at(at);
         let stride = self.stride;
-        (StridedRef64 { buf: a, stride }, StridedRef64 { buf: b, stride })
+        (
+            StridedRef64 { buf: a, stride },
+            StridedRef64 { buf: b, stride },
+        )
     }
 }
 
@@ -842,7 +845,8 @@ mod tests {
         let q = motion();
         for n in [0, 1, 3, 4, 5, 8, 9, 17, 1001, 70_001] {
             let p = survey(n);
-            let [mut x, mut y, mut z] = [0, 1, 2].map(|k| p.iter().map(|v| v[k]).collect::<Vec<f64>>());
+            let [mut x, mut y, mut z] =
+                [0, 1, 2].map(|k| p.iter().map(|v| v[k]).collect::<Vec<f64>>());
             Engine::new()
                 .serial()
                 .transform_dvec3_columns_in_place(&q, &mut x, &mut y, &mut z)
@@ -862,7 +866,10 @@ mod tests {
                 let (mut xo, mut yo, mut zo) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
                 e.transform_dvec3_columns(&q, &sx, &sy, &sz, &mut xo, &mut yo, &mut zo)
                     .unwrap();
-                assert!(xo == x && yo == y && zo == z, "transform_dvec3_columns, n = {n}");
+                assert!(
+                    xo == x && yo == y && zo == z,
+                    "transform_dvec3_columns, n = {n}"
+                );
                 // strided in place: offset 2, stride 7, a marker in every other element
                 let (off, st) = (2, 7);
                 let mut buf = vec![f64::from_bits(0x7FF8_dead_beef_0001); off + n * st];
@@ -946,7 +953,10 @@ mod tests {
         ));
         assert!(matches!(
             e.transform_dvec3_strided_in_place(&q, &mut buf, 2, 4, 3),
-            Err(Error::OutOfBounds { needed: 13, len: 10 })
+            Err(Error::OutOfBounds {
+                needed: 13,
+                len: 10
+            })
         ));
         let mut out = vec![0.0; 8];
         assert!(matches!(
@@ -955,12 +965,17 @@ mod tests {
         ));
         assert!(matches!(
             e.transform_dvec3_strided(&q, &buf, 5, &mut out, 3, 3),
-            Err(Error::OutOfBounds { needed: 13, len: 10 })
+            Err(Error::OutOfBounds {
+                needed: 13,
+                len: 10
+            })
         ));
         assert!(buf.iter().all(|v| *v == 1.0) && out.iter().all(|v| *v == 0.0));
         // no points: any stride, nothing touched
-        e.transform_dvec3_strided_in_place(&q, &mut buf, 0, 0, 0).unwrap();
-        e.transform_dvec3_strided(&q, &[], 0, &mut [], 0, 0).unwrap();
+        e.transform_dvec3_strided_in_place(&q, &mut buf, 0, 0, 0)
+            .unwrap();
+        e.transform_dvec3_strided(&q, &[], 0, &mut [], 0, 0)
+            .unwrap();
     }
 
     /// Runs are cut where the box would pass the extent, NaN coordinates are left out of the

@@ -8,7 +8,10 @@
    open3d is installed), and the Rust engine's own time for each of the three calls
    (`_engine_seconds`, timed inside Rust);
 2. per-call overhead: transform_points on a (16, 3) array, in place and out of place;
-3. Dask: 16 LAZ tiles through transform_file on a LocalCluster of 1 and of 2 worker processes.
+3. kinematics: Chain.fk / jacobian_space on a batch of UR5 configurations (float64 and the
+   float32 SIMD batch) against a modern_robotics FKinSpace / JacobianSpace loop, and IK of a
+   batch of Panda targets (when modern_robotics is installed);
+4. Dask: 16 LAZ tiles through transform_file on a LocalCluster of 1 and of 2 worker processes.
 
 `--threads` sets RAYON_NUM_THREADS, the BLAS and OpenMP thread counts before anything is
 imported (default 1: one core against one core), and with 1 pins this process to one CPU for
@@ -25,6 +28,7 @@ ap = argparse.ArgumentParser()
 ap.add_argument("--threads", type=int, default=1)
 ap.add_argument("--quick", action="store_true", help="fewer rounds")
 ap.add_argument("--no-dask", action="store_true")
+ap.add_argument("--no-kinematics", action="store_true")
 args = ap.parse_args()
 for var in ("RAYON_NUM_THREADS", "OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ[var] = str(args.threads)
@@ -146,6 +150,42 @@ def bench_overhead():
     report(f"per-call overhead ({load()}): us per call", res, "us", 1e6)
 
 
+def bench_kinematics():
+    try:
+        import modern_robotics as mr
+    except ImportError:
+        print("\nkinematics: modern_robotics not installed, skipped")
+        return
+    ur5 = dq.Chain.from_urdf(DATA / "ur5_robot.urdf", "base_link", "tool0")
+    slist, m = ur5.space_screws().T.copy(), dq.to_matrix(ur5.home())
+    m_cfg = 10_000
+    qs = ur5.random_configurations(m_cfg, seed=5)
+    q32 = qs.astype(np.float32)
+    few = qs[:500]
+    np.testing.assert_allclose(dq.to_matrix(ur5.fk(few[:3])), [mr.FKinSpace(m, slist, q) for q in few[:3]], atol=1e-12)
+    cases = {
+        "modern_robotics FKinSpace loop": lambda: [mr.FKinSpace(m, slist, q) for q in few],
+        "Chain.fk f64 batch": lambda: ur5.fk(qs),
+        "Chain.fk f32 batch (SIMD)": lambda: ur5.fk(q32),
+        "Chain.fk one at a time": lambda: [ur5.fk(q) for q in few],
+        "modern_robotics JacobianSpace loop": lambda: [mr.JacobianSpace(slist, q) for q in few],
+        "Chain.jacobian_space f64 batch": lambda: ur5.jacobian_space(qs),
+        "Chain.jacobian_space f32 batch (SIMD)": lambda: ur5.jacobian_space(q32),
+    }
+    per = {k: (len(few) if ("loop" in k or "one at" in k) else m_cfg) for k in cases}
+    res = interleaved(cases, max(3, ROUNDS // 3))
+    res = {k: [t / per[k] for t in v] for k, v in res.items()}
+    report(f"kinematics, UR5, {args.threads} thread(s) ({load()}): us per configuration", res, "us", 1e6,
+           base="modern_robotics FKinSpace loop")
+    panda = dq.Chain.from_urdf(DATA / "panda.urdf", "panda_link0", "panda_hand_tcp")
+    targets = panda.fk(panda.random_configurations(200, seed=9))
+    t0 = time.perf_counter()
+    sol = panda.ik(targets, max_time=None)
+    dt = time.perf_counter() - t0
+    print(f"  Chain.ik, 200 Panda targets from the middle of the ranges: {dt / 200 * 1e3:.3f} ms a target, "
+          f"{sol.success.mean() * 100:.1f} % converged, {np.median(sol.iterations):.0f} iterations (median)")
+
+
 def bench_dask():
     import laspy
     from dask.distributed import Client, LocalCluster
@@ -193,6 +233,8 @@ if __name__ == "__main__":
         os.sched_setaffinity(0, {min(cpus)})
     bench_points()
     bench_overhead()
+    if not args.no_kinematics:
+        bench_kinematics()
     os.sched_setaffinity(0, cpus)
     if not args.no_dask:
         bench_dask()

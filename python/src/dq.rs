@@ -288,7 +288,10 @@ fn multiply<'py>(
     let (a, b) = (read(a, &[8], "a")?, read(b, &[8], "b")?);
     let batch = broadcast(&[a.batch, b.batch])?;
     let v = map_batch(py, batch.unwrap_or(1), |i| {
-        dq_to(dq_from(a.row(i, 8), order) * dq_from(b.row(i, 8), order), order)
+        dq_to(
+            dq_from(a.row(i, 8), order) * dq_from(b.row(i, 8), order),
+            order,
+        )
     });
     out_array(py, v, batch, &[8])
 }
@@ -533,7 +536,16 @@ fn to_screw<'py>(
     let (v, batch) = per_dq(py, dq, order, "dq", |q| {
         let s = q.to_screw();
         let (dir, m) = (s.axis.direction(), s.axis.moment());
-        [dir.x, dir.y, dir.z, m.x, m.y, m.z, s.angle.real, s.angle.dual]
+        [
+            dir.x,
+            dir.y,
+            dir.z,
+            m.x,
+            m.y,
+            m.z,
+            s.angle.real,
+            s.angle.dual,
+        ]
     })?;
     let mut o = outputs(py, &v, batch, &[&[3], &[3], &[], &[]])?.into_iter();
     let mut next = || o.next().unwrap();

@@ -112,7 +112,12 @@ fn kind_of(s: &DTwist, lower: f64, upper: f64) -> JointKind {
 }
 
 /// Per-joint values of an optional argument: `n` values, or `default` for each.
-fn per_joint(obj: Option<&Bound<'_, PyAny>>, n: usize, what: &str, default: f64) -> PyResult<Vec<f64>> {
+fn per_joint(
+    obj: Option<&Bound<'_, PyAny>>,
+    n: usize,
+    what: &str,
+    default: f64,
+) -> PyResult<Vec<f64>> {
     match obj {
         None => Ok(vec![default; n]),
         Some(o) => {
@@ -380,13 +385,21 @@ impl Chain {
     /// Joint names, from the base.
     #[getter]
     fn joint_names(&self) -> Vec<String> {
-        self.chain.joint_names().into_iter().map(String::from).collect()
+        self.chain
+            .joint_names()
+            .into_iter()
+            .map(String::from)
+            .collect()
     }
 
     /// Joint types, from the base: "revolute", "continuous", "prismatic" or "helical".
     #[getter]
     fn joint_kinds(&self) -> Vec<&'static str> {
-        self.chain.joints().iter().map(|j| j.kind().name()).collect()
+        self.chain
+            .joints()
+            .iter()
+            .map(|j| j.kind().name())
+            .collect()
     }
 
     /// Lower limits `(n,)` (radians or metres; -inf for continuous joints).
@@ -428,13 +441,23 @@ impl Chain {
 
     /// The screw axes in the base frame at home, `(n, 6)` rows `[ω, v]`.
     fn space_screws<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let v = self.chain.space_screws().iter().flat_map(|s| s.to_array()).collect();
+        let v = self
+            .chain
+            .space_screws()
+            .iter()
+            .flat_map(|s| s.to_array())
+            .collect();
         out_array(py, v, Some(self.dof()), &[6])
     }
 
     /// The screw axes in the tip frame at home, `(n, 6)` (modern_robotics' `Blist.T`).
     fn body_screws<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let v = self.chain.body_screws().iter().flat_map(|s| s.to_array()).collect();
+        let v = self
+            .chain
+            .body_screws()
+            .iter()
+            .flat_map(|s| s.to_array())
+            .collect();
         out_array(py, v, Some(self.dof()), &[6])
     }
 
@@ -599,7 +622,7 @@ impl Chain {
             ("rotation_tolerance", rotation_tolerance),
             ("min_damping", min_damping),
         ] {
-            if !(v >= 0.0) || v.is_infinite() {
+            if !v.is_finite() || v < 0.0 {
                 return Err(PyValueError::new_err(format!(
                     "{name} must be a finite number >= 0, got {v}"
                 )));
@@ -646,7 +669,9 @@ impl Chain {
         let one = |f: &dyn Fn(&IkSolution) -> f64| -> PyResult<Py<PyAny>> {
             Ok(match batch {
                 None => f(&sols[0]).into_pyobject(py)?.into_any().unbind(),
-                Some(_) => PyArray1::from_iter(py, sols.iter().map(f)).into_any().unbind(),
+                Some(_) => PyArray1::from_iter(py, sols.iter().map(f))
+                    .into_any()
+                    .unbind(),
             })
         };
         let count = |f: &dyn Fn(&IkSolution) -> usize| -> PyResult<Py<PyAny>> {

@@ -21,6 +21,7 @@ use crate::dq::{read_dqs, Motion};
 use crate::{borrow_err, engine_err, numpy as np, type_err, Order};
 use dualquat::{DDualQuat, DualQuat, Engine, Error};
 use glam::{DVec3, Vec3};
+use numpy::ndarray::{Array2, ShapeBuilder};
 use numpy::{Element, PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -171,11 +172,9 @@ impl Float for f64 {
     ) -> Option<Result<(), Error>> {
         let q = f64_motion(q, vectors);
         match (src, dst) {
-            (Cols::Rows(s, 3), ColsMut::Rows(d, 3)) => Some(e.transform_dvec3s(
-                &q,
-                bytemuck::cast_slice(s),
-                bytemuck::cast_slice_mut(d),
-            )),
+            (Cols::Rows(s, 3), ColsMut::Rows(d, 3)) => {
+                Some(e.transform_dvec3s(&q, bytemuck::cast_slice(s), bytemuck::cast_slice_mut(d)))
+            }
             (Cols::Rows(s, ss), ColsMut::Rows(d, ds)) => {
                 let n = (s.len() - 3) / ss + 1;
                 Some(e.transform_dvec3_strided(&q, s, *ss, d, *ds, n))
@@ -457,46 +456,33 @@ fn run<'py, T: Float>(
             return Ok(o.clone());
         }
     }
-    let dst = match out {
-        Some(o) => {
-            let d = o.cast::<PyArray2<T>>().map_err(|_| {
-                type_err(
-                    "out",
-                    &format!("a {} numpy array of shape (n, 3), like points", T::NAME),
-                    o,
-                )
-            })?;
-            if d.shape() != [n, 3] {
-                return Err(PyValueError::new_err(format!(
-                    "out must have shape ({n}, 3) like points, got {:?}",
-                    d.shape()
-                )));
-            }
-            d.clone()
-        }
-        None => {
-            let fortran = matches!(layout_of(p), Layout::Cols { .. });
-            PyArray2::<T>::zeros(py, [n, 3], fortran)
-        }
+    let Some(o) = out else {
+        return new_result(py, q, p, vectors);
     };
+    let dst = o
+        .cast::<PyArray2<T>>()
+        .map_err(|_| {
+            type_err(
+                "out",
+                &format!("a {} numpy array of shape (n, 3), like points", T::NAME),
+                o,
+            )
+        })?
+        .clone();
+    if dst.shape() != [n, 3] {
+        return Err(PyValueError::new_err(format!(
+            "out must have shape ({n}, 3) like points, got {:?}",
+            dst.shape()
+        )));
+    }
     if n == 0 {
         return Ok(dst.into_any());
     }
     let src = p.try_readonly().map_err(|e| borrow_err("points", e))?;
     let mut w = dst.try_readwrite().map_err(|e| borrow_err("out", e))?;
-    let e = Engine::new();
     if let (Some(s), Some(mut d)) = (slices(&src), slices_mut(&mut w)) {
-        py.detach(|| {
-            if let Motion::One(q1) = q {
-                if let Some(r) = T::direct(&e, q1, &s, &mut d, vectors) {
-                    return r;
-                }
-                return fused(&e, q1, &s, &mut d, n, vectors);
-            }
-            copy(&s, &mut d, n);
-            apply(&e, q, &mut d, n, vectors)
-        })
-        .map_err(engine_err)?;
+        py.detach(|| out_of_place(q, &s, &mut d, n, vectors))
+            .map_err(engine_err)?;
         drop(w);
         return Ok(dst.into_any());
     }
@@ -504,6 +490,68 @@ fn run<'py, T: Float>(
     np(py)?.copyto.bind(py).call1((&dst, p))?;
     in_place(py, &dst, q, vectors)?;
     Ok(dst.into_any())
+}
+
+/// `dst = q(src)` for two known layouts: the direct entry where the crate has one, else the
+/// fused copy-and-move; per-point motions copied, then moved in place.
+fn out_of_place<T: Float>(
+    q: &Motion,
+    s: &Cols<'_, T>,
+    d: &mut ColsMut<'_, T>,
+    n: usize,
+    vectors: bool,
+) -> Result<(), Error> {
+    let e = Engine::new();
+    if let Motion::One(q1) = q {
+        if let Some(r) = T::direct(&e, q1, s, d, vectors) {
+            return r;
+        }
+        return fused(&e, q1, s, d, n, vectors);
+    }
+    copy(s, d, n);
+    apply(&e, q, d, n, vectors)
+}
+
+/// `out=None`: the result in a fresh allocation of this crate (`vec![0; 3n]`, the
+/// allocator's zeroed pages), written by the engine with the GIL released and handed to
+/// numpy without a copy (`PyArray2::from_owned_array`); C order, or F order when `points` is
+/// column-major. (A numpy `zeros` array of a million points cost twice the engine call here:
+/// numpy asks for transparent huge pages on large arrays, whose faults stall on compaction
+/// on a busy machine.) Points of a layout that must be copied go through numpy's copy.
+fn new_result<'py, T: Float>(
+    py: Python<'py>,
+    q: &Motion,
+    p: &Bound<'py, PyArray2<T>>,
+    vectors: bool,
+) -> PyResult<Bound<'py, PyAny>> {
+    let n = p.shape()[0];
+    let fortran = matches!(layout_of(p), Layout::Cols { .. });
+    let src = p.try_readonly().map_err(|e| borrow_err("points", e))?;
+    let mut v = vec![T::default(); 3 * n];
+    if n > 0 {
+        let Some(s) = slices(&src) else {
+            drop(src);
+            let dst = PyArray2::<T>::zeros(py, [n, 3], false);
+            np(py)?.copyto.bind(py).call1((&dst, p))?;
+            in_place(py, &dst, q, vectors)?;
+            return Ok(dst.into_any());
+        };
+        py.detach(|| {
+            let mut d = if fortran {
+                let (x, yz) = v.split_at_mut(n);
+                let (y, z) = yz.split_at_mut(n);
+                ColsMut::Cols([x, y, z])
+            } else {
+                ColsMut::Rows(&mut v[..], 3)
+            };
+            out_of_place(q, &s, &mut d, n, vectors)
+        })
+        .map_err(engine_err)?;
+    }
+    drop(src);
+    let a = Array2::from_shape_vec((n, 3).set_f(fortran), v)
+        .map_err(|e| PyValueError::new_err(format!("result array: {e}")))?;
+    Ok(PyArray2::from_owned_array(py, a).into_any())
 }
 
 fn transform<'py>(

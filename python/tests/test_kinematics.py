@@ -349,3 +349,34 @@ def test_ik_is_the_crates_own(case):
     assert abs(res.iterations - case["iterations"]) <= 1
     np.testing.assert_allclose(res.q, case["q"], atol=1e-9)
     assert res.position_error <= 1e-6 and res.rotation_error <= 1e-6
+
+
+def test_gil_released_during_batch_calls(rng):
+    """While a thread runs a long FK / IK batch, the main thread keeps running Python: its
+    largest gap between two steps stays well below the batch's duration."""
+    import threading
+    import time
+
+    chain = dq.Chain.from_urdf(*ROBOTS["panda"])
+    qs = chain.random_configurations(200_000, seed=3)
+    targets = chain.fk(qs[:300])
+    for call in (lambda: chain.fk(qs), lambda: chain.ik(targets, max_time=None)):
+        t0 = time.perf_counter()
+        call()
+        alone = time.perf_counter() - t0
+        done = threading.Event()
+
+        def work():
+            for _ in range(3):
+                call()
+            done.set()
+
+        th = threading.Thread(target=work)
+        gaps, last = [], time.perf_counter()
+        th.start()
+        while not done.is_set():
+            now = time.perf_counter()
+            gaps.append(now - last)
+            last = now
+        th.join()
+        assert max(gaps) < 0.5 * 3 * alone, (max(gaps), alone)
