@@ -872,7 +872,7 @@ mod tests {
                 );
                 // strided in place: offset 2, stride 7, a marker in every other element
                 let (off, st) = (2, 7);
-                let mut buf = vec![f64::from_bits(0x7FF8_dead_beef_0001); off + n * st];
+                let mut buf = vec![f64::from_bits(0x7FF8_DEAD_BEEF_0001); off + n * st];
                 for (i, v) in p.iter().enumerate() {
                     buf[off + i * st..off + i * st + 3].copy_from_slice(&v.to_array());
                 }

@@ -97,6 +97,7 @@ def bench_points():
         "numpy P @ R.T + t": lambda: p @ r.T + t,
         "numpy into out (matmul, add)": lambda: np.add(np.matmul(p, r.T, out=out), t, out=out),
         "transform_points f64 (new array)": lambda: dq.transform_points(q, p),
+        "np.zeros + transform_points out=": lambda: dq.transform_points(q, p, out=np.zeros_like(p)),
         "transform_points f64 out=": lambda: dq.transform_points(q, p, out=out),
         "transform_points f64 in place": lambda: dq.transform_points(q, inplace, out=inplace),
         "transform_points f32 out=": lambda: dq.transform_points(q, f32, out=f32_out),

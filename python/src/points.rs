@@ -33,6 +33,9 @@ const BLOCK: usize = 4096;
 /// Out of place in blocks: points from which the blocks are split across threads (below,
 /// waking rayon's workers costs more than it saves).
 const FUSED_PAR_MIN: usize = 1 << 16;
+/// Bytes from which numpy asks for transparent huge pages for an array's data (its
+/// `madvise(MADV_HUGEPAGE)` threshold, 4 MiB): results from this size are allocated here.
+const HUGE_PAGE_MIN: usize = 1 << 22;
 /// Per-point motions: points a rayon task takes at least.
 const EACH_MIN: usize = 4096;
 
@@ -512,8 +515,8 @@ fn out_of_place<T: Float>(
     apply(&e, q, d, n, vectors)
 }
 
-/// `out=None`: the result in a fresh allocation of this crate (`vec![0; 3n]`, the
-/// allocator's zeroed pages), written by the engine with the GIL released and handed to
+/// `out=None`: from 4 MiB, the result in a fresh allocation of this crate (`vec![0; 3n]`,
+/// the allocator's zeroed pages), written by the engine with the GIL released and handed to
 /// numpy without a copy (`PyArray2::from_owned_array`); C order, or F order when `points` is
 /// column-major. (A numpy `zeros` array of a million points cost twice the engine call here:
 /// numpy asks for transparent huge pages on large arrays, whose faults stall on compaction
@@ -526,6 +529,11 @@ fn new_result<'py, T: Float>(
 ) -> PyResult<Bound<'py, PyAny>> {
     let n = p.shape()[0];
     let fortran = matches!(layout_of(p), Layout::Cols { .. });
+    if 3 * n * size_of::<T>() < HUGE_PAGE_MIN {
+        // Small: numpy's own array is quicker to make (no container object).
+        let dst = PyArray2::<T>::zeros(py, [n, 3], fortran);
+        return run(py, q, p, Some(dst.as_any()), vectors);
+    }
     let src = p.try_readonly().map_err(|e| borrow_err("points", e))?;
     let mut v = vec![T::default(); 3 * n];
     if n > 0 {
