@@ -5,31 +5,37 @@
 //!
 //! | points | f32 | f64 |
 //! |---|---|---|
-//! | rows, stride 3 (C order) | `transform_strided_in_place` (stride 3 is the AoS kernel); out of place `transform_xyz` | `transform_dvec3s_in_place` |
-//! | rows, stride > 3 | `transform_strided_in_place` | `transform_dvec3s_in_place` on 4096-point blocks gathered in cache |
-//! | columns (F order) | `transform_xyz_columns_in_place`; out of place `transform_xyz_columns` | `transform_dvec3_columns_in_place` |
+//! | rows, stride 3 (C order) | `transform_strided_in_place` (stride 3 is the AoS kernel); out of place `transform_xyz` | `transform_dvec3s_in_place`; out of place `transform_dvec3s` |
+//! | rows, stride > 3 | `transform_strided_in_place` | `transform_dvec3_strided_in_place`; out of place (rows to rows, any strides) `transform_dvec3_strided` |
+//! | columns (F order) | `transform_xyz_columns_in_place`; out of place `transform_xyz_columns` | `transform_dvec3_columns_in_place`; out of place `transform_dvec3_columns` |
 //! | anything else | copied once by numpy into C order, moved, copied back | same |
 //!
-//! Out of place without a direct entry (every f64 case), `points` is copied into `out` and
-//! `out` moved in place: the crate has no out-of-place f64 entry point. Vectors use the
-//! `_vectors` entries where they exist; elsewhere the pure rotation of the motion through the
-//! point entry (`R v + 0`, the same values).
+//! Out of place without a direct entry (f32 rows other than stride 3 to stride 3; rows into
+//! columns or columns into rows, either type), `BLOCK` points at a time are copied into `out`
+//! and moved there in place while in cache. Vectors use the `_vectors` entries where they
+//! exist; elsewhere the pure rotation of the motion through the point entry (`R v + 0`, the
+//! same values).
 
 use crate::arrays::{layout_of, slices, slices_mut, Cols, ColsMut, Layout};
 use crate::dq::{read_dqs, Motion};
 use crate::{borrow_err, engine_err, numpy as np, type_err, Order};
 use dualquat::{DDualQuat, DualQuat, Engine, Error};
 use glam::{DVec3, Vec3};
+use numpy::ndarray::{Array2, ShapeBuilder};
 use numpy::{Element, PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use rayon::prelude::*;
 
-/// Points of a gathered f64 block (stride > 3 rows).
+/// Points of a block of the fused copy-and-move (out of place between layouts without a
+/// direct entry).
 const BLOCK: usize = 4096;
 /// Out of place in blocks: points from which the blocks are split across threads (below,
 /// waking rayon's workers costs more than it saves).
 const FUSED_PAR_MIN: usize = 1 << 16;
+/// Bytes from which numpy asks for transparent huge pages for an array's data (its
+/// `madvise(MADV_HUGEPAGE)` threshold, 4 MiB): results from this size are allocated here.
+const HUGE_PAGE_MIN: usize = 1 << 22;
 /// Per-point motions: points a rayon task takes at least.
 const EACH_MIN: usize = 4096;
 
@@ -122,6 +128,16 @@ fn f32_motion(q: &DDualQuat, vectors: bool) -> DualQuat {
     }
 }
 
+/// The f64 motion, or its pure rotation for vectors (the same values as the `_vectors`
+/// kernels: `R v + 0`).
+fn f64_motion(q: &DDualQuat, vectors: bool) -> DDualQuat {
+    if vectors {
+        DDualQuat::from_rotation(q.real)
+    } else {
+        *q
+    }
+}
+
 impl Float for f64 {
     const NAME: &'static str = "float64";
     fn rows(
@@ -132,30 +148,15 @@ impl Float for f64 {
         n: usize,
         vectors: bool,
     ) -> Result<(), Error> {
-        let q = if vectors {
-            DDualQuat::from_rotation(q.real)
-        } else {
-            *q
-        };
         if stride == 3 {
+            let q = f64_motion(q, vectors);
             return e.transform_dvec3s_in_place(&q, bytemuck::cast_slice_mut(&mut buf[..3 * n]));
         }
-        // Other fields between the points: gather blocks in cache, move, scatter back.
-        let mut tmp = vec![DVec3::ZERO; n.min(BLOCK)];
-        for start in (0..n).step_by(BLOCK) {
-            let m = BLOCK.min(n - start);
-            let t = &mut tmp[..m];
-            for (k, v) in t.iter_mut().enumerate() {
-                let o = (start + k) * stride;
-                *v = DVec3::new(buf[o], buf[o + 1], buf[o + 2]);
-            }
-            e.transform_dvec3s_in_place(&q, t)?;
-            for (k, v) in t.iter().enumerate() {
-                let o = (start + k) * stride;
-                buf[o..o + 3].copy_from_slice(&v.to_array());
-            }
+        if vectors {
+            e.transform_dvec3_strided_vectors_in_place(q, buf, 0, stride, n)
+        } else {
+            e.transform_dvec3_strided_in_place(q, buf, 0, stride, n)
         }
-        Ok(())
     }
     fn cols(e: &Engine, q: &DDualQuat, c: [&mut [f64]; 3], vectors: bool) -> Result<(), Error> {
         let [x, y, z] = c;
@@ -166,13 +167,26 @@ impl Float for f64 {
         }
     }
     fn direct(
-        _: &Engine,
-        _: &DDualQuat,
-        _: &Cols<'_, f64>,
-        _: &mut ColsMut<'_, f64>,
-        _: bool,
+        e: &Engine,
+        q: &DDualQuat,
+        src: &Cols<'_, f64>,
+        dst: &mut ColsMut<'_, f64>,
+        vectors: bool,
     ) -> Option<Result<(), Error>> {
-        None
+        let q = f64_motion(q, vectors);
+        match (src, dst) {
+            (Cols::Rows(s, 3), ColsMut::Rows(d, 3)) => {
+                Some(e.transform_dvec3s(&q, bytemuck::cast_slice(s), bytemuck::cast_slice_mut(d)))
+            }
+            (Cols::Rows(s, ss), ColsMut::Rows(d, ds)) => {
+                let n = (s.len() - 3) / ss + 1;
+                Some(e.transform_dvec3_strided(&q, s, *ss, d, *ds, n))
+            }
+            (Cols::Cols([x, y, z]), ColsMut::Cols([xo, yo, zo])) => {
+                Some(e.transform_dvec3_columns(&q, x, y, z, xo, yo, zo))
+            }
+            _ => None,
+        }
     }
     #[inline]
     fn each(q: &DDualQuat, p: [f64; 3], vectors: bool) -> [f64; 3] {
@@ -445,46 +459,33 @@ fn run<'py, T: Float>(
             return Ok(o.clone());
         }
     }
-    let dst = match out {
-        Some(o) => {
-            let d = o.cast::<PyArray2<T>>().map_err(|_| {
-                type_err(
-                    "out",
-                    &format!("a {} numpy array of shape (n, 3), like points", T::NAME),
-                    o,
-                )
-            })?;
-            if d.shape() != [n, 3] {
-                return Err(PyValueError::new_err(format!(
-                    "out must have shape ({n}, 3) like points, got {:?}",
-                    d.shape()
-                )));
-            }
-            d.clone()
-        }
-        None => {
-            let fortran = matches!(layout_of(p), Layout::Cols { .. });
-            PyArray2::<T>::zeros(py, [n, 3], fortran)
-        }
+    let Some(o) = out else {
+        return new_result(py, q, p, vectors);
     };
+    let dst = o
+        .cast::<PyArray2<T>>()
+        .map_err(|_| {
+            type_err(
+                "out",
+                &format!("a {} numpy array of shape (n, 3), like points", T::NAME),
+                o,
+            )
+        })?
+        .clone();
+    if dst.shape() != [n, 3] {
+        return Err(PyValueError::new_err(format!(
+            "out must have shape ({n}, 3) like points, got {:?}",
+            dst.shape()
+        )));
+    }
     if n == 0 {
         return Ok(dst.into_any());
     }
     let src = p.try_readonly().map_err(|e| borrow_err("points", e))?;
     let mut w = dst.try_readwrite().map_err(|e| borrow_err("out", e))?;
-    let e = Engine::new();
     if let (Some(s), Some(mut d)) = (slices(&src), slices_mut(&mut w)) {
-        py.detach(|| {
-            if let Motion::One(q1) = q {
-                if let Some(r) = T::direct(&e, q1, &s, &mut d, vectors) {
-                    return r;
-                }
-                return fused(&e, q1, &s, &mut d, n, vectors);
-            }
-            copy(&s, &mut d, n);
-            apply(&e, q, &mut d, n, vectors)
-        })
-        .map_err(engine_err)?;
+        py.detach(|| out_of_place(q, &s, &mut d, n, vectors))
+            .map_err(engine_err)?;
         drop(w);
         return Ok(dst.into_any());
     }
@@ -492,6 +493,73 @@ fn run<'py, T: Float>(
     np(py)?.copyto.bind(py).call1((&dst, p))?;
     in_place(py, &dst, q, vectors)?;
     Ok(dst.into_any())
+}
+
+/// `dst = q(src)` for two known layouts: the direct entry where the crate has one, else the
+/// fused copy-and-move; per-point motions copied, then moved in place.
+fn out_of_place<T: Float>(
+    q: &Motion,
+    s: &Cols<'_, T>,
+    d: &mut ColsMut<'_, T>,
+    n: usize,
+    vectors: bool,
+) -> Result<(), Error> {
+    let e = Engine::new();
+    if let Motion::One(q1) = q {
+        if let Some(r) = T::direct(&e, q1, s, d, vectors) {
+            return r;
+        }
+        return fused(&e, q1, s, d, n, vectors);
+    }
+    copy(s, d, n);
+    apply(&e, q, d, n, vectors)
+}
+
+/// `out=None`: from 4 MiB, the result in a fresh allocation of this crate (`vec![0; 3n]`,
+/// the allocator's zeroed pages), written by the engine with the GIL released and handed to
+/// numpy without a copy (`PyArray2::from_owned_array`); C order, or F order when `points` is
+/// column-major. (A numpy `zeros` array of a million points cost twice the engine call here:
+/// numpy asks for transparent huge pages on large arrays, whose faults stall on compaction
+/// on a busy machine.) Points of a layout that must be copied go through numpy's copy.
+fn new_result<'py, T: Float>(
+    py: Python<'py>,
+    q: &Motion,
+    p: &Bound<'py, PyArray2<T>>,
+    vectors: bool,
+) -> PyResult<Bound<'py, PyAny>> {
+    let n = p.shape()[0];
+    let fortran = matches!(layout_of(p), Layout::Cols { .. });
+    if 3 * n * size_of::<T>() < HUGE_PAGE_MIN {
+        // Small: numpy's own array is quicker to make (no container object).
+        let dst = PyArray2::<T>::zeros(py, [n, 3], fortran);
+        return run(py, q, p, Some(dst.as_any()), vectors);
+    }
+    let src = p.try_readonly().map_err(|e| borrow_err("points", e))?;
+    let mut v = vec![T::default(); 3 * n];
+    if n > 0 {
+        let Some(s) = slices(&src) else {
+            drop(src);
+            let dst = PyArray2::<T>::zeros(py, [n, 3], false);
+            np(py)?.copyto.bind(py).call1((&dst, p))?;
+            in_place(py, &dst, q, vectors)?;
+            return Ok(dst.into_any());
+        };
+        py.detach(|| {
+            let mut d = if fortran {
+                let (x, yz) = v.split_at_mut(n);
+                let (y, z) = yz.split_at_mut(n);
+                ColsMut::Cols([x, y, z])
+            } else {
+                ColsMut::Rows(&mut v[..], 3)
+            };
+            out_of_place(q, &s, &mut d, n, vectors)
+        })
+        .map_err(engine_err)?;
+    }
+    drop(src);
+    let a = Array2::from_shape_vec((n, 3).set_f(fortran), v)
+        .map_err(|e| PyValueError::new_err(format!("result array: {e}")))?;
+    Ok(PyArray2::from_owned_array(py, a).into_any())
 }
 
 fn transform<'py>(
