@@ -41,6 +41,9 @@ impl Rng {
 /// Lengths around every lane width, and one long enough for several parallel blocks.
 const LENGTHS: [usize; 10] = [0, 1, 3, 4, 7, 15, 16, 17, 49, 70_001];
 
+/// The strided test's lengths: every lane count's neighbours (4, 8, 16) and a long odd one.
+const STRIDED_LENGTHS: [usize; 16] = [0, 1, 3, 4, 5, 7, 8, 9, 15, 16, 17, 24, 31, 33, 49, 20_001];
+
 /// Serial and always-parallel engines of a backend.
 fn engines(b: Backend) -> [Engine; 2] {
     let e = Engine::new().with_backend(b).unwrap();
@@ -128,9 +131,12 @@ fn columns_in_place_and_out_of_place_on_offset_slices() {
 fn strided_points_and_vectors() {
     let mut rng = Rng(12);
     for b in Backend::available() {
-        for stride in [3usize, 4, 6, 7, 8, 12] {
+        // every stride the vector paths treat differently (3: AoS; 4 and 8: AVX-512's
+        // whole-vector loads; the rest 4 floats a point), odd lengths around each lane
+        // count, unaligned starts (offsets 1, 2, 17)
+        for stride in 3usize..=16 {
             for offset in [0usize, 1, 2, 17] {
-                for n in LENGTHS {
+                for n in STRIDED_LENGTHS {
                     if n > 1000 && offset > 1 {
                         continue; // the long length once per stride is enough
                     }

@@ -463,34 +463,73 @@ impl_dual_quat_core!(DualQuat, Quat, Vec3, f32, Line, DualVec3);
 impl_dual_quat_core!(DDualQuat, DQuat, DVec3, f64, DLine, DDualVec3);
 
 // The point and vector transforms, each in its own precision (f32 in f32, as glam's
-// `Quat::mul_vec3` does): `r p r* + t` with glam's rotation formula and the translation
+// `Quat::mul_vec3` does): `r p r* + t` with glam's rotation formula
+// `v (w² − b·b) + 2 b (b·v) + 2 w (b × v)` and the translation
 // `t = 2 (r.w d⃗ − d.w r⃗ + r⃗ × d⃗)` (the vector part of `2 d r*`, written out).
-macro_rules! impl_point_kernels {
-    ($dq:ident, $vec:ident) => {
-        impl $dq {
-            #[inline]
-            fn vector_kernel(self, v: $vec) -> $vec {
-                self.real.mul_vec3(v)
-            }
-        }
-    };
+//
+// The f32 forms are plain `f32` arithmetic, component by component, in glam's order of
+// operations for the rotation (no SIMD types in the expression, no branches): a loop of calls
+// under one motion then vectorises across points (LLVM hoists the motion's terms and
+// computes 4 points a vector), which a `Vec3A`/`__m128` formulation, one point a register,
+// cannot; a single call costs the same as glam's SIMD `Quat::mul_vec3 + t`
+// (BENCHMARKS.md, "Scalar algebra"). The `Vec3A` forms below keep glam's SIMD types.
+
+/// `v (w² − b·b) + 2 b (b·v) + 2 w (b × v)`: glam's `Quat::mul_vec3` on plain floats, with
+/// `b = (x, y, z)` (the operations in glam's order).
+#[inline(always)]
+fn rotate_f32([x, y, z, w]: [f32; 4], [vx, vy, vz]: [f32; 3]) -> [f32; 3] {
+    let s = w * w - (x * x + y * y + z * z);
+    let bv = (vx * x + vy * y + vz * z) * 2.0;
+    let w2 = w * 2.0;
+    let (cx, cy, cz) = (y * vz - z * vy, z * vx - x * vz, x * vy - y * vx);
+    [
+        (vx * s + x * bv) + cx * w2,
+        (vy * s + y * bv) + cy * w2,
+        (vz * s + z * bv) + cz * w2,
+    ]
 }
-impl_point_kernels!(DualQuat, Vec3);
-impl_point_kernels!(DDualQuat, DVec3);
+
+/// `2 (r.w d⃗ − d.w r⃗ + r⃗ × d⃗)`: the translation of `r + ε d`, on plain floats, with the
+/// sums grouped as glam's SIMD product `2 (d r*)` groups them (so the result is the same
+/// bits as that product's, and the accuracy the contract test measured holds).
+#[inline(always)]
+fn translation_f32([x, y, z, w]: [f32; 4], [dx, dy, dz, dw]: [f32; 4]) -> [f32; 3] {
+    [
+        ((dx * w - dw * x) + (dz * y - dy * z)) * 2.0,
+        ((dx * z - dw * y) + (dy * w - dz * x)) * 2.0,
+        ((-(dw * z) - dx * y) + (dy * x + dz * w)) * 2.0,
+    ]
+}
 
 impl DualQuat {
+    #[inline]
+    fn vector_kernel(self, v: Vec3) -> Vec3 {
+        Vec3::from_array(rotate_f32(self.real.to_array(), v.to_array()))
+    }
+    #[inline]
+    fn point_kernel(self, p: Vec3) -> Vec3 {
+        let r = self.real.to_array();
+        let [tx, ty, tz] = translation_f32(r, self.dual.to_array());
+        let [x, y, z] = rotate_f32(r, p.to_array());
+        Vec3::new(x + tx, y + ty, z + tz)
+    }
+    #[inline]
+    fn inverse_point_kernel(self, p: Vec3) -> Vec3 {
+        let [x, y, z, w] = self.real.to_array();
+        let [tx, ty, tz] = translation_f32([x, y, z, w], self.dual.to_array());
+        Vec3::from_array(rotate_f32([-x, -y, -z, w], [p.x - tx, p.y - ty, p.z - tz]))
+    }
     /// `t` as a `Vec3A`: the vector part of `2 d r*`, with glam's SIMD quaternion product.
     #[inline]
     fn translation3a(self) -> Vec3A {
         Vec3A::from_vec4(Vec4::from(self.dual * self.real.conjugate())) * 2.0
     }
+}
+
+impl DDualQuat {
     #[inline]
-    fn point_kernel(self, p: Vec3) -> Vec3 {
-        Vec3::from(self.transform_point3a(Vec3A::from(p)))
-    }
-    #[inline]
-    fn inverse_point_kernel(self, p: Vec3) -> Vec3 {
-        Vec3::from(self.inverse_transform_point3a(Vec3A::from(p)))
+    fn vector_kernel(self, v: DVec3) -> DVec3 {
+        self.real.mul_vec3(v)
     }
 }
 

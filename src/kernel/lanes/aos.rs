@@ -165,9 +165,10 @@ pub(crate) fn interleave3<L: Lanes>(cols: [&[f32]; 3], flat: &mut [f32]) {
 
 /// Points `stride` (> 3) floats apart in `buf` (element `i`'s `x` at `i * stride`; `buf`
 /// ends with the last element's `z`), in place, a vector of points at a time through
-/// [`Lanes::load_strided`] / [`Lanes::store_strided`] (whole-vector loads and masked stores
-/// on AVX-512, masked loads and stores on AVX2) and the column kernels; nothing between the
-/// points is written (AVX-512 may read it) and nothing past the last `z` is read. Past
+/// [`Lanes::load_strided`] / [`Lanes::store_strided`] (whole-vector or 4-float loads and
+/// masked stores on AVX-512, 4-float loads and 8 + 4-byte stores on AVX2, vectors built
+/// from the floats on the portable backend) and the column kernels; nothing between the
+/// points is written (the x86 paths may read it) and nothing past the last `z` is read. Past
 /// [`STREAMS_MIN_BYTES`](super::STREAMS_MIN_BYTES) the vectors are walked as several memory
 /// streams (see [`interleaved`]).
 #[inline(always)]

@@ -2,9 +2,13 @@
 //! [`Avx2`](super::Avx2) token's `#[target_feature]` entry (the parent module's soundness
 //! argument), which is what each `// SAFETY: AVX2 present (module docs)` refers to.
 //!
-//! Contract beyond the trait's: the strided load and store touch only the points' `x, y, z`
-//! (masked 128-bit loads and stores, `vmaskmovps`), so a strided view may end right after its
-//! last `z` and nothing between the points is read or written.
+//! Contract beyond the trait's: the strided load reads 4 floats a point (the point and the
+//! float after it) where that float lies inside the slice, and only the point's 3 floats
+//! (masked loads, `vmaskmovps`) in the vector whose last point ends the slice; so it may read
+//! the floats between points, never past the last point's `z`. The strided store writes only
+//! the points' `x, y, z`, with plain 8- and 4-byte stores (no masked stores: `vmaskmovps` to
+//! memory is microcoded on AMD Zen 1-3 and ran the strided path at a third of a scalar glam
+//! loop).
 
 #[cfg(target_arch = "x86")]
 use core::arch::x86::*;
@@ -67,6 +71,18 @@ const fn scatter_perm(k: usize) -> [i32; 8] {
     }
     idx
 }
+
+super::in_lane_transposes!(
+    "avx",
+    __m256,
+    F32x8,
+    _mm256_unpacklo_ps,
+    _mm256_unpackhi_ps,
+    _mm256_unpacklo_pd,
+    _mm256_unpackhi_pd,
+    _mm256_castps_pd,
+    _mm256_castpd_ps
+);
 
 const GATHER8: [[i32; 8]; 3] = [gather_perm(0), gather_perm(1), gather_perm(2)];
 const SCATTER8: [[i32; 8]; 3] = [scatter_perm(0), scatter_perm(1), scatter_perm(2)];
@@ -140,28 +156,35 @@ impl Lanes for F32x8 {
             return lanes::gather_strided(s, stride, m);
         }
         let p = s.as_ptr();
-        // Register r[q], 128-bit half j, holds point 4 j + q (x y z, last float 0).
-        // SAFETY: AVX2 present (module docs). Each masked load reads only the 3 floats of
-        // one point, at p + i * stride + 0..3 (in bounds: checked above); masked-off floats
-        // are never accessed.
-        unsafe {
-            let k = _mm_setr_epi32(-1, -1, -1, 0);
-            let mut r = [_mm256_setzero_ps(); 4];
-            for (q, rq) in r.iter_mut().enumerate() {
-                let lo = _mm_maskload_ps(p.add(q * stride), k);
-                let hi = _mm_maskload_ps(p.add((4 + q) * stride), k);
-                *rq = _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(lo), hi);
+        // Register r[q], 128-bit half j, holds point 4 j + q (x y z and one more float).
+        let mut r = [F32x8::zero().0; 4];
+        if stride >= 4 && lanes::strided_span(8, stride, 4) <= s.len() {
+            // SAFETY: AVX2 present (module docs). Each load reads the 4 floats at
+            // p + i * stride + 0..4, i < 8, inside `s` (checked above): the point and the
+            // float after it, which lies before the next point (stride >= 4).
+            unsafe {
+                for (q, rq) in r.iter_mut().enumerate() {
+                    let lo = _mm_loadu_ps(p.add(q * stride));
+                    let hi = _mm_loadu_ps(p.add((4 + q) * stride));
+                    *rq = _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(lo), hi);
+                }
             }
-            let t0 = _mm256_castps_pd(_mm256_unpacklo_ps(r[0], r[1]));
-            let t1 = _mm256_castps_pd(_mm256_unpackhi_ps(r[0], r[1]));
-            let t2 = _mm256_castps_pd(_mm256_unpacklo_ps(r[2], r[3]));
-            let t3 = _mm256_castps_pd(_mm256_unpackhi_ps(r[2], r[3]));
-            [
-                Self(_mm256_castpd_ps(_mm256_unpacklo_pd(t0, t2))),
-                Self(_mm256_castpd_ps(_mm256_unpackhi_pd(t0, t2))),
-                Self(_mm256_castpd_ps(_mm256_unpacklo_pd(t1, t3))),
-            ]
+        } else {
+            // The last vector of a view (or stride 3): only each point's 3 floats.
+            // SAFETY: AVX2 present (module docs). Each masked load reads only the 3 floats
+            // of one point, at p + i * stride + 0..3 (in bounds: checked above); masked-off
+            // floats are never accessed.
+            unsafe {
+                let k = _mm_setr_epi32(-1, -1, -1, 0);
+                for (q, rq) in r.iter_mut().enumerate() {
+                    let lo = _mm_maskload_ps(p.add(q * stride), k);
+                    let hi = _mm_maskload_ps(p.add((4 + q) * stride), k);
+                    *rq = _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(lo), hi);
+                }
+            }
         }
+        // SAFETY: AVX2 present (module docs), so `transpose_in_lanes` may run.
+        unsafe { transpose_in_lanes(r) }
     }
 
     #[inline(always)]
@@ -170,24 +193,42 @@ impl Lanes for F32x8 {
             return lanes::scatter_strided(v, s, stride, m);
         }
         let p = s.as_mut_ptr();
-        // SAFETY: AVX2 present (module docs). Each masked store writes only the 3 floats of
-        // one point, at p + i * stride + 0..3 (in bounds: checked above).
+        // Per point one 8-byte store (x y) and one 4-byte store (z): no masked stores
+        // (`vmaskmovps` to memory is microcoded on AMD's Zen 1-3, ~10x a plain store) and
+        // nothing but the point's 3 floats written.
+        // SAFETY: AVX2 present (module docs). Every store writes floats p + i * stride + 0..2
+        // (8 bytes) or + 2 (4 bytes) of a point i < 8, in bounds (checked above); unaligned
+        // writes through `write_unaligned`.
         unsafe {
             let [x, y, z] = [v[0].0, v[1].0, v[2].0];
-            let s0 = _mm256_castps_pd(_mm256_unpacklo_ps(x, y));
-            let s1 = _mm256_castps_pd(_mm256_unpackhi_ps(x, y));
-            let s2 = _mm256_castps_pd(_mm256_unpacklo_ps(z, z));
-            let s3 = _mm256_castps_pd(_mm256_unpackhi_ps(z, z));
-            let r = [
-                _mm256_castpd_ps(_mm256_unpacklo_pd(s0, s2)),
-                _mm256_castpd_ps(_mm256_unpackhi_pd(s0, s2)),
-                _mm256_castpd_ps(_mm256_unpacklo_pd(s1, s3)),
-                _mm256_castpd_ps(_mm256_unpackhi_pd(s1, s3)),
+            // xy0: x0 y0 x1 y1 | x4 y4 x5 y5; xy1: x2 y2 x3 y3 | x6 y6 x7 y7
+            let xy0 = _mm256_castps_pd(_mm256_unpacklo_ps(x, y));
+            let xy1 = _mm256_castps_pd(_mm256_unpackhi_ps(x, y));
+            let xy = [
+                _mm256_castpd256_pd128(xy0),
+                _mm256_castpd256_pd128(xy1),
+                _mm256_extractf128_pd::<1>(xy0),
+                _mm256_extractf128_pd::<1>(xy1),
             ];
-            let k = _mm_setr_epi32(-1, -1, -1, 0);
-            for (q, rq) in r.iter().enumerate() {
-                _mm_maskstore_ps(p.add(q * stride), k, _mm256_castps256_ps128(*rq));
-                _mm_maskstore_ps(p.add((4 + q) * stride), k, _mm256_extractf128_ps::<1>(*rq));
+            let zs = [_mm256_castps256_ps128(z), _mm256_extractf128_ps::<1>(z)];
+            for (k, pair) in xy.iter().enumerate() {
+                // points 2 k and 2 k + 1
+                let i = 2 * k;
+                let lo = p.add(i * stride);
+                let hi = p.add((i + 1) * stride);
+                lo.cast::<f64>().write_unaligned(_mm_cvtsd_f64(*pair));
+                hi.cast::<f64>()
+                    .write_unaligned(_mm_cvtsd_f64(_mm_unpackhi_pd(*pair, *pair)));
+            }
+            for (h, zh) in zs.iter().enumerate() {
+                let q = p.add(4 * h * stride + 2);
+                q.write_unaligned(_mm_cvtss_f32(*zh));
+                q.add(stride)
+                    .write_unaligned(_mm_cvtss_f32(_mm_shuffle_ps::<1>(*zh, *zh)));
+                q.add(2 * stride)
+                    .write_unaligned(_mm_cvtss_f32(_mm_shuffle_ps::<2>(*zh, *zh)));
+                q.add(3 * stride)
+                    .write_unaligned(_mm_cvtss_f32(_mm_shuffle_ps::<3>(*zh, *zh)));
             }
         }
     }

@@ -83,22 +83,17 @@ fn index16(idx: &[i32; 16]) -> __m512i {
     unsafe { _mm512_loadu_si512(idx.as_ptr().cast()) }
 }
 
-/// The 4x4 transpose inside each 128-bit lane of four registers of AoS points (`x y z w` a
-/// lane): lane `4 j + q` of the results is component `x`, `y`, `z` of 128-bit lane `j` of
-/// register `q`. Compiled for AVX-512F (callers outside AVX-512 code need `unsafe`).
-#[inline]
-#[target_feature(enable = "avx512f")]
-fn transpose_in_lanes(r: [__m512; 4]) -> [F32x16; 3] {
-    let t0 = _mm512_castps_pd(_mm512_unpacklo_ps(r[0], r[1])); // x0 x1 y0 y1
-    let t1 = _mm512_castps_pd(_mm512_unpackhi_ps(r[0], r[1])); // z0 z1 w0 w1
-    let t2 = _mm512_castps_pd(_mm512_unpacklo_ps(r[2], r[3])); // x2 x3 y2 y3
-    let t3 = _mm512_castps_pd(_mm512_unpackhi_ps(r[2], r[3])); // z2 z3 w2 w3
-    [
-        F32x16(_mm512_castpd_ps(_mm512_unpacklo_pd(t0, t2))),
-        F32x16(_mm512_castpd_ps(_mm512_unpackhi_pd(t0, t2))),
-        F32x16(_mm512_castpd_ps(_mm512_unpacklo_pd(t1, t3))),
-    ]
-}
+super::in_lane_transposes!(
+    "avx512f",
+    __m512,
+    F32x16,
+    _mm512_unpacklo_ps,
+    _mm512_unpackhi_ps,
+    _mm512_unpacklo_pd,
+    _mm512_unpackhi_pd,
+    _mm512_castps_pd,
+    _mm512_castpd_ps
+);
 
 /// The floats that [`Lanes::load_strided`] of 16 points at `stride` reads on AVX-512: up to
 /// the last point's `z` for stride 8, one float further otherwise (`usize::MAX` when that
@@ -106,24 +101,6 @@ fn transpose_in_lanes(r: [__m512; 4]) -> [F32x16; 3] {
 #[inline(always)]
 fn strided_span(stride: usize) -> usize {
     lanes::strided_span(16, stride, if stride == 8 { 3 } else { 4 })
-}
-
-/// The inverse of [`transpose_in_lanes`] for `x, y, z` (the 4th float of each point is
-/// left undefined: the callers store only the first three). Compiled for AVX-512F (callers
-/// outside AVX-512 code need `unsafe`).
-#[inline]
-#[target_feature(enable = "avx512f")]
-fn untranspose_in_lanes([x, y, z]: [__m512; 3]) -> [__m512; 4] {
-    let s0 = _mm512_castps_pd(_mm512_unpacklo_ps(x, y)); // x0 y0 x1 y1
-    let s1 = _mm512_castps_pd(_mm512_unpackhi_ps(x, y)); // x2 y2 x3 y3
-    let s2 = _mm512_castps_pd(_mm512_unpacklo_ps(z, z)); // z0 z0 z1 z1
-    let s3 = _mm512_castps_pd(_mm512_unpackhi_ps(z, z)); // z2 z2 z3 z3
-    [
-        _mm512_castpd_ps(_mm512_unpacklo_pd(s0, s2)),
-        _mm512_castpd_ps(_mm512_unpackhi_pd(s0, s2)),
-        _mm512_castpd_ps(_mm512_unpacklo_pd(s1, s3)),
-        _mm512_castpd_ps(_mm512_unpackhi_pd(s1, s3)),
-    ]
 }
 
 impl Lanes for F32x16 {

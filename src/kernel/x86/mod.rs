@@ -21,9 +21,12 @@
 //! memory.
 //!
 //! Where the implementations' contracts differ (both meet the trait's):
-//! - `load_strided`: AVX2 reads only each point's three floats (`vmaskmovps`); AVX-512 reads
-//!   whole vectors and may read the floats between points, never past the last point's `z`.
-//!   Neither writes anything but the points' `x, y, z`.
+//! - `load_strided`: AVX2 reads 4 floats a point (the 4th, between points, only where it lies
+//!   inside the slice; masked 3-float loads for the vector that ends the slice); AVX-512
+//!   reads whole vectors (strides 4 and 8) or 4 floats a point. Both may read the floats
+//!   between points, never past the last point's `z`; neither writes anything but the points'
+//!   `x, y, z` (AVX2 with 8- and 4-byte stores, AVX-512 with masked stores). Both transpose
+//!   4 points a register, one a 128-bit lane, with the same `in_lane_transposes!` code.
 //! - `recip`: AVX2 refines a 12-bit estimate, AVX-512 a 14-bit one (one Newton step each).
 //! - `lookup`: AVX2 permutes within 8-joint vectors and blends by index bits, AVX-512 permutes
 //!   across two 16-joint vectors; both read registers only.
@@ -92,6 +95,51 @@ macro_rules! token {
         }
     };
 }
+
+/// Defines `transpose_in_lanes` / `untranspose_in_lanes` for one register type, the shape
+/// the strided paths of both instruction sets share: four registers of points, one point
+/// (`x y z` and one more float) in each 128-bit lane, transposed inside each 128-bit lane.
+/// Lane `4 j + q` of `transpose_in_lanes(r)`'s results is component `x`, `y`, `z` of 128-bit
+/// lane `j` of register `q`; `untranspose_in_lanes` is its inverse for `x, y, z` (the 4th
+/// float of each point undefined: the callers store only the first three). Both are compiled
+/// for `$feature` (callers outside such code need `unsafe` and must know the CPU has it).
+macro_rules! in_lane_transposes {
+    ($feature:literal, $reg:ty, $lanes:ident, $unpacklo_ps:ident, $unpackhi_ps:ident,
+     $unpacklo_pd:ident, $unpackhi_pd:ident, $castps_pd:ident, $castpd_ps:ident) => {
+        /// The 4x4 transpose inside each 128-bit lane (see `in_lane_transposes!`).
+        #[inline]
+        #[target_feature(enable = $feature)]
+        fn transpose_in_lanes(r: [$reg; 4]) -> [$lanes; 3] {
+            let t0 = $castps_pd($unpacklo_ps(r[0], r[1])); // x0 x1 y0 y1
+            let t1 = $castps_pd($unpackhi_ps(r[0], r[1])); // z0 z1 w0 w1
+            let t2 = $castps_pd($unpacklo_ps(r[2], r[3])); // x2 x3 y2 y3
+            let t3 = $castps_pd($unpackhi_ps(r[2], r[3])); // z2 z3 w2 w3
+            [
+                $lanes($castpd_ps($unpacklo_pd(t0, t2))),
+                $lanes($castpd_ps($unpackhi_pd(t0, t2))),
+                $lanes($castpd_ps($unpacklo_pd(t1, t3))),
+            ]
+        }
+
+        /// The inverse of `transpose_in_lanes` for `x, y, z` (see `in_lane_transposes!`).
+        #[inline]
+        #[target_feature(enable = $feature)]
+        #[allow(dead_code)]
+        fn untranspose_in_lanes([x, y, z]: [$reg; 3]) -> [$reg; 4] {
+            let s0 = $castps_pd($unpacklo_ps(x, y)); // x0 y0 x1 y1
+            let s1 = $castps_pd($unpackhi_ps(x, y)); // x2 y2 x3 y3
+            let s2 = $castps_pd($unpacklo_ps(z, z)); // z0 z0 z1 z1
+            let s3 = $castps_pd($unpackhi_ps(z, z)); // z2 z2 z3 z3
+            [
+                $castpd_ps($unpacklo_pd(s0, s2)),
+                $castpd_ps($unpackhi_pd(s0, s2)),
+                $castpd_ps($unpacklo_pd(s1, s3)),
+                $castpd_ps($unpackhi_pd(s1, s3)),
+            ]
+        }
+    };
+}
+use in_lane_transposes;
 
 token!(
     /// Proof that this CPU has AVX2 and FMA.
