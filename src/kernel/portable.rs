@@ -32,7 +32,10 @@ impl Lanes for Vec4 {
         // Vectors built from the points' floats directly (no stack round trip, whose 4-byte
         // stores then 16-byte load cost a store-forwarding stall each).
         let (a, b) = (&s[..3], &s[stride..stride + 3]);
-        let (c, d) = (&s[2 * stride..2 * stride + 3], &s[3 * stride..3 * stride + 3]);
+        let (c, d) = (
+            &s[2 * stride..2 * stride + 3],
+            &s[3 * stride..3 * stride + 3],
+        );
         [
             Vec4::new(a[0], b[0], c[0], d[0]),
             Vec4::new(a[1], b[1], c[1], d[1]),

@@ -178,35 +178,43 @@ pub(crate) fn strided_in_place<L: Lanes>(
     stride: usize,
     rotate_only: bool,
 ) {
-    let count = crate::kernel::workloads::strided_count(buf.len(), stride);
-    let bytes = 4 * buf.len();
     let affine = AffineK::<L>::new(a);
+    // One loop per kernel (the choice hoisted out of the loop, as in `aos_points_in_place`).
+    if rotate_only {
+        strided_map(&RotateK::<L> { m: affine.m }, buf, stride);
+    } else {
+        strided_map(&affine, buf, stride);
+    }
+}
+
+/// `k` over the points of a strided buffer, in place: the full vectors (in order, or as
+/// several streams past [`STREAMS_MIN_BYTES`](super::STREAMS_MIN_BYTES)), then the last
+/// `count % N` points.
+#[inline(always)]
+fn strided_map<L: Lanes, K: Kernel<L, 3, 3>>(k: &K, buf: &mut [f32], stride: usize) {
+    let count = crate::kernel::workloads::strided_count(buf.len(), stride);
     let full = count / L::N;
-    match interleaved(full, bytes) {
+    match interleaved(full, 4 * buf.len()) {
         Some(order) => {
             for v in order {
-                strided_vector(&affine, rotate_only, buf, stride, v * L::N, L::N);
-            }
-            if full * L::N < count {
-                strided_vector(&affine, rotate_only, buf, stride, full * L::N, count % L::N);
+                strided_vector(k, buf, stride, v * L::N, L::N);
             }
         }
         None => {
-            let mut i = 0;
-            while i < count {
-                let m = L::N.min(count - i);
-                strided_vector(&affine, rotate_only, buf, stride, i, m);
-                i += m;
+            for v in 0..full {
+                strided_vector(k, buf, stride, v * L::N, L::N);
             }
         }
+    }
+    if full * L::N < count {
+        strided_vector(k, buf, stride, full * L::N, count % L::N);
     }
 }
 
 /// The `m <= N` points of a strided buffer from point `i` on, in place.
 #[inline(always)]
-fn strided_vector<L: Lanes>(
-    affine: &AffineK<L>,
-    rotate_only: bool,
+fn strided_vector<L: Lanes, K: Kernel<L, 3, 3>>(
+    k: &K,
     buf: &mut [f32],
     stride: usize,
     i: usize,
@@ -214,10 +222,5 @@ fn strided_vector<L: Lanes>(
 ) {
     let s = &mut buf[i * stride..];
     let v = L::load_strided(s, stride, m);
-    let o = if rotate_only {
-        RotateK::<L> { m: affine.m }.apply(v)
-    } else {
-        affine.apply(v)
-    };
-    L::store_strided(o, s, stride, m);
+    L::store_strided(k.apply(v), s, stride, m);
 }

@@ -90,6 +90,30 @@ const BX: (i32, i32) = blend_masks(0);
 const BY: (i32, i32) = blend_masks(1);
 const BZ: (i32, i32) = blend_masks(2);
 
+/// Registers `r[q]` (128-bit half `j`: point `4 j + q`, `x y z 0`) of the 8 points at
+/// `p + i * stride` by masked loads of each point's 3 floats only: the strided load of the
+/// vector that ends a view, out of the hot loop. Compiled for AVX2.
+///
+/// # Safety
+/// The CPU has AVX2, and the floats `p + i * stride + 0..3`, `i < 8`, are readable.
+#[cold]
+#[inline(never)]
+#[target_feature(enable = "avx2")]
+unsafe fn load8_masked(p: *const f32, stride: usize) -> [__m256; 4] {
+    let k = _mm_setr_epi32(-1, -1, -1, 0);
+    let mut r = [_mm256_setzero_ps(); 4];
+    for (q, rq) in r.iter_mut().enumerate() {
+        // SAFETY: points q and 4 + q (< 8) are readable (the caller's contract); masked-off
+        // floats are never accessed.
+        unsafe {
+            let lo = _mm_maskload_ps(p.add(q * stride), k);
+            let hi = _mm_maskload_ps(p.add((4 + q) * stride), k);
+            *rq = _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(lo), hi);
+        }
+    }
+    r
+}
+
 /// Eight `i32` indices as a vector. Compiled for AVX (callers outside AVX code need `unsafe`
 /// and must know the CPU has it).
 #[inline]
@@ -157,8 +181,8 @@ impl Lanes for F32x8 {
         }
         let p = s.as_ptr();
         // Register r[q], 128-bit half j, holds point 4 j + q (x y z and one more float).
-        let mut r = [F32x8::zero().0; 4];
-        if stride >= 4 && lanes::strided_span(8, stride, 4) <= s.len() {
+        let r = if stride >= 4 && lanes::strided_span(8, stride, 4) <= s.len() {
+            let mut r = [F32x8::zero().0; 4];
             // SAFETY: AVX2 present (module docs). Each load reads the 4 floats at
             // p + i * stride + 0..4, i < 8, inside `s` (checked above): the point and the
             // float after it, which lies before the next point (stride >= 4).
@@ -169,20 +193,13 @@ impl Lanes for F32x8 {
                     *rq = _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(lo), hi);
                 }
             }
+            r
         } else {
             // The last vector of a view (or stride 3): only each point's 3 floats.
-            // SAFETY: AVX2 present (module docs). Each masked load reads only the 3 floats
-            // of one point, at p + i * stride + 0..3 (in bounds: checked above); masked-off
-            // floats are never accessed.
-            unsafe {
-                let k = _mm_setr_epi32(-1, -1, -1, 0);
-                for (q, rq) in r.iter_mut().enumerate() {
-                    let lo = _mm_maskload_ps(p.add(q * stride), k);
-                    let hi = _mm_maskload_ps(p.add((4 + q) * stride), k);
-                    *rq = _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(lo), hi);
-                }
-            }
-        }
+            // SAFETY: AVX2 present (module docs), so `load8_masked` may run; the 8 points'
+            // floats p + i * stride + 0..3, i < 8, lie inside `s` (checked above).
+            unsafe { load8_masked(p, stride) }
+        };
         // SAFETY: AVX2 present (module docs), so `transpose_in_lanes` may run.
         unsafe { transpose_in_lanes(r) }
     }
