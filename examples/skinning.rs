@@ -21,8 +21,10 @@
 //! none) into one stride-8 float vertex buffer per instance, and prints the median ms a frame
 //! of sampling, palettes and skinning, serial and parallel, and the allocations a frame.
 
-use dualquat::skinning::gltf::{Cursor, LoadOptions, Model};
-use dualquat::skinning::{demo, BatchItem, DqPalette, MatrixPalette, OutputLayout, Skin, Trs};
+use dualquat::skinning::gltf::{Cursor, LoadOptions, Model, SampleItem};
+use dualquat::skinning::{
+    demo, BatchItem, DqPalette, MatrixPalette, OutputLayout, PaletteItem, Skin, Trs,
+};
 use dualquat::{Engine, Points};
 use glam::{Affine3A, Mat3, Vec3};
 use std::process::ExitCode;
@@ -225,7 +227,6 @@ struct Instance {
     cursor: Option<Cursor>,
     phase: f32,
     local: Vec<Trs>,
-    model: Vec<Affine3A>,
     lbs: MatrixPalette,
     dqs: DqPalette,
     out: Vec<f32>,
@@ -233,8 +234,9 @@ struct Instance {
 
 /// The same allocation, emptied, for items of another lifetime: the items borrow the
 /// instances for one frame only, and the list is kept for the next (std collects a
-/// `Vec`'s `into_iter` of a same-sized type into the same allocation).
-fn recycle<'b, P>(mut v: Vec<BatchItem<'_, P>>) -> Vec<BatchItem<'b, P>> {
+/// `Vec`'s `into_iter` of a same-sized type into the same allocation; the allocation count
+/// printed would show it if it did not).
+fn recycle<T, U>(mut v: Vec<T>) -> Vec<U> {
     v.clear();
     v.into_iter().map(|_| unreachable!("emptied")).collect()
 }
@@ -242,6 +244,87 @@ fn recycle<'b, P>(mut v: Vec<BatchItem<'_, P>>) -> Vec<BatchItem<'b, P>> {
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
+}
+
+/// The item lists of one engine's frames, kept between frames (see [`recycle`]).
+#[derive(Default)]
+struct Lists {
+    sample: Vec<SampleItem<'static>>,
+    lbs_pal: Vec<PaletteItem<'static, MatrixPalette>>,
+    dqs_pal: Vec<PaletteItem<'static, DqPalette>>,
+    lbs: Vec<BatchItem<'static, MatrixPalette>>,
+    dqs: Vec<BatchItem<'static, DqPalette>>,
+}
+
+/// One frame of `inst` at time `t`: sampling, palettes and skinning, each one batch call;
+/// the three times in ms.
+#[allow(clippy::too_many_arguments, reason = "the frame loop's state, passed as it is")]
+fn frame(
+    engine: &Engine,
+    model: &Model,
+    skin: &Skin,
+    layout: &OutputLayout,
+    lbs: bool,
+    inst: &mut [Instance],
+    lists: &mut Lists,
+    t: f32,
+) -> Result<[f64; 3], dualquat::Error> {
+    let sk = model.skeleton();
+    let c0 = Instant::now();
+    let mut items: Vec<SampleItem<'_>> = recycle(std::mem::take(&mut lists.sample));
+    for x in inst.iter_mut() {
+        match x.cursor.as_mut() {
+            Some(c) => items.push(SampleItem {
+                time: t + x.phase,
+                cursor: c,
+                local: &mut x.local,
+            }),
+            None => x.local.copy_from_slice(sk.rest_pose()),
+        }
+    }
+    model.sample_batch(engine, &mut items)?;
+    lists.sample = recycle(items);
+    let c1 = Instant::now();
+    if lbs {
+        let mut items = recycle(std::mem::take(&mut lists.lbs_pal));
+        items.extend(inst.iter_mut().map(|x| PaletteItem {
+            local: &x.local,
+            palette: &mut x.lbs,
+        }));
+        engine.matrix_palettes_batch(sk, &mut items)?;
+        lists.lbs_pal = recycle(items);
+    } else {
+        let mut items = recycle(std::mem::take(&mut lists.dqs_pal));
+        items.extend(inst.iter_mut().map(|x| PaletteItem {
+            local: &x.local,
+            palette: &mut x.dqs,
+        }));
+        engine.dq_palettes_batch(sk, &mut items)?;
+        lists.dqs_pal = recycle(items);
+    }
+    let c2 = Instant::now();
+    if lbs {
+        let mut items = recycle(std::mem::take(&mut lists.lbs));
+        items.extend(inst.iter_mut().map(|x| BatchItem {
+            palette: &x.lbs,
+            skin,
+            out: &mut x.out,
+        }));
+        engine.skin_lbs_batch(&mut items, layout)?;
+        lists.lbs = recycle(items);
+    } else {
+        let mut items = recycle(std::mem::take(&mut lists.dqs));
+        items.extend(inst.iter_mut().map(|x| BatchItem {
+            palette: &x.dqs,
+            skin,
+            out: &mut x.out,
+        }));
+        engine.skin_dqs_batch(&mut items, layout)?;
+        lists.dqs = recycle(items);
+    }
+    let c3 = Instant::now();
+    let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
+    Ok([ms(c0, c1), ms(c1, c2), ms(c2, c3)])
 }
 
 fn run_instances(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
@@ -274,106 +357,117 @@ fn run_instances(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let count = model.animations().len();
     let layout = OutputLayout::POSITION_NORMAL_8;
     let ident = vec![Affine3A::IDENTITY; sk.palette_len()];
-    let mut inst: Vec<Instance> = (0..n)
-        .map(|i| {
-            let which = anim.or((count > 0).then_some(i % count.max(1)));
-            Ok(Instance {
-                cursor: which.and_then(|w| model.cursor(w)),
-                phase: 0.37 * i as f32,
-                local: vec![Trs::IDENTITY; sk.len()],
-                model: vec![Affine3A::IDENTITY; sk.len()],
-                lbs: MatrixPalette::from_affines(&ident),
-                dqs: DqPalette::from_affines(&ident)?,
-                out: vec![0.0; skin.len() * layout.stride],
+    let make = || -> Result<Vec<Instance>, dualquat::Error> {
+        (0..n)
+            .map(|i| {
+                let which = anim.or((count > 0).then_some(i % count.max(1)));
+                Ok(Instance {
+                    cursor: which.and_then(|w| model.cursor(w)),
+                    phase: 0.37 * i as f32,
+                    local: vec![Trs::IDENTITY; sk.len()],
+                    lbs: MatrixPalette::from_affines(&ident),
+                    dqs: DqPalette::from_affines(&ident)?,
+                    out: vec![0.0; skin.len() * layout.stride],
+                })
             })
-        })
-        .collect::<Result<_, dualquat::Error>>()?;
-    // The batch's item lists, kept between frames (their allocation reused, see `recycle`).
-    let mut spare_l: Vec<BatchItem<'static, MatrixPalette>> = Vec::with_capacity(n);
-    let mut spare_d: Vec<BatchItem<'static, DqPalette>> = Vec::with_capacity(n);
+            .collect()
+    };
+    // One set of characters per engine, the two engines' frames interleaved (serial, then
+    // parallel, at the same animation time), so both see the same machine.
+    let engines = [("serial", Engine::new().serial()), ("parallel", Engine::new())];
+    let mut sets = [make()?, make()?];
+    let mut lists: [Lists; 2] = Default::default();
     println!(
         "{path}: {n} instances x {} vertices, {} joints, {method} with normals into a stride-{} \
-         float buffer, {frames} frames ({} backend)",
+         float buffer, {frames} frames, serial and parallel interleaved ({} backend)",
         skin.len(),
         sk.palette_len(),
         layout.stride,
         Engine::new().backend()
     );
-    println!(
-        "| engine | sampling ms | palettes ms | skinning ms | frame ms | allocations a frame |"
-    );
-    println!("|---|---|---|---|---|---|");
-    for (name, engine) in [
-        ("serial", Engine::new().serial()),
-        ("parallel", Engine::new()),
-    ] {
-        let mut ts: [Vec<f64>; 4] = Default::default();
-        let mut allocs = 0usize;
-        for f in 0..frames + 10 {
-            let t = f as f32 / 60.0;
+    let lbs = method == "lbs";
+    let mut ts: [[Vec<f64>; 4]; 2] = Default::default();
+    let mut allocs = [0usize; 2];
+    let mut same = true;
+    for f in 0..frames + 10 {
+        let t = f as f32 / 60.0;
+        for (k, (_, engine)) in engines.iter().enumerate() {
             let a0 = allocations();
-            let c0 = Instant::now();
-            for x in inst.iter_mut() {
-                match x.cursor.as_mut() {
-                    Some(c) => model.sample_into(t + x.phase, c, &mut x.local)?,
-                    None => x.local.copy_from_slice(sk.rest_pose()),
-                }
-            }
-            let c1 = Instant::now();
-            for x in inst.iter_mut() {
-                sk.local_to_model(&x.local, &mut x.model)?;
-                if method == "lbs" {
-                    x.lbs.update_from_model(sk, &x.model)?;
-                } else {
-                    x.dqs.update_from_model(sk, &x.model)?;
-                }
-            }
-            let c2 = Instant::now();
-            if method == "lbs" {
-                let mut items = recycle(std::mem::take(&mut spare_l));
-                items.extend(inst.iter_mut().map(|x| BatchItem {
-                    palette: &x.lbs,
-                    skin: &skin,
-                    out: &mut x.out,
-                }));
-                engine.skin_lbs_batch(&mut items, &layout)?;
-                spare_l = recycle(items);
-            } else {
-                let mut items = recycle(std::mem::take(&mut spare_d));
-                items.extend(inst.iter_mut().map(|x| BatchItem {
-                    palette: &x.dqs,
-                    skin: &skin,
-                    out: &mut x.out,
-                }));
-                engine.skin_dqs_batch(&mut items, &layout)?;
-                spare_d = recycle(items);
-            }
-            let c3 = Instant::now();
+            let c = frame(
+                engine, &model, &skin, &layout, lbs, &mut sets[k], &mut lists[k], t,
+            )?;
+            let used = allocations() - a0;
             if f >= 10 {
-                allocs += allocations() - a0;
-                let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
-                for (k, v) in [ms(c0, c1), ms(c1, c2), ms(c2, c3), ms(c0, c3)]
-                    .into_iter()
-                    .enumerate()
-                {
-                    ts[k].push(v);
+                allocs[k] += used;
+                for (i, v) in c.into_iter().chain([c.iter().sum()]).enumerate() {
+                    ts[k][i].push(v);
                 }
             }
             // Idle time between frames, as a game has (the engine's workers may sleep).
             std::thread::sleep(std::time::Duration::from_micros(500));
         }
-        let m: Vec<f64> = ts.iter_mut().map(|v| median(v)).collect();
+        same &= sets[0].iter().zip(&sets[1]).all(|(x, y)| {
+            x.out.iter().map(|v| v.to_bits()).eq(y.out.iter().map(|v| v.to_bits()))
+        });
+    }
+    println!(
+        "| engine | sampling ms | palettes ms | skinning ms | frame ms | allocations a frame |"
+    );
+    println!("|---|---|---|---|---|---|");
+    let mut frame_ms = [0.0; 2];
+    for (k, (name, _)) in engines.iter().enumerate() {
+        let m: Vec<f64> = ts[k].iter_mut().map(|v| median(v)).collect();
+        frame_ms[k] = m[3];
         println!(
             "| {name} | {:.3} | {:.3} | {:.3} | {:.3} | {:.1} |",
             m[0],
             m[1],
             m[2],
             m[3],
-            allocs as f64 / frames as f64
+            allocs[k] as f64 / frames as f64
         );
     }
-    let finite = inst.iter().all(|x| x.out.iter().all(|v| v.is_finite()));
-    println!("every skinned value finite: {finite}");
+    println!(
+        "parallel frame: {:.2}x the serial one (medians of {frames} frames)",
+        frame_ms[0] / frame_ms[1]
+    );
+    if !lbs {
+        let coherent = sets[1].iter().filter(|x| x.dqs.is_coherent()).count();
+        // Whether the palette would need no sign flip on this skin: every pair of joints
+        // that share a vertex (with non-zero weights) in one hemisphere.
+        let mut pairs = std::collections::BTreeSet::new();
+        for i in 0..skin.len() {
+            let used: Vec<usize> = (0..skin.influences())
+                .map(|s| skin.influence(i, s))
+                .filter(|&(_, w)| w > 0.0)
+                .map(|(j, _)| j)
+                .collect();
+            for (k, &a) in used.iter().enumerate() {
+                for &b in &used[k + 1..] {
+                    pairs.insert((a.min(b), a.max(b)));
+                }
+            }
+        }
+        // In the table's signs (each joint canonical to joint 0's hemisphere).
+        let by_skin = sets[1]
+            .iter()
+            .filter(|x| {
+                let q = x.dqs.dual_quats();
+                let r0 = q[0].real;
+                let c = |j: usize| q[j].real * q[j].real.dot(r0).signum();
+                pairs.iter().all(|&(a, b)| c(a).dot(c(b)) > 1e-4)
+            })
+            .count();
+        println!(
+            "coherent DQ palettes in the last frame (DQS without per-vertex sign alignment): \
+             {coherent} of {n}; coherent over the {} joint pairs that share a vertex: {by_skin} of {n}",
+            pairs.len()
+        );
+    }
+    let finite = sets
+        .iter()
+        .all(|s| s.iter().all(|x| x.out.iter().all(|v| v.is_finite())));
+    println!("every skinned value finite: {finite}; parallel output = serial output, bit for bit: {same}");
     Ok(())
 }
 

@@ -73,6 +73,46 @@ impl<A: Split, B: Split, C: Split> Split for (A, B, C) {
     }
 }
 
+/// A run of items of any kind (one instance each in a batch call), split at an item index.
+#[derive(Debug)]
+pub(crate) struct Each<'a, T>(pub &'a mut [T]);
+
+impl<T: Send> Split for Each<'_, T> {
+    #[inline]
+    fn split_at(self, mid: usize) -> (Self, Self) {
+        let (a, b) = self.0.split_at_mut(mid.min(self.0.len()));
+        (Each(a), Each(b))
+    }
+}
+
+/// [`Each`] that knows where its items start in the whole batch (for errors naming an
+/// item).
+#[derive(Debug)]
+pub(crate) struct EachAt<'a, T> {
+    /// The index of `items[0]` in the batch.
+    pub start: usize,
+    /// The items.
+    pub items: &'a mut [T],
+}
+
+impl<T: Send> Split for EachAt<'_, T> {
+    #[inline]
+    fn split_at(self, mid: usize) -> (Self, Self) {
+        let mid = mid.min(self.items.len());
+        let (a, b) = self.items.split_at_mut(mid);
+        (
+            EachAt {
+                start: self.start,
+                items: a,
+            },
+            EachAt {
+                start: self.start + mid,
+                items: b,
+            },
+        )
+    }
+}
+
 /// A flat buffer of `x, y, z` triples, split at a point index (three floats a point).
 #[derive(Debug)]
 pub(crate) struct Triples<S>(pub S);
@@ -213,7 +253,8 @@ fn record_join(ns: u64) {
 
 /// Calls `f` on parts of `parts` (which holds `len` elements) that together cover it once:
 /// as one call, or (see the module docs) shared by a team when `policy` allows and the
-/// estimated serial time `cost.serial_ns(len)` reaches `policy.threshold_ns()`.
+/// estimated serial time `cost.serial_ns(len)` reaches `policy.threshold_ns()`. Block
+/// boundaries are multiples of [`LANES`](crate::batch::LANES) elements.
 pub(crate) fn run<S: Split, F: Fn(S) + Sync>(
     parts: S,
     len: usize,
@@ -221,36 +262,57 @@ pub(crate) fn run<S: Split, F: Fn(S) + Sync>(
     cost: Cost,
     f: &F,
 ) {
+    run_grain(parts, len, crate::batch::LANES, policy, cost, f);
+}
+
+/// [`run`] with block boundaries at multiples of `grain` elements (1 for a batch of items,
+/// each a whole call of its own).
+pub(crate) fn run_grain<S: Split, F: Fn(S) + Sync>(
+    parts: S,
+    len: usize,
+    grain: usize,
+    policy: Policy,
+    cost: Cost,
+    f: &F,
+) {
     #[cfg(feature = "parallel")]
     if policy.parallel {
+        let grain = grain.max(1);
         let est = cost.serial_ns(len);
         let threads = rayon::current_num_threads();
-        if threads > 1 && len >= 2 * crate::batch::LANES && policy.splits(est) {
+        if threads > 1 && len >= 2 * grain && policy.splits(est) {
             let blocks = ((est / BLOCK_NS) as usize).clamp(2, threads * BLOCKS_PER_THREAD);
-            let block = len.div_ceil(blocks).div_ceil(crate::batch::LANES) * crate::batch::LANES;
+            let block = len.div_ceil(blocks).div_ceil(grain) * grain;
             team::run(parts, len, block, threads - 1, f);
             return;
         }
     }
-    let _ = (len, policy, cost);
+    let _ = (len, grain, policy, cost);
     f(parts);
 }
 
+/// The team of a split call. A call from a plain thread takes the crate's own helper threads
+/// ([`team`]'s pool: started once, then parked between calls), so a split call allocates
+/// nothing; a call made while the pool is taken (another thread's call, a call nested in a
+/// block) or from inside a rayon pool shares its blocks with rayon workers instead
+/// (`rayon::scope`, which allocates its jobs).
 #[cfg(feature = "parallel")]
 #[allow(unsafe_code)]
 mod team {
     use super::{record_join, Split};
     use std::any::Any;
     use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
-    use std::sync::atomic::{AtomicUsize, Ordering};
-    use std::sync::{Arc, Mutex, PoisonError};
-    use std::time::Instant;
+    use std::ptr;
+    use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicU64, AtomicUsize, Ordering::SeqCst};
+    use std::sync::{Mutex, OnceLock, PoisonError};
+    use std::thread::Thread;
+    use std::time::{Duration, Instant};
 
     /// A panic payload, as `catch_unwind` returns it.
     type Payload = Box<dyn Any + Send + 'static>;
 
     /// Aborts the process if dropped: held across a region that must not unwind (the team's
-    /// work and wait, while workers may still run blocks of the caller's data), and forgotten
+    /// work and wait, while helpers may still run blocks of the caller's data), and forgotten
     /// at its end. rayon guards its own such regions the same way.
     struct AbortIfPanic;
 
@@ -263,110 +325,186 @@ mod team {
         }
     }
 
-    /// A job whose borrowed data outlives every use of this pointer (see [`run`]).
-    type Job = dyn Fn(usize) + Sync;
-
-    /// What the team shares: the cursor, the count of finished blocks, and the job.
-    struct Shared {
-        /// The next block to claim.
-        next: AtomicUsize,
-        /// Blocks finished (run to the end or panicked).
-        finished: AtomicUsize,
-        /// Blocks in all.
-        blocks: usize,
-        /// Workers still to recruit.
-        recruits: AtomicUsize,
-        /// The first block's panic payload. Later ones are forgotten, not dropped: a payload's
-        /// `Drop` may panic itself, and nothing may unwind out of the team before the wait.
-        panic: Mutex<Option<Payload>>,
-        /// When the caller started the team (workers measure how late they join).
-        start: Instant,
-        /// The caller's job, its lifetime erased. Dereferenced only by a member that has
-        /// claimed a block `< blocks` and before it counts that block as finished.
-        job: *const Job,
+    /// The blocks not yet claimed: the rest of the parts, cut one block off at each claim
+    /// (so no list of parts is made).
+    struct Claim<S> {
+        /// The next block's number.
+        next: usize,
+        /// Elements in `rest`.
+        left: usize,
+        /// The unclaimed elements (`None` once every block is claimed).
+        rest: Option<S>,
     }
 
-    // SAFETY: `job` points to a `Sync` closure; the pointer is shared, never written, and
-    // dereferenced only under the protocol described on the field (see `run`).
-    unsafe impl Send for Shared {}
-    // SAFETY: as above; every other field is atomic or immutable.
-    unsafe impl Sync for Shared {}
+    /// The type-independent part of a call, first in [`Call`] so a helper reaches it (and
+    /// the call's `work`) through a thin pointer.
+    struct Head {
+        /// `work` of the [`Call`] this head starts.
+        work: unsafe fn(*const Head, usize),
+        /// When the caller started the team (helpers measure how late they join).
+        start: Instant,
+        /// The first block's panic payload. Later ones are forgotten, not dropped: a
+        /// payload's `Drop` may panic itself, and nothing may unwind out of the team before
+        /// the wait.
+        panic: Mutex<Option<Payload>>,
+    }
 
-    impl Shared {
-        /// Wakes up to `k` more workers (each of which recruits more in turn, so the wake-ups
-        /// do not all fall on the caller).
-        fn recruit(self: &Arc<Self>, k: usize) {
-            for _ in 0..k {
-                if self.next.load(Ordering::Relaxed) >= self.blocks {
-                    return;
-                }
-                let left = self
-                    .recruits
-                    .fetch_update(Ordering::Relaxed, Ordering::Relaxed, |r| r.checked_sub(1));
-                if left.is_err() {
-                    return;
-                }
-                let me = Arc::clone(self);
-                rayon::spawn(move || {
-                    let late = me.start.elapsed().as_nanos();
-                    record_join(u64::try_from(late).unwrap_or(u64::MAX));
-                    me.recruit(2);
-                    me.work(1);
-                });
-            }
-        }
+    /// One split call: its blocks and the caller's closure.
+    #[repr(C)]
+    struct Call<'a, S, F> {
+        head: Head,
+        claim: Mutex<Claim<S>>,
+        blocks: usize,
+        block: usize,
+        f: &'a F,
+    }
 
+    impl<S: Split, F: Fn(S) + Sync> Call<'_, S, F> {
         /// Claims and runs blocks until fewer than `keep + 1` are left unclaimed: the caller
-        /// passes 0 and takes everything; a worker passes 1 and leaves the last block to the
-        /// caller, so a worker that joins late (its caches cold, or its core shared) never
+        /// passes 0 and takes everything; a helper passes 1 and leaves the last block to the
+        /// caller, so a helper that joins late (its caches cold, or its core shared) never
         /// holds the caller up by more than a block of its own.
         fn work(&self, keep: usize) {
             loop {
-                let claimed = self
-                    .next
-                    .fetch_update(Ordering::Relaxed, Ordering::Relaxed, |n| {
-                        (n + keep < self.blocks).then_some(n + 1)
-                    });
-                let Ok(i) = claimed else {
-                    return;
+                let part = {
+                    let mut c = self.claim.lock().unwrap_or_else(PoisonError::into_inner);
+                    if c.next + keep >= self.blocks {
+                        return;
+                    }
+                    let Some(rest) = c.rest.take() else {
+                        return;
+                    };
+                    c.next += 1;
+                    if c.left > self.block {
+                        let (a, b) = rest.split_at(self.block);
+                        c.rest = Some(b);
+                        c.left -= self.block;
+                        a
+                    } else {
+                        c.left = 0;
+                        rest
+                    }
                 };
-                // SAFETY: block `i < blocks` is claimed and not yet counted as finished, so
-                // the caller of `run` is still waiting (it returns only once `finished`
-                // reaches `blocks`) and the closure `job` points to is alive.
-                let job = unsafe { &*self.job };
-                if let Err(p) = catch_unwind(AssertUnwindSafe(|| job(i))) {
-                    self.keep_panic(p);
+                if let Err(p) = catch_unwind(AssertUnwindSafe(|| (self.f)(part))) {
+                    keep_panic(&self.head, p);
                 }
-                self.finished.fetch_add(1, Ordering::Release);
             }
+        }
+
+        /// [`work`](Self::work) through the head's pointer.
+        ///
+        /// # Safety
+        /// `head` points to the `head` of a live `Call<S, F>` of these types.
+        unsafe fn work_erased(head: *const Head, keep: usize) {
+            // SAFETY: `Call` is `repr(C)` with `head` first, so the pointer to the head is
+            // a pointer to the call; the caller guarantees it is live and of these types.
+            let call = unsafe { &*head.cast::<Self>() };
+            call.work(keep);
         }
     }
 
-    impl Shared {
-        /// Keeps `p` when it is the first payload; forgets it otherwise (never drops one here:
-        /// its `Drop` could panic). Storing cannot panic, so the lock is never poisoned by
-        /// this; a poisoned lock is used all the same.
-        fn keep_panic(&self, p: Payload) {
-            let mut slot = self.panic.lock().unwrap_or_else(PoisonError::into_inner);
-            if slot.is_none() {
-                *slot = Some(p);
-            } else {
-                drop(slot);
-                core::mem::forget(p);
-            }
+    /// Keeps `p` when it is the first payload; forgets it otherwise (never drops one here:
+    /// its `Drop` could panic). Storing cannot panic, so the lock is never poisoned by this; a
+    /// poisoned lock is used all the same.
+    fn keep_panic(head: &Head, p: Payload) {
+        let mut slot = head.panic.lock().unwrap_or_else(PoisonError::into_inner);
+        if slot.is_none() {
+            *slot = Some(p);
+        } else {
+            drop(slot);
+            core::mem::forget(p);
         }
+    }
 
-        /// The first payload, if a block panicked.
-        fn take_panic(&self) -> Option<Payload> {
-            self.panic
-                .lock()
-                .unwrap_or_else(PoisonError::into_inner)
-                .take()
+    /// The crate's helper threads: started on the first split call from a plain thread
+    /// (`rayon::current_num_threads() - 1` of them), parked when idle.
+    ///
+    /// The protocol: a caller takes the pool (`BUSY`), publishes its call's head in `JOB`,
+    /// bumps `EPOCH` and unparks the helpers that sleep. A helper that sees a new epoch counts
+    /// itself in `ACTIVE`, then reads `JOB` and, if it is not null, claims blocks. The caller
+    /// claims blocks until none is left, sets `JOB` to null and waits until `ACTIVE` is 0:
+    /// every helper that read the pointer was counted before it read it (all `SeqCst`), so
+    /// the call (on the caller's stack) outlives every use of it, and every block claimed by
+    /// a helper is finished.
+    struct Pool {
+        helpers: Vec<Helper>,
+    }
+
+    struct Helper {
+        thread: Thread,
+        sleeping: &'static AtomicBool,
+    }
+
+    static POOL: OnceLock<Pool> = OnceLock::new();
+    static BUSY: AtomicBool = AtomicBool::new(false);
+    static JOB: AtomicPtr<Head> = AtomicPtr::new(ptr::null_mut());
+    static EPOCH: AtomicU64 = AtomicU64::new(0);
+    static ACTIVE: AtomicUsize = AtomicUsize::new(0);
+
+    /// How long a helper keeps spinning for the next call after one (calls of one frame
+    /// come back to back) before it parks.
+    const SPIN: Duration = Duration::from_micros(200);
+
+    fn pool(helpers: usize) -> &'static Pool {
+        POOL.get_or_init(|| Pool {
+            helpers: (0..helpers)
+                .filter_map(|i| {
+                    let sleeping: &'static AtomicBool = Box::leak(Box::new(AtomicBool::new(false)));
+                    std::thread::Builder::new()
+                        .name(format!("dualquat-team-{i}"))
+                        .spawn(move || helper(sleeping))
+                        .ok()
+                        .map(|h| Helper {
+                            thread: h.thread().clone(),
+                            sleeping,
+                        })
+                })
+                .collect(),
+        })
+    }
+
+    /// A helper's life: wait for a new epoch (spinning a while, then parked), join the
+    /// published call, repeat.
+    fn helper(sleeping: &'static AtomicBool) {
+        let mut seen = EPOCH.load(SeqCst);
+        loop {
+            let idle = Instant::now();
+            let mut spins = 0u32;
+            loop {
+                let e = EPOCH.load(SeqCst);
+                if e != seen {
+                    seen = e;
+                    break;
+                }
+                spins += 1;
+                if spins % 64 != 0 || idle.elapsed() < SPIN {
+                    core::hint::spin_loop();
+                    continue;
+                }
+                sleeping.store(true, SeqCst);
+                if EPOCH.load(SeqCst) == seen {
+                    std::thread::park();
+                }
+                sleeping.store(false, SeqCst);
+            }
+            ACTIVE.fetch_add(1, SeqCst);
+            let head = JOB.load(SeqCst);
+            if !head.is_null() {
+                // SAFETY: read while counted in ACTIVE: the caller does not return before
+                // ACTIVE is 0 after nulling JOB, so the call is alive until this helper
+                // uncounts itself below; `work` is the call's own function.
+                unsafe {
+                    let late = (*head).start.elapsed().as_nanos();
+                    record_join(u64::try_from(late).unwrap_or(u64::MAX));
+                    ((*head).work)(head, 1);
+                }
+            }
+            ACTIVE.fetch_sub(1, SeqCst);
         }
     }
 
     /// Runs `f` on blocks of `block` elements of `parts` with the calling thread and up to
-    /// `helpers` rayon workers.
+    /// `helpers` other threads.
     pub(super) fn run<S: Split, F: Fn(S) + Sync>(
         parts: S,
         len: usize,
@@ -374,56 +512,69 @@ mod team {
         helpers: usize,
         f: &F,
     ) {
-        let mut slots = Vec::with_capacity(len.div_ceil(block));
-        let (mut rest, mut left) = (parts, len);
-        while left > block {
-            let (a, b) = rest.split_at(block);
-            slots.push(Mutex::new(Some(a)));
-            (rest, left) = (b, left - block);
-        }
-        slots.push(Mutex::new(Some(rest)));
-        let blocks = slots.len();
-        let job = |i: usize| {
-            let part = slots[i].lock().map(|mut s| s.take()).unwrap_or(None);
-            if let Some(p) = part {
-                f(p);
-            }
+        let block = block.max(1);
+        let call = Call {
+            head: Head {
+                work: Call::<S, F>::work_erased,
+                start: Instant::now(),
+                panic: Mutex::new(None),
+            },
+            claim: Mutex::new(Claim {
+                next: 0,
+                left: len,
+                rest: Some(parts),
+            }),
+            blocks: len.div_ceil(block).max(1),
+            block,
+            f,
         };
-        let job: &(dyn Fn(usize) + Sync + '_) = &job;
-        // SAFETY: only the lifetime is changed. `Shared::work` dereferences the pointer only
-        // for a claimed block below `blocks`, before counting it finished, and this function
-        // does not return or unwind before all `blocks` are finished: panics inside blocks are
-        // caught (their payloads kept or forgotten, never dropped there) and re-raised after
-        // the wait, and any other unwind before the end of the wait aborts (`AbortIfPanic`).
-        // Late workers find the cursor past the end and never touch the pointer.
-        let job: *const Job =
-            unsafe { core::mem::transmute::<&(dyn Fn(usize) + Sync + '_), &'static Job>(job) };
-        let start = Instant::now();
-        let shared = Arc::new(Shared {
-            next: AtomicUsize::new(0),
-            finished: AtomicUsize::new(0),
-            blocks,
-            recruits: AtomicUsize::new(helpers.min(blocks - 1)),
-            panic: Mutex::new(None),
-            start,
-            job,
-        });
-        // From the first worker asked to the end of the wait, nothing may unwind: a worker
-        // could still be running a block of `parts` or dereferencing `job`.
-        let guard = AbortIfPanic;
-        shared.recruit(2);
-        shared.work(0);
-        let mut spins = 0u32;
-        while shared.finished.load(Ordering::Acquire) < blocks {
-            if spins < 256 {
-                core::hint::spin_loop();
-                spins += 1;
-            } else {
-                std::thread::yield_now();
+        let plain = rayon::current_thread_index().is_none();
+        if plain && BUSY.compare_exchange(false, true, SeqCst, SeqCst).is_ok() {
+            let pool = pool(helpers);
+            // From the publication to the end of the wait nothing may unwind: a helper
+            // could still be running a block of `parts` or reading the call.
+            let guard = AbortIfPanic;
+            JOB.store(ptr::from_ref(&call.head).cast_mut(), SeqCst);
+            EPOCH.fetch_add(1, SeqCst);
+            for h in pool.helpers.iter().take(call.blocks - 1) {
+                if h.sleeping.load(SeqCst) {
+                    h.thread.unpark();
+                }
             }
+            call.work(0);
+            JOB.store(ptr::null_mut(), SeqCst);
+            let mut spins = 0u32;
+            while ACTIVE.load(SeqCst) != 0 {
+                if spins < 256 {
+                    core::hint::spin_loop();
+                    spins += 1;
+                } else {
+                    std::thread::yield_now();
+                }
+            }
+            core::mem::forget(guard);
+            BUSY.store(false, SeqCst);
+        } else {
+            let n = helpers.min(call.blocks - 1);
+            let call = &call;
+            rayon::scope(|s| {
+                for _ in 0..n {
+                    s.spawn(move |_| {
+                        let late = call.head.start.elapsed().as_nanos();
+                        record_join(u64::try_from(late).unwrap_or(u64::MAX));
+                        call.work(1);
+                    });
+                }
+                call.work(0);
+            });
         }
-        core::mem::forget(guard);
-        if let Some(p) = shared.take_panic() {
+        let p = call
+            .head
+            .panic
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .take();
+        if let Some(p) = p {
             resume_unwind(p);
         }
     }

@@ -363,3 +363,242 @@ fn palettes_updated_in_place_equal_new_ones_and_skin_the_same() {
         lbs.matrices()
     );
 }
+
+/// `q(s p)` of a palette entry, in f64 from the f32 values.
+fn dq_apply(q: &dualquat::DualQuat, s: f32, p: DVec3) -> DVec3 {
+    let r = DQuat::from_array(q.real.to_array().map(f64::from));
+    let d = DQuat::from_array(q.dual.to_array().map(f64::from));
+    let t = (d * r.conjugate()) * 2.0;
+    r * (p * f64::from(s)) + DVec3::new(t.x, t.y, t.z)
+}
+
+#[test]
+fn dq_palette_from_local_matches_f64_and_the_matrix_path() {
+    let mut r = Rng(77);
+    let parents: Vec<Option<usize>> = (0..14)
+        .map(|j| (j != 0 && j != 6).then(|| (r.next_u64() % j as u64) as usize))
+        .collect();
+    let pj = vec![3usize, 13, 0, 7, 9, 6];
+    let ibm: Vec<Affine3A> = (0..pj.len())
+        .map(|_| random_trs(&mut r, true).to_affine().inverse())
+        .collect();
+    let sk = Skeleton::new(
+        (0..14).map(|j| format!("j{j}")).collect(),
+        parents.clone(),
+        vec![Trs::IDENTITY; 14],
+        pj.clone(),
+        ibm.clone(),
+    )
+    .unwrap();
+    let probes = [
+        DVec3::new(0.3, -0.2, 0.9),
+        DVec3::new(-1.0, 0.5, 0.25),
+        DVec3::new(0.0, 0.0, 0.0),
+    ];
+    let mut fast = DqPalette::from_affines(&vec![Affine3A::IDENTITY; pj.len()]).unwrap();
+    let mut slow = fast.clone();
+    let mut model = vec![Affine3A::IDENTITY; 14];
+    for round in 0..20 {
+        let local: Vec<Trs> = (0..14).map(|_| random_trs(&mut r, true)).collect();
+        fast.update_from_local(&sk, &local).unwrap();
+        sk.local_to_model(&local, &mut model).unwrap();
+        slow.update_from_model(&sk, &model).unwrap();
+        let want = model_f64(&parents, &local);
+        for (p, &j) in pj.iter().enumerate() {
+            let m = want[j] * glam::Mat4::from(ibm[p]).as_dmat4();
+            let scale = m.col(0).truncate().length();
+            for &x in &probes {
+                let w = m.transform_point3(x);
+                let size = 1.0 + w.length().max(x.length() * scale) + m.col(3).truncate().length();
+                let (q, s) = (fast.dual_quats()[p], fast.scales()[p]);
+                let err = (dq_apply(&q, s, x) - w).length();
+                assert!(err <= 2e-6 * size, "round {round} entry {p}: {err} of {size}");
+                let (q, s) = (slow.dual_quats()[p], slow.scales()[p]);
+                let err = (dq_apply(&q, s, x) - w).length();
+                assert!(err <= 2e-6 * size, "matrix path, round {round} entry {p}: {err}");
+            }
+        }
+        assert_eq!(fast.is_coherent(), slow.is_coherent(), "round {round}");
+    }
+    // A scale that is not exactly uniform takes the matrix path: the same palette as it, bit
+    // for bit.
+    let mut local: Vec<Trs> = (0..14).map(|_| random_trs(&mut r, true)).collect();
+    local[4].scale.z *= 1.0 + 1e-6;
+    fast.update_from_local(&sk, &local).unwrap();
+    sk.local_to_model(&local, &mut model).unwrap();
+    slow.update_from_model(&sk, &model).unwrap();
+    assert_eq!(fast.dual_quats(), slow.dual_quats());
+    assert_eq!(fast.scales(), slow.scales());
+    // A zero scale: the matrix path's error, naming the entry; the palette unchanged.
+    let before = fast.dual_quats().to_vec();
+    local[13].scale = Vec3::ZERO;
+    assert!(matches!(
+        fast.update_from_local(&sk, &local),
+        Err(Error::UnsupportedJoint { joint: 1, .. })
+    ));
+    assert_eq!(fast.dual_quats(), &before[..]);
+    assert!(matches!(
+        fast.update_from_local(&sk, &local[..13]),
+        Err(Error::InvalidSkin(_))
+    ));
+    assert_eq!(fast.dual_quats(), &before[..]);
+    // The matrix palette's `update_from_local` is `local_to_model` + `update_from_model`.
+    let local: Vec<Trs> = (0..14).map(|_| random_trs(&mut r, false)).collect();
+    let mut lbs = MatrixPalette::from_affines(&[Affine3A::IDENTITY]);
+    lbs.update_from_local(&sk, &local).unwrap();
+    sk.local_to_model(&local, &mut model).unwrap();
+    assert_eq!(lbs.model_space(), &model[..]);
+    let mut mats = vec![Affine3A::ZERO; pj.len()];
+    sk.joint_matrices_into(&model, &mut mats).unwrap();
+    assert_eq!(lbs.matrices(), &mats[..]);
+}
+
+#[test]
+fn fox_dq_palette_from_local_skins_as_the_matrix_path() {
+    let m = fox();
+    let sk = m.skeleton();
+    let e = Engine::new().serial();
+    let n = m.skin().len();
+    let (mut p0, mut p1) = (Points::zeros(n), Points::zeros(n));
+    let mut local = vec![Trs::IDENTITY; sk.len()];
+    let mut model = vec![Affine3A::IDENTITY; sk.len()];
+    let mut fast = DqPalette::from_affines(&vec![Affine3A::IDENTITY; sk.palette_len()]).unwrap();
+    let mut slow = fast.clone();
+    for a in 0..m.animations().len() {
+        let mut cur = m.cursor(a).unwrap();
+        for t in [0.0f32, 0.13, 0.5, 1.1, 2.7] {
+            m.sample_into(t, &mut cur, &mut local).unwrap();
+            fast.update_from_local(sk, &local).unwrap();
+            sk.local_to_model(&local, &mut model).unwrap();
+            slow.update_from_model(sk, &model).unwrap();
+            e.skin_dqs(m.skin(), &fast, &mut p0, None).unwrap();
+            e.skin_dqs(m.skin(), &slow, &mut p1, None).unwrap();
+            let (a0, a1) = (p0.to_vec3s(), p1.to_vec3s());
+            let size = a1.iter().fold(1.0f32, |s, v| s.max(v.length()));
+            let worst = a0
+                .iter()
+                .zip(&a1)
+                .map(|(x, y)| (*x - *y).length())
+                .fold(0.0f32, f32::max);
+            // The Fox is about 150 units tall: a few f32 roundings of that.
+            assert!(worst <= 8.0 * f32::EPSILON * size, "animation {a} t={t}: {worst} of {size}");
+        }
+    }
+}
+
+#[test]
+fn batches_equal_the_one_item_calls_and_check_first() {
+    use dualquat::skinning::gltf::SampleItem;
+    use dualquat::skinning::PaletteItem;
+    let m = fox();
+    let sk = m.skeleton();
+    let k = 9;
+    // Every call split (threshold 0) and serial: both equal the one-item calls, bit for bit.
+    for e in [
+        Engine::new().with_parallel_threshold(std::time::Duration::ZERO),
+        Engine::new().serial(),
+    ] {
+        let mut cur: Vec<_> = (0..k).map(|i| m.cursor(i % 3).unwrap()).collect();
+        let mut cur1 = cur.clone();
+        let mut local = vec![vec![Trs::IDENTITY; sk.len()]; k];
+        let mut local1 = local.clone();
+        let ident = vec![Affine3A::IDENTITY; sk.palette_len()];
+        let mut dq = vec![DqPalette::from_affines(&ident).unwrap(); k];
+        let mut dq1 = dq.clone();
+        let mut mp = vec![MatrixPalette::from_affines(&ident); k];
+        let mut mp1 = mp.clone();
+        for f in 0..30 {
+            let t = |i: usize| 0.05 * f as f32 + 0.4 * i as f32;
+            let mut items: Vec<SampleItem<'_>> = cur
+                .iter_mut()
+                .zip(local.iter_mut())
+                .enumerate()
+                .map(|(i, (c, l))| SampleItem {
+                    time: t(i),
+                    cursor: c,
+                    local: l,
+                })
+                .collect();
+            m.sample_batch(&e, &mut items).unwrap();
+            for i in 0..k {
+                m.sample_into(t(i), &mut cur1[i], &mut local1[i]).unwrap();
+                dq1[i].update_from_local(sk, &local1[i]).unwrap();
+                mp1[i].update_from_local(sk, &local1[i]).unwrap();
+            }
+            assert_eq!(local, local1, "frame {f}");
+            assert_eq!(cur, cur1);
+            let mut items: Vec<PaletteItem<'_, DqPalette>> = local
+                .iter()
+                .zip(dq.iter_mut())
+                .map(|(l, p)| PaletteItem { local: l, palette: p })
+                .collect();
+            e.dq_palettes_batch(sk, &mut items).unwrap();
+            let mut items: Vec<PaletteItem<'_, MatrixPalette>> = local
+                .iter()
+                .zip(mp.iter_mut())
+                .map(|(l, p)| PaletteItem { local: l, palette: p })
+                .collect();
+            e.matrix_palettes_batch(sk, &mut items).unwrap();
+            for i in 0..k {
+                assert_eq!(dq[i].dual_quats(), dq1[i].dual_quats());
+                assert_eq!(dq[i].scales(), dq1[i].scales());
+                assert_eq!(dq[i].is_coherent(), dq1[i].is_coherent());
+                assert_eq!(mp[i].matrices(), mp1[i].matrices());
+            }
+        }
+        // Bad input: an error naming the item, nothing written.
+        let mark = Trs {
+            translation: Vec3::splat(7.0),
+            ..Trs::IDENTITY
+        };
+        let mut marked = vec![vec![mark; sk.len()]; k];
+        let mut short = vec![mark; sk.len() - 1];
+        for bad in 0..3 {
+            let mut items: Vec<SampleItem<'_>> = cur
+                .iter_mut()
+                .zip(marked.iter_mut())
+                .map(|(c, l)| SampleItem {
+                    time: 0.5,
+                    cursor: c,
+                    local: l,
+                })
+                .collect();
+            match bad {
+                0 => items[4].time = f32::NAN,
+                1 => items[4].time = f32::INFINITY,
+                _ => items[4].local = &mut short,
+            }
+            let err = m.sample_batch(&e, &mut items).unwrap_err();
+            assert!(
+                matches!(&err, Error::InvalidSkin(s) if s.contains("batch item 4")),
+                "{err}"
+            );
+            assert!(marked.iter().flatten().chain(&short).all(|x| *x == mark));
+        }
+        let before: Vec<_> = dq.iter().map(|p| p.dual_quats().to_vec()).collect();
+        let mut items: Vec<PaletteItem<'_, DqPalette>> = local
+            .iter()
+            .zip(dq.iter_mut())
+            .map(|(l, p)| PaletteItem { local: l, palette: p })
+            .collect();
+        items[6].local = &short;
+        let err = e.dq_palettes_batch(sk, &mut items).unwrap_err();
+        assert!(matches!(&err, Error::InvalidSkin(s) if s.contains("batch item 6")), "{err}");
+        assert!(dq.iter().zip(&before).all(|(p, b)| p.dual_quats() == &b[..]));
+        // A joint DQS cannot represent in items 2 and 5: the error, their palettes unchanged.
+        let mut zero = local[2].clone();
+        let leaf = sk.palette_joints()[sk.palette_len() - 1];
+        zero[leaf].scale = Vec3::ZERO;
+        let mut items: Vec<PaletteItem<'_, DqPalette>> = local
+            .iter()
+            .zip(dq.iter_mut())
+            .map(|(l, p)| PaletteItem { local: l, palette: p })
+            .collect();
+        items[2].local = &zero;
+        items[5].local = &zero;
+        let err = e.dq_palettes_batch(sk, &mut items).unwrap_err();
+        assert!(matches!(err, Error::UnsupportedJoint { .. }), "{err}");
+        assert_eq!(dq[2].dual_quats(), &before[2][..]);
+        assert_eq!(dq[5].dual_quats(), &before[5][..]);
+    }
+}

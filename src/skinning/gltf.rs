@@ -102,6 +102,22 @@ impl Cursor {
     }
 }
 
+/// One instance of [`Model::sample_batch`]: the time to sample, the instance's cursor (which
+/// animation it plays) and its local pose.
+#[derive(Debug)]
+pub struct SampleItem<'a> {
+    /// Seconds into the cursor's animation.
+    pub time: f32,
+    /// The instance's playback cursor.
+    pub cursor: &'a mut Cursor,
+    /// Where its local pose goes (the skeleton's length).
+    pub local: &'a mut [Trs],
+}
+
+/// What sampling one channel costs the parallel decision (key step, slerp; measured on the
+/// AMD EPYC at about 30 ns).
+const CHANNEL_NS: f32 = 30.0;
+
 /// The skinned mesh of a glTF file with its skeleton and animations.
 #[derive(Clone, Debug)]
 pub struct Model {
@@ -667,13 +683,72 @@ impl Model {
                 out.len()
             )));
         }
+        self.sample_checked(a, time, cursor, out);
+        Ok(())
+    }
+
+    /// [`sample_into`](Self::sample_into) of many instances in one call, shared across
+    /// cores by `engine`'s time-based policy (each item sampled as the one-item call does:
+    /// the same values). Allocates nothing.
+    ///
+    /// Errors ([`Error::InvalidSkin`], naming the first bad item; checked before anything is
+    /// written): a time that is not finite, a cursor of another model, a local pose not the
+    /// skeleton's length.
+    pub fn sample_batch(
+        &self,
+        engine: &crate::Engine,
+        items: &mut [SampleItem<'_>],
+    ) -> Result<(), Error> {
+        let n = self.skeleton.len();
+        let mut channels = 0usize;
+        for (i, it) in items.iter().enumerate() {
+            let bad = |m: String| Error::InvalidSkin(format!("batch item {i}: {m}"));
+            if !it.time.is_finite() {
+                return Err(bad(format!("animation time {} is not finite", it.time)));
+            }
+            let a = self
+                .animations
+                .get(it.cursor.animation)
+                .filter(|a| a.channels.len() == it.cursor.keys.len())
+                .ok_or_else(|| bad("a cursor of another model".into()))?;
+            if it.local.len() != n {
+                return Err(bad(format!(
+                    "local pose: {} entries, the skeleton needs {n}",
+                    it.local.len()
+                )));
+            }
+            channels += a.channels.len();
+        }
+        let len = items.len();
+        let per = channels as f32 / len.max(1) as f32;
+        let cost = crate::par::Cost {
+            bytes: (n * core::mem::size_of::<Trs>()).min(u32::MAX as usize) as u32,
+            ns: per * CHANNEL_NS,
+        };
+        crate::par::run_grain(
+            crate::par::Each(items),
+            len,
+            1,
+            engine.policy(),
+            cost,
+            &|part: crate::par::Each<'_, SampleItem<'_>>| {
+                for it in part.0.iter_mut() {
+                    let a = &self.animations[it.cursor.animation];
+                    self.sample_checked(a, it.time, it.cursor, it.local);
+                }
+            },
+        );
+        Ok(())
+    }
+
+    /// The body of [`sample_into`](Self::sample_into) once its checks have passed.
+    fn sample_checked(&self, a: &Animation, time: f32, cursor: &mut Cursor, out: &mut [Trs]) {
         out.copy_from_slice(self.skeleton.rest_pose());
         for (c, hint) in a.channels.iter().zip(cursor.keys.iter_mut()) {
             if let Some(j) = c.joint {
                 sample_hinted(c, time, hint, &mut out[j]);
             }
         }
-        Ok(())
     }
 
     /// The animations, in file order.

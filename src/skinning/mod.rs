@@ -31,5 +31,5 @@ pub mod validate;
 pub use interleaved::{IndexFormat, VertexLayout, WeightFormat};
 pub use output::{BatchItem, OutputLayout};
 pub use palette::{DqPalette, MatrixPalette, JOINT_TOLERANCE};
-pub use pose::{blend_poses, BlendLayer, Skeleton, Trs};
+pub use pose::{blend_poses, BlendLayer, PaletteItem, Skeleton, Trs};
 pub use skin::{JointIndices, Skin, SkinBuilder, Weights};

@@ -520,7 +520,7 @@ impl Engine {
         // dispatch an item: the same code as the one-instance call, so the same results).
         let n = items.len();
         let one = self.serial();
-        crate::par::run(Items(items), n, self.policy(), c, &|part: Items<
+        crate::par::run_grain(Items(items), n, 1, self.policy(), c, &|part: Items<
             '_,
             '_,
             P,

@@ -34,6 +34,9 @@ pub struct MatrixPalette {
     /// The table by field, for palettes of up to [`COLUMN_JOINTS`] joints.
     pub(crate) cols: Option<Box<Columns>>,
     pub(crate) rigid: bool,
+    /// Model space of the last `update_from_local` (kept, so later updates allocate
+    /// nothing).
+    pub(crate) model: Vec<Affine3A>,
 }
 
 impl MatrixPalette {
@@ -45,6 +48,7 @@ impl MatrixPalette {
             table: Vec::new(),
             cols: None,
             rigid: true,
+            model: Vec::new(),
         };
         p.update_from_affines(mats);
         p
@@ -136,7 +140,34 @@ pub struct DqPalette {
     pub(crate) coherent: bool,
     /// Each joint's dual quaternion and scale while an update decomposes them (kept, so
     /// later updates of as many joints allocate nothing).
-    scratch: Vec<(DualQuat, f32)>,
+    pub(crate) scratch: Vec<(DualQuat, f32)>,
+    /// Model space of the last [`update_from_local`](Self::update_from_local) (kept, as
+    /// `scratch`).
+    pub(crate) model: Vec<Sim>,
+    /// Model space as matrices, for the same call when a scale is not uniform.
+    pub(crate) model_mats: Vec<Affine3A>,
+}
+
+/// A similarity transform: a uniform scale, then a rotation, then a translation
+/// (`v -> r (s v) + t`). Composes without matrices: what the pose pipeline's fast path keeps
+/// per joint when every scale is uniform.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Sim {
+    pub r: Quat,
+    pub t: Vec3,
+    pub s: f32,
+}
+
+impl Sim {
+    /// `self · o` (first `o`, then `self`).
+    #[inline]
+    pub(crate) fn mul(&self, o: &Sim) -> Sim {
+        Sim {
+            r: self.r * o.r,
+            t: self.r * (o.t * self.s) + self.t,
+            s: self.s * o.s,
+        }
+    }
 }
 
 /// The smallest dot of two canonical real parts for which [`DqPalette`] counts them as one
@@ -187,6 +218,8 @@ impl DqPalette {
             unit_scale: true,
             coherent: true,
             scratch: Vec::new(),
+            model: Vec::new(),
+            model_mats: Vec::new(),
         }
     }
 
@@ -218,7 +251,7 @@ impl DqPalette {
     /// with, because it aligns every influence to the vertex's pivot).
     /// [`coherent`](Self::coherent) then records whether every pair of canonical joints lies
     /// in one hemisphere.
-    fn build(&mut self) {
+    pub(crate) fn build(&mut self) {
         let n = self.scratch.len();
         self.dqs.clear();
         self.scales.clear();
@@ -288,11 +321,15 @@ fn resize_columns(cols: &mut Option<Box<Columns>>, n: usize) {
 /// The table by field (`cols[f][j] = table[j][f]`, zero past the table's joints).
 fn fill_columns(cols: &mut Option<Box<Columns>>, table: &[Row]) {
     if let Some(c) = cols.as_mut() {
-        for f in 0..STRIDE {
-            let col = &mut c.0[f];
-            for (j, x) in col.iter_mut().enumerate() {
-                *x = table.get(j).map_or(0.0, |r| r.0[f]);
+        // `resize_columns` keeps columns only for tables of up to COLUMN_JOINTS joints.
+        let n = table.len().min(COLUMN_JOINTS);
+        for (j, r) in table[..n].iter().enumerate() {
+            for (f, x) in r.0.iter().enumerate() {
+                c.0[f][j] = *x;
             }
+        }
+        for col in &mut c.0 {
+            col[n..].fill(0.0);
         }
     }
 }

@@ -14,8 +14,9 @@
 //! caller made once, checks their lengths first (nothing is written on error), and allocates
 //! nothing.
 
-use super::palette::{DqPalette, MatrixPalette};
+use super::palette::{polar_rotation_scale, DqPalette, MatrixPalette, Sim};
 use crate::error::Error;
+use crate::DualQuat;
 use glam::{Affine3A, Quat, Vec3, Vec4};
 
 /// A joint's local transform: scale, then rotation, then translation (glTF's TRS).
@@ -51,6 +52,31 @@ impl Trs {
     }
 }
 
+/// `m` as a similarity when it is one: its polar decomposition's rotation and uniform scale,
+/// and `m`'s 3x3 part within 4 f32 epsilons (relative to the scale) of `s R`.
+fn similarity(m: &Affine3A) -> Option<Sim> {
+    let (r, s) = polar_rotation_scale(m).ok()?;
+    let back = Affine3A::from_scale_rotation_translation(Vec3::splat(s), r, Vec3::ZERO).matrix3;
+    let d = (m.matrix3 - back).to_cols_array();
+    let tol = 4.0 * f32::EPSILON * 4.0 * s;
+    d.iter().all(|x| x.abs() <= tol).then_some(Sim {
+        r,
+        t: Vec3::from(m.translation),
+        s,
+    })
+}
+
+/// The local transform as a similarity, when its scale is uniform and positive.
+#[inline]
+fn local_sim(x: &Trs) -> Option<Sim> {
+    let s = x.scale.x;
+    (x.scale.y == s && x.scale.z == s && s > 0.0).then_some(Sim {
+        r: x.rotation,
+        t: x.translation,
+        s,
+    })
+}
+
 /// A skeleton: joints in topological order (every parent before its children), each with a
 /// name, a parent and a rest pose, and the skin's palette: which joint each palette entry
 /// follows and its inverse bind matrix.
@@ -84,6 +110,10 @@ pub struct Skeleton {
     rest: Vec<Trs>,
     palette_joints: Vec<usize>,
     inverse_bind: Vec<Affine3A>,
+    /// Every inverse bind matrix as a similarity (rotation, uniform scale, translation),
+    /// when each one is one within f32 rounding: the fast path of
+    /// [`DqPalette::update_from_local`].
+    inverse_bind_sim: Option<Vec<Sim>>,
 }
 
 impl Skeleton {
@@ -130,12 +160,14 @@ impl Skeleton {
         if let Some(&j) = palette_joints.iter().find(|&&j| j >= n) {
             return bad(format!("palette joint {j} of {n} joints"));
         }
+        let inverse_bind_sim = inverse_bind.iter().map(similarity).collect();
         Ok(Skeleton {
             names,
             parents,
             rest,
             palette_joints,
             inverse_bind,
+            inverse_bind_sim,
         })
     }
 
@@ -404,5 +436,219 @@ impl DqPalette {
         self.update_with(skeleton.palette_len(), |p| {
             model[skeleton.palette_joints[p]] * skeleton.inverse_bind[p]
         })
+    }
+}
+
+impl MatrixPalette {
+    /// The palette of a skeleton posed by the local pose `local`: model space
+    /// ([`Skeleton::local_to_model`], kept in the palette: [`model_space`](Self::model_space)),
+    /// then [`update_from_model`](Self::update_from_model). Allocates nothing once the palette
+    /// has run an update of this skeleton's size.
+    ///
+    /// Errors ([`Error::InvalidSkin`], nothing changed): `local` not the skeleton's length.
+    pub fn update_from_local(&mut self, skeleton: &Skeleton, local: &[Trs]) -> Result<(), Error> {
+        skeleton.check("local pose", local.len(), skeleton.len())?;
+        let mut model = core::mem::take(&mut self.model);
+        model.resize(skeleton.len(), Affine3A::IDENTITY);
+        let r = skeleton
+            .local_to_model(local, &mut model)
+            .and_then(|()| self.update_from_model(skeleton, &model));
+        self.model = model;
+        r
+    }
+
+    /// Model space (one matrix a skeleton joint) of the last
+    /// [`update_from_local`](Self::update_from_local); empty before one.
+    #[must_use]
+    pub fn model_space(&self) -> &[Affine3A] {
+        &self.model
+    }
+}
+
+impl DqPalette {
+    /// The palette of a skeleton posed by the local pose `local`, without matrices when it
+    /// can: when every local scale is uniform and positive and every inverse bind matrix is a
+    /// rotation, uniform scale and translation (glTF rigs usually are), model space is
+    /// composed as (rotation, scale, translation) triples and each palette entry is
+    /// `model[palette_joints[p]] · IBM_p` in that form: no polar decomposition. Otherwise it
+    /// is [`Skeleton::local_to_model`] then [`update_from_model`](Self::update_from_model).
+    /// Both give the same motions up to f32 rounding (tested against f64); the fast path is
+    /// not bit-identical to the matrix path. Allocates nothing once the palette has run an
+    /// update of this skeleton's size.
+    ///
+    /// Errors: `local` not the skeleton's length ([`Error::InvalidSkin`]); a joint DQS
+    /// cannot represent ([`Error::UnsupportedJoint`], naming the palette entry: a zero,
+    /// negative-determinant or non-uniform scale, a non-finite value). The palette is then
+    /// unchanged.
+    pub fn update_from_local(&mut self, skeleton: &Skeleton, local: &[Trs]) -> Result<(), Error> {
+        skeleton.check("local pose", local.len(), skeleton.len())?;
+        let fast = skeleton.inverse_bind_sim.as_deref().filter(|_| {
+            local
+                .iter()
+                .all(|x| local_sim(x).is_some())
+        });
+        let Some(ibm) = fast else {
+            return self.update_slow(skeleton, local);
+        };
+        let model = &mut self.model;
+        model.resize(
+            skeleton.len(),
+            Sim {
+                r: Quat::IDENTITY,
+                t: Vec3::ZERO,
+                s: 1.0,
+            },
+        );
+        for (j, x) in local.iter().enumerate() {
+            let l = Sim {
+                r: x.rotation,
+                t: x.translation,
+                s: x.scale.x,
+            };
+            model[j] = match skeleton.parents[j] {
+                Some(p) => model[p].mul(&l),
+                None => l,
+            };
+        }
+        self.scratch.clear();
+        for (p, (&j, i)) in skeleton.palette_joints.iter().zip(ibm).enumerate() {
+            let m = self.model[j].mul(i);
+            let r = m.r.normalize();
+            if !(r.is_finite() && m.t.is_finite() && m.s.is_finite() && m.s > 0.0) {
+                return Err(Error::UnsupportedJoint {
+                    joint: p,
+                    reason: "non-finite or zero joint transform",
+                });
+            }
+            self.scratch
+                .push((DualQuat::from_rotation_translation(r, m.t), m.s));
+        }
+        self.build();
+        Ok(())
+    }
+
+    /// [`update_from_local`](Self::update_from_local) through matrices (a non-uniform scale
+    /// somewhere).
+    #[cold]
+    fn update_slow(&mut self, skeleton: &Skeleton, local: &[Trs]) -> Result<(), Error> {
+        let mut model = core::mem::take(&mut self.model_mats);
+        model.resize(skeleton.len(), Affine3A::IDENTITY);
+        let r = skeleton
+            .local_to_model(local, &mut model)
+            .and_then(|()| self.update_from_model(skeleton, &model));
+        self.model_mats = model;
+        r
+    }
+}
+
+/// One instance of [`Engine::dq_palettes_batch`] / [`Engine::matrix_palettes_batch`]: its
+/// local pose and the palette to update from it.
+#[derive(Debug)]
+pub struct PaletteItem<'a, P> {
+    /// The instance's local pose (the skeleton's length).
+    pub local: &'a [Trs],
+    /// Its palette, updated in place.
+    pub palette: &'a mut P,
+}
+
+/// A palette updated from a local pose, for the batch calls.
+trait FromLocal: Send {
+    fn update(&mut self, skeleton: &Skeleton, local: &[Trs]) -> Result<(), Error>;
+}
+
+impl FromLocal for DqPalette {
+    fn update(&mut self, skeleton: &Skeleton, local: &[Trs]) -> Result<(), Error> {
+        self.update_from_local(skeleton, local)
+    }
+}
+
+impl FromLocal for MatrixPalette {
+    fn update(&mut self, skeleton: &Skeleton, local: &[Trs]) -> Result<(), Error> {
+        self.update_from_local(skeleton, local)
+    }
+}
+
+/// What one palette update costs the parallel decision, per skeleton joint (measured on the
+/// AMD EPYC: about 25 ns a joint for the DQ fast path, 30 ns for matrices).
+const PALETTE_NS_PER_JOINT: f32 = 25.0;
+
+impl crate::Engine {
+    /// [`DqPalette::update_from_local`] of many instances of one skeleton in one call,
+    /// shared across cores by the engine's time-based policy (each item one serial update:
+    /// the same palette as the one-item call). Allocates nothing once every palette has been
+    /// updated once.
+    ///
+    /// Errors: a local pose not the skeleton's length ([`Error::InvalidSkin`], naming the
+    /// item; checked before any palette changes); a joint DQS cannot represent
+    /// ([`Error::UnsupportedJoint`], of the lowest failing item: that item's palette is
+    /// unchanged, the other items' palettes are updated).
+    pub fn dq_palettes_batch(
+        &self,
+        skeleton: &Skeleton,
+        items: &mut [PaletteItem<'_, DqPalette>],
+    ) -> Result<(), Error> {
+        self.palettes_batch(skeleton, items)
+    }
+
+    /// [`MatrixPalette::update_from_local`] of many instances in one call; as
+    /// [`dq_palettes_batch`](Self::dq_palettes_batch) (its only error: a local pose of the
+    /// wrong length).
+    pub fn matrix_palettes_batch(
+        &self,
+        skeleton: &Skeleton,
+        items: &mut [PaletteItem<'_, MatrixPalette>],
+    ) -> Result<(), Error> {
+        self.palettes_batch(skeleton, items)
+    }
+
+    fn palettes_batch<P: FromLocal>(
+        &self,
+        skeleton: &Skeleton,
+        items: &mut [PaletteItem<'_, P>],
+    ) -> Result<(), Error> {
+        for (i, it) in items.iter().enumerate() {
+            skeleton
+                .check("local pose", it.local.len(), skeleton.len())
+                .map_err(|e| match e {
+                    Error::InvalidSkin(m) => Error::InvalidSkin(format!("batch item {i}: {m}")),
+                    e => e,
+                })?;
+        }
+        let first_err: std::sync::Mutex<Option<(usize, Error)>> = std::sync::Mutex::new(None);
+        let n = items.len();
+        let cost = crate::par::Cost {
+            bytes: 0,
+            ns: PALETTE_NS_PER_JOINT * skeleton.len() as f32,
+        };
+        crate::par::run_grain(
+            crate::par::EachAt { start: 0, items },
+            n,
+            1,
+            self.policy(),
+            cost,
+            &|part: crate::par::EachAt<'_, PaletteItem<'_, P>>| {
+                for (k, it) in part.items.iter_mut().enumerate() {
+                    if let Err(e) = it.palette.update(skeleton, it.local) {
+                        keep_first(&first_err, part.start + k, e);
+                    }
+                }
+            },
+        );
+        match first_err
+            .into_inner()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+        {
+            Some((_, e)) => Err(e),
+            None => Ok(()),
+        }
+    }
+}
+
+/// Keeps `(i, e)` in `slot` when no error of a lower item is there (the batch calls report
+/// the lowest failing item, whichever thread found it first).
+pub(crate) fn keep_first(slot: &std::sync::Mutex<Option<(usize, Error)>>, i: usize, e: Error) {
+    let mut s = slot.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+    if s.as_ref().is_none_or(|(k, _)| i < *k) {
+        *s = Some((i, e));
     }
 }
