@@ -258,7 +258,10 @@ struct Lists {
 
 /// One frame of `inst` at time `t`: sampling, palettes and skinning, each one batch call;
 /// the three times in ms.
-#[allow(clippy::too_many_arguments, reason = "the frame loop's state, passed as it is")]
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the frame loop's state, passed as it is"
+)]
 fn frame(
     engine: &Engine,
     model: &Model,
@@ -374,7 +377,10 @@ fn run_instances(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
     };
     // One set of characters per engine, the two engines' frames interleaved (serial, then
     // parallel, at the same animation time), so both see the same machine.
-    let engines = [("serial", Engine::new().serial()), ("parallel", Engine::new())];
+    let engines = [
+        ("serial", Engine::new().serial()),
+        ("parallel", Engine::new()),
+    ];
     let mut sets = [make()?, make()?];
     let mut lists: [Lists; 2] = Default::default();
     println!(
@@ -394,7 +400,14 @@ fn run_instances(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
         for (k, (_, engine)) in engines.iter().enumerate() {
             let a0 = allocations();
             let c = frame(
-                engine, &model, &skin, &layout, lbs, &mut sets[k], &mut lists[k], t,
+                engine,
+                &model,
+                &skin,
+                &layout,
+                lbs,
+                &mut sets[k],
+                &mut lists[k],
+                t,
             )?;
             let used = allocations() - a0;
             if f >= 10 {
@@ -407,7 +420,10 @@ fn run_instances(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
             std::thread::sleep(std::time::Duration::from_micros(500));
         }
         same &= sets[0].iter().zip(&sets[1]).all(|(x, y)| {
-            x.out.iter().map(|v| v.to_bits()).eq(y.out.iter().map(|v| v.to_bits()))
+            x.out
+                .iter()
+                .map(|v| v.to_bits())
+                .eq(y.out.iter().map(|v| v.to_bits()))
         });
     }
     println!(

@@ -445,27 +445,41 @@ mod team {
     /// come back to back) before it parks.
     const SPIN: Duration = Duration::from_micros(200);
 
+    /// Helpers that have started (their thread's own set-up, allocations included, done).
+    static STARTED: AtomicUsize = AtomicUsize::new(0);
+
     fn pool(helpers: usize) -> &'static Pool {
-        POOL.get_or_init(|| Pool {
-            helpers: (0..helpers)
-                .filter_map(|i| {
-                    let sleeping: &'static AtomicBool = Box::leak(Box::new(AtomicBool::new(false)));
-                    std::thread::Builder::new()
-                        .name(format!("dualquat-team-{i}"))
-                        .spawn(move || helper(sleeping))
-                        .ok()
-                        .map(|h| Helper {
-                            thread: h.thread().clone(),
-                            sleeping,
-                        })
-                })
-                .collect(),
+        POOL.get_or_init(|| {
+            let pool = Pool {
+                helpers: (0..helpers)
+                    .filter_map(|i| {
+                        let sleeping: &'static AtomicBool =
+                            Box::leak(Box::new(AtomicBool::new(false)));
+                        std::thread::Builder::new()
+                            .name(format!("dualquat-team-{i}"))
+                            .spawn(move || helper(sleeping))
+                            .ok()
+                            .map(|h| Helper {
+                                thread: h.thread().clone(),
+                                sleeping,
+                            })
+                    })
+                    .collect(),
+            };
+            // Set-up ends when every helper runs: whatever a thread allocates as it starts
+            // belongs to this first call, not to a later one.
+            while STARTED.load(SeqCst) < pool.helpers.len() {
+                std::thread::yield_now();
+            }
+            pool
         })
     }
 
     /// A helper's life: wait for a new epoch (spinning a while, then parked), join the
     /// published call, repeat.
     fn helper(sleeping: &'static AtomicBool) {
+        let _ = std::thread::current();
+        STARTED.fetch_add(1, SeqCst);
         let mut seen = EPOCH.load(SeqCst);
         loop {
             let idle = Instant::now();

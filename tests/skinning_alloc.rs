@@ -14,7 +14,7 @@ use std::time::Duration;
 
 #[path = "alloc_count/mod.rs"]
 mod alloc_count;
-use alloc_count::allocations;
+use alloc_count::{allocations, first_seen, watch};
 
 struct Instance {
     cursor: Cursor,
@@ -51,15 +51,26 @@ fn recycle<T, U>(mut v: Vec<T>) -> Vec<U> {
     v.into_iter().map(|_| unreachable!("emptied")).collect()
 }
 
-/// Runs `frame` 2 times to warm up, then 198 times counting allocations.
+/// Runs `frame` 4 times to warm up (with a pause, so threads started in the first frames,
+/// rayon's included, have finished starting), then 196 times counting allocations.
 fn count(mut frame: impl FnMut(usize)) -> usize {
     frame(0);
     frame(1);
+    std::thread::sleep(Duration::from_millis(100));
+    frame(2);
+    frame(3);
     let before = allocations();
-    for f in 2..200 {
+    watch(true);
+    for f in 4..200 {
         frame(f);
     }
+    watch(false);
     allocations() - before
+}
+
+/// Where the first counted allocation came from, for the failure message.
+fn seen() -> String {
+    first_seen().unwrap_or_default()
 }
 
 // One test function: the counter is process-wide, so the two loops must not overlap.
@@ -89,7 +100,12 @@ fn steady_state_frames_allocate_nothing_serial_and_parallel() {
             }
         }
     });
-    assert_eq!(during, 0, "{during} allocations in 198 serial frames");
+    assert_eq!(
+        during,
+        0,
+        "{during} allocations in 196 serial frames; the first {}",
+        seen()
+    );
 
     // Batches on an engine that splits every call: the team (helper threads started in the
     // warm-up frames) allocates nothing either.
@@ -150,7 +166,10 @@ fn steady_state_frames_allocate_nothing_serial_and_parallel() {
             m_items = recycle(b);
         }
     });
-    assert_eq!(during, 0, "{during} allocations in 198 parallel batch frames");
+    assert_eq!(
+        during, 0,
+        "{during} allocations in 196 parallel batch frames"
+    );
 
     // The counter sees allocations (so the zeros above mean something), on any thread.
     let before = allocations();

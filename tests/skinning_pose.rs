@@ -412,10 +412,16 @@ fn dq_palette_from_local_matches_f64_and_the_matrix_path() {
                 let size = 1.0 + w.length().max(x.length() * scale) + m.col(3).truncate().length();
                 let (q, s) = (fast.dual_quats()[p], fast.scales()[p]);
                 let err = (dq_apply(&q, s, x) - w).length();
-                assert!(err <= 2e-6 * size, "round {round} entry {p}: {err} of {size}");
+                assert!(
+                    err <= 2e-6 * size,
+                    "round {round} entry {p}: {err} of {size}"
+                );
                 let (q, s) = (slow.dual_quats()[p], slow.scales()[p]);
                 let err = (dq_apply(&q, s, x) - w).length();
-                assert!(err <= 2e-6 * size, "matrix path, round {round} entry {p}: {err}");
+                assert!(
+                    err <= 2e-6 * size,
+                    "matrix path, round {round} entry {p}: {err}"
+                );
             }
         }
         assert_eq!(fast.is_coherent(), slow.is_coherent(), "round {round}");
@@ -481,7 +487,10 @@ fn fox_dq_palette_from_local_skins_as_the_matrix_path() {
                 .map(|(x, y)| (*x - *y).length())
                 .fold(0.0f32, f32::max);
             // The Fox is about 150 units tall: a few f32 roundings of that.
-            assert!(worst <= 8.0 * f32::EPSILON * size, "animation {a} t={t}: {worst} of {size}");
+            assert!(
+                worst <= 8.0 * f32::EPSILON * size,
+                "animation {a} t={t}: {worst} of {size}"
+            );
         }
     }
 }
@@ -530,13 +539,19 @@ fn batches_equal_the_one_item_calls_and_check_first() {
             let mut items: Vec<PaletteItem<'_, DqPalette>> = local
                 .iter()
                 .zip(dq.iter_mut())
-                .map(|(l, p)| PaletteItem { local: l, palette: p })
+                .map(|(l, p)| PaletteItem {
+                    local: l,
+                    palette: p,
+                })
                 .collect();
             e.dq_palettes_batch(sk, &mut items).unwrap();
             let mut items: Vec<PaletteItem<'_, MatrixPalette>> = local
                 .iter()
                 .zip(mp.iter_mut())
-                .map(|(l, p)| PaletteItem { local: l, palette: p })
+                .map(|(l, p)| PaletteItem {
+                    local: l,
+                    palette: p,
+                })
                 .collect();
             e.matrix_palettes_batch(sk, &mut items).unwrap();
             for i in 0..k {
@@ -579,12 +594,21 @@ fn batches_equal_the_one_item_calls_and_check_first() {
         let mut items: Vec<PaletteItem<'_, DqPalette>> = local
             .iter()
             .zip(dq.iter_mut())
-            .map(|(l, p)| PaletteItem { local: l, palette: p })
+            .map(|(l, p)| PaletteItem {
+                local: l,
+                palette: p,
+            })
             .collect();
         items[6].local = &short;
         let err = e.dq_palettes_batch(sk, &mut items).unwrap_err();
-        assert!(matches!(&err, Error::InvalidSkin(s) if s.contains("batch item 6")), "{err}");
-        assert!(dq.iter().zip(&before).all(|(p, b)| p.dual_quats() == &b[..]));
+        assert!(
+            matches!(&err, Error::InvalidSkin(s) if s.contains("batch item 6")),
+            "{err}"
+        );
+        assert!(dq
+            .iter()
+            .zip(&before)
+            .all(|(p, b)| p.dual_quats() == &b[..]));
         // A joint DQS cannot represent in items 2 and 5: the error, their palettes unchanged.
         let mut zero = local[2].clone();
         let leaf = sk.palette_joints()[sk.palette_len() - 1];
@@ -592,7 +616,10 @@ fn batches_equal_the_one_item_calls_and_check_first() {
         let mut items: Vec<PaletteItem<'_, DqPalette>> = local
             .iter()
             .zip(dq.iter_mut())
-            .map(|(l, p)| PaletteItem { local: l, palette: p })
+            .map(|(l, p)| PaletteItem {
+                local: l,
+                palette: p,
+            })
             .collect();
         items[2].local = &zero;
         items[5].local = &zero;

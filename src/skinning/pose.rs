@@ -482,11 +482,10 @@ impl DqPalette {
     /// unchanged.
     pub fn update_from_local(&mut self, skeleton: &Skeleton, local: &[Trs]) -> Result<(), Error> {
         skeleton.check("local pose", local.len(), skeleton.len())?;
-        let fast = skeleton.inverse_bind_sim.as_deref().filter(|_| {
-            local
-                .iter()
-                .all(|x| local_sim(x).is_some())
-        });
+        let fast = skeleton
+            .inverse_bind_sim
+            .as_deref()
+            .filter(|_| local.iter().all(|x| local_sim(x).is_some()));
         let Some(ibm) = fast else {
             return self.update_slow(skeleton, local);
         };
@@ -569,8 +568,8 @@ impl FromLocal for MatrixPalette {
 }
 
 /// What one palette update costs the parallel decision, per skeleton joint (measured on the
-/// AMD EPYC: about 25 ns a joint for the DQ fast path, 30 ns for matrices).
-const PALETTE_NS_PER_JOINT: f32 = 25.0;
+/// AMD EPYC: about 40 ns a joint for the DQ fast path, sampling not included).
+const PALETTE_NS_PER_JOINT: f32 = 40.0;
 
 impl crate::Engine {
     /// [`DqPalette::update_from_local`] of many instances of one skeleton in one call,
@@ -647,7 +646,9 @@ impl crate::Engine {
 /// Keeps `(i, e)` in `slot` when no error of a lower item is there (the batch calls report
 /// the lowest failing item, whichever thread found it first).
 pub(crate) fn keep_first(slot: &std::sync::Mutex<Option<(usize, Error)>>, i: usize, e: Error) {
-    let mut s = slot.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+    let mut s = slot
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
     if s.as_ref().is_none_or(|(k, _)| i < *k) {
         *s = Some((i, e));
     }
