@@ -491,7 +491,7 @@ mod team {
                     break;
                 }
                 spins += 1;
-                if spins % 64 != 0 || idle.elapsed() < SPIN {
+                if !spins.is_multiple_of(64) || idle.elapsed() < SPIN {
                     core::hint::spin_loop();
                     continue;
                 }

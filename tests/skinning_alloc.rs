@@ -93,7 +93,7 @@ fn steady_state_frames_allocate_nothing_serial_and_parallel() {
             x.dqs.update_from_local(sk, &x.local).unwrap();
             // Fox.glb has no normals.
             let nrm = m.skin().normals().map(|_| &mut x.nrm);
-            if i % 2 == 0 {
+            if i.is_multiple_of(2) {
                 e.skin_lbs(m.skin(), &x.lbs, &mut x.pos, nrm).unwrap();
             } else {
                 e.skin_dqs(m.skin(), &x.dqs, &mut x.pos, nrm).unwrap();
@@ -146,7 +146,7 @@ fn steady_state_frames_allocate_nothing_serial_and_parallel() {
         }));
         e.matrix_palettes_batch(sk, &mut p).unwrap();
         m_pal = recycle(p);
-        if f % 2 == 0 {
+        if f.is_multiple_of(2) {
             let mut b = recycle(std::mem::take(&mut dq_items));
             b.extend(inst.iter_mut().map(|x| BatchItem {
                 palette: &x.dqs,

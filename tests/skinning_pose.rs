@@ -529,10 +529,16 @@ fn batches_equal_the_one_item_calls_and_check_first() {
                 })
                 .collect();
             m.sample_batch(&e, &mut items).unwrap();
-            for i in 0..k {
-                m.sample_into(t(i), &mut cur1[i], &mut local1[i]).unwrap();
-                dq1[i].update_from_local(sk, &local1[i]).unwrap();
-                mp1[i].update_from_local(sk, &local1[i]).unwrap();
+            for (i, (((c, l), d), p)) in cur1
+                .iter_mut()
+                .zip(local1.iter_mut())
+                .zip(dq1.iter_mut())
+                .zip(mp1.iter_mut())
+                .enumerate()
+            {
+                m.sample_into(t(i), c, l).unwrap();
+                d.update_from_local(sk, l).unwrap();
+                p.update_from_local(sk, l).unwrap();
             }
             assert_eq!(local, local1, "frame {f}");
             assert_eq!(cur, cur1);
@@ -554,11 +560,11 @@ fn batches_equal_the_one_item_calls_and_check_first() {
                 })
                 .collect();
             e.matrix_palettes_batch(sk, &mut items).unwrap();
-            for i in 0..k {
-                assert_eq!(dq[i].dual_quats(), dq1[i].dual_quats());
-                assert_eq!(dq[i].scales(), dq1[i].scales());
-                assert_eq!(dq[i].is_coherent(), dq1[i].is_coherent());
-                assert_eq!(mp[i].matrices(), mp1[i].matrices());
+            for ((a, b), (x, y)) in dq.iter().zip(&dq1).zip(mp.iter().zip(&mp1)) {
+                assert_eq!(a.dual_quats(), b.dual_quats());
+                assert_eq!(a.scales(), b.scales());
+                assert_eq!(a.is_coherent(), b.is_coherent());
+                assert_eq!(x.matrices(), y.matrices());
             }
         }
         // Bad input: an error naming the item, nothing written.
