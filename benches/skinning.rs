@@ -142,6 +142,28 @@ fn report(title: &str, names: &[String], s: &[Series], base: &[(&str, usize)]) {
     }
 }
 
+/// The vertices with 8 influences: slots 0-3 as they are, slots 4-7 on the joints 7 further
+/// on (mod 32, the same half of the palette), every weight halved (the sum stays 1).
+fn eight_influences(verts: &[harness::skin::Vertex]) -> dualquat::skinning::Skin {
+    let pos: Vec<Vec3> = verts.iter().map(|v| v.pos).collect();
+    let nrm: Vec<Vec3> = verts.iter().map(|v| v.nrm).collect();
+    let j0: Vec<[u8; 4]> = verts.iter().map(|v| v.joints).collect();
+    let j1: Vec<[u8; 4]> = verts
+        .iter()
+        .map(|v| v.joints.map(|j| (j & 32) | ((j + 7) & 31)))
+        .collect();
+    let w: Vec<[f32; 4]> = verts.iter().map(|v| v.weights.map(|x| 0.5 * x)).collect();
+    dualquat::skinning::Skin::builder(&pos)
+        .normals(&nrm)
+        .joints_u8(&j0)
+        .weights_f32(&w)
+        .joints1_u8(&j1)
+        .weights1_f32(&w)
+        .influences(8)
+        .build(JOINTS)
+        .expect("skin")
+}
+
 #[allow(deprecated)] // _mm_getcsr / _mm_setcsr: the only way to set FTZ/DAZ on stable
 fn set_ftz_daz(on: bool) {
     #[cfg(target_arch = "x86_64")]
@@ -267,6 +289,26 @@ fn ratios() {
                 }),
             ));
         }
+        // 8 influences a vertex (the same vertices, slots 4-7 on other joints, every weight
+        // halved), serial: the cost of the second glTF set.
+        let e = Engine::new().serial();
+        let s8 = &*Box::leak(Box::new(eight_influences(&d.verts)));
+        v.push((
+            format!("lbs {}-serial, 8 influences", e.backend()),
+            Box::new(move || {
+                let mut o = o.borrow_mut();
+                let o = &mut *o;
+                e.skin_lbs(s8, &d.lbs, &mut o.p, Some(&mut o.n)).unwrap();
+            }),
+        ));
+        v.push((
+            format!("dqs {}-serial, 8 influences", e.backend()),
+            Box::new(move || {
+                let mut o = o.borrow_mut();
+                let o = &mut *o;
+                e.skin_dqs(s8, &d.dqs, &mut o.p, Some(&mut o.n)).unwrap();
+            }),
+        ));
         // Into a stride-8 float vertex buffer (position at 0, normal at 4), serial.
         let e = Engine::new().serial();
         let l8 = OutputLayout::POSITION_NORMAL_8;
@@ -352,28 +394,46 @@ fn ratios() {
     set_ftz_daz(false);
 }
 
-/// `--one METHOD VARIANT N REPS`: one variant only (for `perf stat`), e.g.
-/// `--one lbs avx512-serial 10000 2000` or `--one dqs glam 10000 500`.
+/// `--one METHOD VARIANT N REPS [wide]`: one variant only (for `perf record`), e.g.
+/// `--one lbs avx512-serial 10000 2000`, `--one dqs avx2-serial-interleaved 10000 500`,
+/// `--one dqs avx2-serial-into8 10000 500`, `--one dqs avx2-serial 10000 500 wide` (the
+/// spread palette) or `--one dqs glam 10000 500`.
 fn one(a: &[String]) {
     let (method, variant) = (a[0].as_str(), a[1].as_str());
     let n: usize = a[2].parse().expect("N");
     let reps: usize = a[3].parse().expect("REPS");
-    let d = data(n, Flips::Random, false);
+    let wide = a.iter().any(|x| x == "wide");
+    let d = data_wide(n, Flips::Random, false, wide);
     let (mut p, mut nn) = (Points::zeros(n), Points::zeros(n));
     let mut aos = vec![(Vec3::ZERO, Vec3::ZERO); n];
+    let (mut ib, il) = interleaved(&d.verts);
+    let mut vb = vec![0.0f32; 8 * n];
+    let l8 = OutputLayout::POSITION_NORMAL_8;
     let e = engines()
         .into_iter()
-        .find(|(name, _)| name == variant)
+        .find(|(name, _)| name == variant.trim_end_matches("-interleaved").trim_end_matches("-into8"))
         .map(|x| x.1);
     let t = Instant::now();
     for _ in 0..reps {
         match (method, &e) {
+            ("lbs", Some(e)) if variant.ends_with("-interleaved") => {
+                e.skin_lbs_interleaved(&mut ib, &il, n, &d.lbs).unwrap()
+            }
+            ("dqs", Some(e)) if variant.ends_with("-interleaved") => {
+                e.skin_dqs_interleaved(&mut ib, &il, n, &d.dqs).unwrap()
+            }
+            ("lbs", Some(e)) if variant.ends_with("-into8") => {
+                e.skin_lbs_into(&d.skin, &d.lbs, &mut vb, &l8).unwrap()
+            }
+            ("dqs", Some(e)) if variant.ends_with("-into8") => {
+                e.skin_dqs_into(&d.skin, &d.dqs, &mut vb, &l8).unwrap()
+            }
             ("lbs", Some(e)) => e.skin_lbs(&d.skin, &d.lbs, &mut p, Some(&mut nn)).unwrap(),
             ("dqs", Some(e)) => e.skin_dqs(&d.skin, &d.dqs, &mut p, Some(&mut nn)).unwrap(),
             ("lbs", None) => glam_lbs(&d.mats, &d.verts, &mut aos),
             _ => glam_dqs(&d.qq, &d.verts, &mut aos),
         }
-        black_box((&p, &aos));
+        black_box((&p, &aos, &ib, &vb));
     }
     let s = t.elapsed().as_secs_f64();
     println!(

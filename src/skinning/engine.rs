@@ -141,8 +141,8 @@ impl Engine {
             pos: skin.positions.columns(),
             nrm: skin.normals.as_ref().map(Points::columns),
             tan: None,
-            idx: [0, 1, 2, 3].map(|s| &j[slot(s)..slot(s) + n]),
-            w: [0, 1, 2, 3].map(|s| &w[slot(s)..slot(s) + n]),
+            idx: core::array::from_fn(|s| &j[slot(s)..slot(s) + n]),
+            w: core::array::from_fn(|s| &w[slot(s)..slot(s) + n]),
             out: Soa {
                 pos: out_pos,
                 nrm: out_nrm,

@@ -10,11 +10,23 @@
 //! (inside the palette; finite, not negative, not all zero), so a failed call writes nothing.
 //! The vertices then go through the SoA kernels 256 at a time via stack columns: no SoA copy
 //! of the mesh, and no read or write outside `buf`.
+//!
+//! Both passes read a vector of vertices at a time with the backend's record loads
+//! ([`SkinLanes::load_words4`](crate::kernel::lanes::SkinLanes::load_words4): one unaligned
+//! 16-byte load a vertex and attribute, then a transpose in registers), and the skinned
+//! attributes go back with its record stores (an 8-byte and a 4-byte store a vertex and
+//! attribute): no per-byte work. Where a vector's 16-byte reads would pass the buffer's end
+//! (the last vertices), its attributes are read a field at a time instead.
+//!
+//! The layout holds at most 4 influences a vertex (one joints and one weights array);
+//! skins of 5 to 8 go through a [`Skin`](super::Skin) ([`Engine::skin_lbs`] and the like).
 
-use super::kernel::{Chunk, Pal, Soa, Work};
+use super::kernel::{Chunk, Pal, Work};
+use super::output::{OutputLayout, Strided};
 use super::palette::{DqPalette, MatrixPalette};
 use crate::error::Error;
-use crate::kernel::Workload;
+use crate::kernel::lanes::{Lanes, MAX_LANES, SLOTS};
+use crate::kernel::{Isa, Workload};
 use crate::par::{Cost, Split};
 use crate::Engine;
 
@@ -56,7 +68,7 @@ pub struct VertexLayout {
     pub weights: usize,
     /// Their format.
     pub weight_format: WeightFormat,
-    /// Influences per vertex, 1 to 4.
+    /// Influences per vertex, 1 to 4 (a [`Skin`](super::Skin) takes up to 8).
     pub influences: usize,
     /// Where the skinned position is written: 3 `f32` (may be `position`: overwrite).
     pub out_position: usize,
@@ -74,32 +86,22 @@ impl VertexLayout {
             return bad("out_normal without an input normal".into());
         }
         let k = self.influences;
-        let isz = match self.joint_format {
-            IndexFormat::U8 => 1,
-            IndexFormat::U16 => 2,
-        };
-        let wsz = match self.weight_format {
-            WeightFormat::F32 => 4,
-            WeightFormat::Unorm8 => 1,
-            WeightFormat::Unorm16 => 2,
-        };
-        let mut fields = vec![
-            ("position", self.position, 12),
-            ("joints", self.joints, isz * k),
-            ("weights", self.weights, wsz * k),
-            ("out_position", self.out_position, 12),
+        let fields = [
+            Some(("position", self.position, 12)),
+            Some(("joints", self.joints, self.index_bytes() * k)),
+            Some(("weights", self.weights, self.weight_bytes() * k)),
+            Some(("out_position", self.out_position, 12)),
+            self.normal.map(|n| ("normal", n, 12)),
+            self.out_normal.map(|n| ("out_normal", n, 12)),
         ];
-        if let Some(n) = self.normal {
-            fields.push(("normal", n, 12));
-        }
         if let Some(n) = self.out_normal {
-            fields.push(("out_normal", n, 12));
-            if n < self.out_position + 12 && self.out_position < n + 12 {
+            if n < self.out_position.saturating_add(12) && self.out_position < n.saturating_add(12)
+            {
                 return bad("out_position and out_normal overlap".into());
             }
         }
         let mut end = 0usize;
-        for (name, off, size) in fields {
+        for (name, off, size) in fields.into_iter().flatten() {
             match off.checked_add(size) {
                 Some(e) if e <= self.stride => end = end.max(e),
                 _ => {
@@ -127,6 +129,21 @@ impl VertexLayout {
         }
     }
 
+    fn index_bytes(&self) -> usize {
+        match self.joint_format {
+            IndexFormat::U8 => 1,
+            IndexFormat::U16 => 2,
+        }
+    }
+
+    fn weight_bytes(&self) -> usize {
+        match self.weight_format {
+            WeightFormat::F32 => 4,
+            WeightFormat::Unorm8 => 1,
+            WeightFormat::Unorm16 => 2,
+        }
+    }
+
     #[inline]
     fn joint(&self, v: &[u8], s: usize) -> u16 {
         match self.joint_format {
@@ -141,7 +158,10 @@ impl VertexLayout {
     #[inline]
     fn weight(&self, v: &[u8], s: usize) -> f32 {
         match self.weight_format {
-            WeightFormat::F32 => f32_at(v, self.weights + 4 * s),
+            WeightFormat::F32 => {
+                let o = self.weights + 4 * s;
+                f32::from_le_bytes([v[o], v[o + 1], v[o + 2], v[o + 3]])
+            }
             WeightFormat::Unorm8 => f32::from(v[self.weights + s]) / 255.0,
             WeightFormat::Unorm16 => {
                 let o = self.weights + 2 * s;
@@ -149,11 +169,159 @@ impl VertexLayout {
             }
         }
     }
+
+    /// The layout of the skinned attributes, as the strided output writes them.
+    fn output(&self) -> OutputLayout {
+        OutputLayout {
+            stride: self.stride,
+            position: Some(self.out_position),
+            normal: self.out_normal,
+            tangent: None,
+        }
+    }
 }
 
-#[inline]
-fn f32_at(v: &[u8], o: usize) -> f32 {
-    f32::from_le_bytes([v[o], v[o + 1], v[o + 2], v[o + 3]])
+/// The indices and weights of vertices `range`, one at a time, as the layout stores them:
+/// the first vertex (in order) with an index past the palette, a weight that is negative or
+/// not finite, or weights that are all zero, is the error.
+fn check_vertices(
+    l: &VertexLayout,
+    buf: &[u8],
+    range: core::ops::Range<usize>,
+    palette_len: usize,
+) -> Result<(), Error> {
+    for i in range {
+        let v = &buf[i * l.stride..];
+        let mut sum = 0.0f32;
+        for s in 0..l.influences {
+            let j = usize::from(l.joint(v, s));
+            if j >= palette_len {
+                return Err(Error::JointOutOfRange {
+                    joint: j,
+                    palette_len,
+                });
+            }
+            let w = l.weight(v, s);
+            if !w.is_finite() || w < 0.0 {
+                return Err(Error::BadWeights {
+                    vertex: i,
+                    reason: if w.is_finite() {
+                        "a weight is negative"
+                    } else {
+                        "a weight is not finite"
+                    },
+                });
+            }
+            sum += w;
+        }
+        if sum < f32::MIN_POSITIVE {
+            return Err(Error::BadWeights {
+                vertex: i,
+                reason: "all weights are zero (or subnormal)",
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Words 0..4 of the records of `c <= L::N` vertices from byte `at` of `buf`, `stride` apart
+/// (`size` bytes of each are the field, inside `buf` by the layout check): the backend's
+/// record load when the vector's 16-byte reads stay inside `buf`, else a field at a time
+/// (the other bytes and lanes zero).
+#[inline(always)]
+fn words<L: Lanes>(buf: &[u8], at: usize, stride: usize, c: usize, size: usize) -> [L; 4] {
+    let span = (L::N - 1) * stride + 16;
+    if c == L::N && buf.len() >= at && buf.len() - at >= span {
+        return L::load_words4(&buf[at..], stride);
+    }
+    let mut w = [[0.0f32; MAX_LANES]; 4];
+    for lane in 0..c {
+        let o = at + lane * stride;
+        let mut r = [0u8; 16];
+        r[..size].copy_from_slice(&buf[o..o + size]);
+        for (k, col) in w.iter_mut().enumerate() {
+            col[lane] = f32::from_bits(u32::from_le_bytes([
+                r[4 * k],
+                r[4 * k + 1],
+                r[4 * k + 2],
+                r[4 * k + 3],
+            ]));
+        }
+    }
+    [
+        L::load(&w[0]),
+        L::load(&w[1]),
+        L::load(&w[2]),
+        L::load(&w[3]),
+    ]
+}
+
+/// The joints and weights (as `f32`, not yet flushed) of `c` vertices from vertex `first`,
+/// slot-major: `idx[s][lane]`, `w[s][lane]` for `s < influences`, lanes past `c` zero.
+#[allow(
+    clippy::needless_range_loop,
+    reason = "slot- and lane-indexed parallel arrays"
+)]
+#[inline(always)]
+fn influences<L: Lanes>(
+    l: &VertexLayout,
+    buf: &[u8],
+    first: usize,
+    c: usize,
+    idx: &mut [[u32; MAX_LANES]; 4],
+    w: &mut [[f32; MAX_LANES]; 4],
+) {
+    let k = l.influences;
+    let base = first * l.stride;
+    let mut raw = [[0.0f32; MAX_LANES]; 4];
+    let jw = words::<L>(buf, base + l.joints, l.stride, c, l.index_bytes() * k);
+    for (d, v) in raw.iter_mut().zip(jw) {
+        v.store(d);
+    }
+    // Fixed-length loops over a vector's lanes: LLVM turns them into vector shifts and masks.
+    match l.joint_format {
+        IndexFormat::U8 => {
+            for s in 0..k {
+                for lane in 0..L::N {
+                    idx[s][lane] = (raw[0][lane].to_bits() >> (8 * s)) & 0xff;
+                }
+            }
+        }
+        IndexFormat::U16 => {
+            for s in 0..k {
+                for lane in 0..L::N {
+                    idx[s][lane] = (raw[s / 2][lane].to_bits() >> (16 * (s % 2))) & 0xffff;
+                }
+            }
+        }
+    }
+    let ww = words::<L>(buf, base + l.weights, l.stride, c, l.weight_bytes() * k);
+    for (d, v) in raw.iter_mut().zip(ww) {
+        v.store(d);
+    }
+    match l.weight_format {
+        WeightFormat::F32 => {
+            for s in 0..k {
+                w[s][..L::N].copy_from_slice(&raw[s][..L::N]);
+            }
+        }
+        WeightFormat::Unorm8 => {
+            for s in 0..k {
+                for lane in 0..L::N {
+                    let q = (raw[0][lane].to_bits() >> (8 * s)) & 0xff;
+                    w[s][lane] = q as f32 / 255.0;
+                }
+            }
+        }
+        WeightFormat::Unorm16 => {
+            for s in 0..k {
+                for lane in 0..L::N {
+                    let q = (raw[s / 2][lane].to_bits() >> (16 * (s % 2))) & 0xffff;
+                    w[s][lane] = q as f32 / 65535.0;
+                }
+            }
+        }
+    }
 }
 
 /// Vertices `stride` bytes apart, split at a vertex index.
@@ -243,37 +411,21 @@ impl Engine {
         if count == 0 {
             return Ok(());
         }
-        for i in 0..count {
-            let v = &buf[i * l.stride..];
-            let mut sum = 0.0f32;
-            for s in 0..l.influences {
-                let j = usize::from(l.joint(v, s));
-                if j >= palette_len {
-                    return Err(Error::JointOutOfRange {
-                        joint: j,
-                        palette_len,
-                    });
-                }
-                let w = l.weight(v, s);
-                if !w.is_finite() || w < 0.0 {
-                    return Err(Error::BadWeights {
-                        vertex: i,
-                        reason: if w.is_finite() {
-                            "a weight is negative"
-                        } else {
-                            "a weight is not finite"
-                        },
-                    });
-                }
-                sum += w;
-            }
-            if sum < f32::MIN_POSITIVE {
-                return Err(Error::BadWeights {
-                    vertex: i,
-                    reason: "all weights are zero (or subnormal)",
-                });
-            }
+        // Every vertex's indices and weights, before anything is written (one pass on this
+        // engine's backend, serial).
+        let mut res = Ok(());
+        if let Some(isa) = Isa::new(self.backend()) {
+            isa.run(Check {
+                l,
+                buf,
+                n: count,
+                palette_len,
+                res: &mut res,
+            });
+        } else {
+            res = check_vertices(l, buf, 0..count, palette_len);
         }
+        res?;
         let l = *l;
         let verts = Verts {
             buf,
@@ -282,11 +434,72 @@ impl Engine {
         };
         let cost = Cost {
             bytes: (2 * l.stride).min(u32::MAX as usize) as u32,
-            ns: 8.0,
+            ns: 4.0,
         };
         self.run(verts, count, cost, |v: Verts<'_>| Blocks { pal, l, v });
         Ok(())
     }
+}
+
+/// The validation pass: [`check_vertices`]'s answer, a vector of vertices at a time.
+struct Check<'a> {
+    l: &'a VertexLayout,
+    buf: &'a [u8],
+    n: usize,
+    palette_len: usize,
+    res: &'a mut Result<(), Error>,
+}
+
+impl Workload for Check<'_> {
+    fn reference(self) {
+        *self.res = check_vertices(self.l, self.buf, 0..self.n, self.palette_len);
+    }
+    #[inline(always)]
+    fn simd<L: Lanes>(self) {
+        *self.res = check_fast::<L>(self.l, self.buf, self.n, self.palette_len);
+    }
+}
+
+/// Per vector: every lane's indices below the palette, weights finite and not negative,
+/// their sum (in slot order, as [`check_vertices`] adds them) not below `f32::MIN_POSITIVE`;
+/// a vector with a lane that fails is handed to [`check_vertices`], which names the error.
+#[allow(
+    clippy::needless_range_loop,
+    reason = "slot- and lane-indexed parallel arrays"
+)]
+#[inline(always)]
+fn check_fast<L: Lanes>(
+    l: &VertexLayout,
+    buf: &[u8],
+    n: usize,
+    palette_len: usize,
+) -> Result<(), Error> {
+    let (mut idx, mut w) = ([[0u32; MAX_LANES]; 4], [[0.0f32; MAX_LANES]; 4]);
+    let limit = u32::try_from(palette_len).unwrap_or(u32::MAX);
+    let mut i = 0;
+    while i < n {
+        let c = (n - i).min(L::N);
+        influences::<L>(l, buf, i, c, &mut idx, &mut w);
+        let mut bad = [false; MAX_LANES];
+        let mut sum = [0.0f32; MAX_LANES];
+        for s in 0..l.influences {
+            for lane in 0..L::N {
+                let x = w[s][lane];
+                // Not (0 <= x <= MAX): negative, infinite or NaN.
+                bad[lane] |= idx[s][lane] >= limit || !(0.0..=f32::MAX).contains(&x);
+                sum[lane] += x;
+            }
+        }
+        let mut any = false;
+        for lane in 0..c {
+            any |= bad[lane] || sum[lane] < f32::MIN_POSITIVE;
+        }
+        if any {
+            check_vertices(l, buf, i..i + c, palette_len)?;
+        }
+        i += c;
+    }
+    Ok(())
 }
 
 /// One part of an interleaved call: its vertices, skinned `BLOCK` at a time through stack
@@ -299,9 +512,12 @@ struct Blocks<'a> {
     v: Verts<'a>,
 }
 
+/// What a block's kernel call reads: its stack columns, and the buffer it writes.
+type BlockWork<'a> = Work<'a, u16, f32, Strided<&'a mut [u8]>>;
+
 /// How [`blocks`] runs one block: the oracle or a lane type, chosen at compile time.
 trait RunBlock {
-    fn run(w: Work<'_, u16, f32, Soa<'_>>);
+    fn run(w: BlockWork<'_>);
 }
 
 /// The oracle.
@@ -309,7 +525,7 @@ struct Oracle;
 
 impl RunBlock for Oracle {
     #[inline(always)]
-    fn run(w: Work<'_, u16, f32, Soa<'_>>) {
+    fn run(w: BlockWork<'_>) {
         w.reference();
     }
 }
@@ -317,89 +533,105 @@ impl RunBlock for Oracle {
 /// The SIMD kernels at lane type `L`.
 struct Simd<L>(core::marker::PhantomData<L>);
 
-impl<L: crate::kernel::lanes::Lanes> RunBlock for Simd<L> {
+impl<L: Lanes> RunBlock for Simd<L> {
     #[inline(always)]
-    fn run(w: Work<'_, u16, f32, Soa<'_>>) {
+    fn run(w: BlockWork<'_>) {
         w.simd::<L>();
     }
 }
 
 impl Workload for Blocks<'_> {
     fn reference(self) {
-        blocks::<Oracle>(self.pal, &self.l, self.v.buf, self.v.n);
+        blocks::<glam::Vec4, Oracle>(self.pal, &self.l, self.v.buf, self.v.n);
     }
     #[inline(always)]
-    fn simd<L: crate::kernel::lanes::Lanes>(self) {
-        blocks::<Simd<L>>(self.pal, &self.l, self.v.buf, self.v.n);
+    fn simd<L: Lanes>(self) {
+        blocks::<L, Simd<L>>(self.pal, &self.l, self.v.buf, self.v.n);
     }
 }
 
+/// A block's stack columns.
+struct Cols {
+    pos: [[f32; BLOCK]; 3],
+    nrm: [[f32; BLOCK]; 3],
+    idx: [[u16; BLOCK]; 4],
+    w: [[f32; BLOCK]; 4],
+}
+
 /// Skins the `n` vertices of `buf` (the last one may end before the stride), `BLOCK` at a
-/// time through stack columns, each block by `R`.
+/// time: each block's attributes read a vector at a time by `G`'s record loads into stack
+/// columns, skinned by `R` and written back into `buf` by the strided output.
+#[allow(
+    clippy::needless_range_loop,
+    reason = "slot- and lane-indexed parallel arrays"
+)]
 #[inline(always)]
-fn blocks<R: RunBlock>(pal: Pal<'_>, l: &VertexLayout, buf: &mut [u8], n: usize) {
+fn blocks<G: Lanes, R: RunBlock>(pal: Pal<'_>, l: &VertexLayout, buf: &mut [u8], n: usize) {
     let has_n = l.out_normal.is_some();
     let k = l.influences;
+    let st = l.stride;
+    let out = l.output();
+    // Made once a part (not a block): the columns of a block only ever hold its vertices.
+    let mut c = Cols {
+        pos: [[0.0; BLOCK]; 3],
+        nrm: [[0.0; BLOCK]; 3],
+        idx: [[0; BLOCK]; 4],
+        w: [[0.0; BLOCK]; 4],
+    };
+    let (mut idx, mut w) = ([[0u32; MAX_LANES]; 4], [[0.0f32; MAX_LANES]; 4]);
     let mut start = 0;
     while start < n {
         let m = (n - start).min(BLOCK);
-        let mut pos = [[0f32; BLOCK]; 3];
-        let mut nrm = [[0f32; BLOCK]; 3];
-        let mut idx = [[0u16; BLOCK]; 4];
-        let mut w = [[0f32; BLOCK]; 4];
-        for i in 0..m {
-            let v = &buf[(start + i) * l.stride..];
-            for c in 0..3 {
-                pos[c][i] = f32_at(v, l.position + 4 * c);
-                if let (true, Some(o)) = (has_n, l.normal) {
-                    nrm[c][i] = f32_at(v, o + 4 * c);
+        let mut i = 0;
+        while i < m {
+            let cnt = (m - i).min(G::N);
+            let v = start + i;
+            let p = words::<G>(buf, v * st + l.position, st, cnt, 12);
+            for a in 0..3 {
+                p[a].store(&mut c.pos[a][i..]);
+            }
+            if let (true, Some(o)) = (has_n, l.normal) {
+                let q = words::<G>(buf, v * st + o, st, cnt, 12);
+                for a in 0..3 {
+                    q[a].store(&mut c.nrm[a][i..]);
                 }
             }
+            influences::<G>(l, buf, v, cnt, &mut idx, &mut w);
             for s in 0..k {
-                idx[s][i] = l.joint(v, s);
-                w[s][i] = super::skin::flush(l.weight(v, s));
-            }
-        }
-        let mut op = [[0f32; BLOCK]; 3];
-        let mut on = [[0f32; BLOCK]; 3];
-        {
-            let [p0, p1, p2] = &mut op;
-            let [n0, n1, n2] = &mut on;
-            // Slots past `k` repeat the last used one and are not read (explicit arrays, no
-            // closures: all of this inlines into the backend's function).
-            let (s1, s2, s3) = (1.min(k - 1), 2.min(k - 1), 3.min(k - 1));
-            let chunk = Chunk {
-                pos: [&pos[0][..m], &pos[1][..m], &pos[2][..m]],
-                nrm: if has_n {
-                    Some([&nrm[0][..m], &nrm[1][..m], &nrm[2][..m]])
-                } else {
-                    None
-                },
-                idx: [&idx[0][..m], &idx[s1][..m], &idx[s2][..m], &idx[s3][..m]],
-                w: [&w[0][..m], &w[s1][..m], &w[s2][..m], &w[s3][..m]],
-                tan: None,
-                out: Soa {
-                    pos: [&mut p0[..m], &mut p1[..m], &mut p2[..m]],
-                    nrm: if has_n {
-                        Some([&mut n0[..m], &mut n1[..m], &mut n2[..m]])
-                    } else {
-                        None
-                    },
-                },
-            };
-            R::run(Work { pal, k, chunk });
-        }
-        for i in 0..m {
-            let v = &mut buf[(start + i) * l.stride..];
-            for c in 0..3 {
-                let o = l.out_position + 4 * c;
-                v[o..o + 4].copy_from_slice(&op[c][i].to_le_bytes());
-                if let Some(no) = l.out_normal {
-                    let o = no + 4 * c;
-                    v[o..o + 4].copy_from_slice(&on[c][i].to_le_bytes());
+                for lane in 0..G::N {
+                    // Indices are below the palette (checked) and at most u16 (the format).
+                    c.idx[s][i + lane] = idx[s][lane] as u16;
+                    c.w[s][i + lane] = super::skin::flush(w[s][lane]);
                 }
             }
+            i += cnt;
         }
+        // Slots past `k` repeat the last used one and are not read (explicit arrays, no
+        // closures: all of this inlines into the backend's function).
+        let mut si = [&c.idx[0][..m]; SLOTS];
+        let mut sw = [&c.w[0][..m]; SLOTS];
+        for s in 0..SLOTS {
+            si[s] = &c.idx[s.min(k - 1)][..m];
+            sw[s] = &c.w[s.min(k - 1)][..m];
+        }
+        let at = start * st;
+        let chunk = Chunk {
+            pos: [&c.pos[0][..m], &c.pos[1][..m], &c.pos[2][..m]],
+            nrm: if has_n {
+                Some([&c.nrm[0][..m], &c.nrm[1][..m], &c.nrm[2][..m]])
+            } else {
+                None
+            },
+            idx: si,
+            w: sw,
+            tan: None,
+            out: Strided {
+                buf: &mut buf[at..],
+                l: out,
+                n: m,
+            },
+        };
+        R::run(Work { pal, k, chunk });
         start += m;
     }
 }

@@ -12,7 +12,7 @@
 
 use super::palette::{DqPalette, MatrixPalette};
 use super::reference::{self, Influences};
-use crate::kernel::lanes::{Columns, Lanes, Row, MAX_LANES, ROW};
+use crate::kernel::lanes::{Columns, Lanes, Row, MAX_LANES, ROW, SLOTS};
 use crate::kernel::Workload;
 use crate::par::Split;
 use glam::Vec3;
@@ -47,15 +47,15 @@ impl WeightElem for u16 {
 }
 
 /// The columns of one piece of a skinning call: bind-pose positions (and normals, tangents),
-/// the influence columns (4 entries; slots past `k` repeat slot 0 and are not read), and
+/// the influence columns ([`SLOTS`] entries; slots past `k` repeat slot 0 and are not read), and
 /// where the results go (`out`). All columns have `out.len()` elements.
 pub(crate) struct Chunk<'a, I, W, O> {
     pub pos: [&'a [f32]; 3],
     pub nrm: Option<[&'a [f32]; 3]>,
     /// Tangents `x, y, z, w` (`w`, the handedness, is copied).
     pub tan: Option<[&'a [f32]; 4]>,
-    pub idx: [&'a [I]; 4],
-    pub w: [&'a [W]; 4],
+    pub idx: [&'a [I]; SLOTS],
+    pub w: [&'a [W]; SLOTS],
     pub out: O,
 }
 
@@ -220,7 +220,7 @@ impl<I: JointIndex, W: WeightElem, O: Out> Work<'_, I, W, O> {
         } = self.chunk;
         let (want_n, want_t) = (out.normals(), out.tangents());
         for i in 0..out.len() {
-            let mut inf: Influences = ([0; 4], [0.0; 4], self.k);
+            let mut inf: Influences = ([0; SLOTS], [0.0; SLOTS], self.k);
             for s in 0..self.k {
                 inf.0[s] = idx[s][i].into() as usize;
                 inf.1[s] = w[s][i].to_f32();
@@ -291,15 +291,20 @@ fn drive<L: Lanes, I: JointIndex, W: WeightElem, O: Out>(
     // its canonical joints is not in one hemisphere, see `DqPalette`); a coherent palette
     // blends with the weights as stored, which gives the same motion (module docs).
     let signed = matches!(pal, Pal::Dqs(p) if !p.coherent);
+    // One kernel per slot count up to 4; 5 to 7 slots run the 8-slot kernel with the
+    // slots past `k` on joint 0 at weight 0 (a few FMAs of zero, no extra code to compile).
+    let a = (pal, table, cols, last, (nrm, tan), k);
     match (k, signed) {
-        (1, false) => walk::<L, I, W, O, 1, false>(pal, table, cols, last, (nrm, tan), &mut c, n),
-        (2, false) => walk::<L, I, W, O, 2, false>(pal, table, cols, last, (nrm, tan), &mut c, n),
-        (3, false) => walk::<L, I, W, O, 3, false>(pal, table, cols, last, (nrm, tan), &mut c, n),
-        (_, false) => walk::<L, I, W, O, 4, false>(pal, table, cols, last, (nrm, tan), &mut c, n),
-        (1, true) => walk::<L, I, W, O, 1, true>(pal, table, cols, last, (nrm, tan), &mut c, n),
-        (2, true) => walk::<L, I, W, O, 2, true>(pal, table, cols, last, (nrm, tan), &mut c, n),
-        (3, true) => walk::<L, I, W, O, 3, true>(pal, table, cols, last, (nrm, tan), &mut c, n),
-        (_, true) => walk::<L, I, W, O, 4, true>(pal, table, cols, last, (nrm, tan), &mut c, n),
+        (1, false) => walk::<L, I, W, O, 1, false>(a, &mut c, n),
+        (2, false) => walk::<L, I, W, O, 2, false>(a, &mut c, n),
+        (3, false) => walk::<L, I, W, O, 3, false>(a, &mut c, n),
+        (4, false) => walk::<L, I, W, O, 4, false>(a, &mut c, n),
+        (_, false) => walk::<L, I, W, O, SLOTS, false>(a, &mut c, n),
+        (1, true) => walk::<L, I, W, O, 1, true>(a, &mut c, n),
+        (2, true) => walk::<L, I, W, O, 2, true>(a, &mut c, n),
+        (3, true) => walk::<L, I, W, O, 3, true>(a, &mut c, n),
+        (4, true) => walk::<L, I, W, O, 4, true>(a, &mut c, n),
+        (_, true) => walk::<L, I, W, O, SLOTS, true>(a, &mut c, n),
     }
 }
 
@@ -337,13 +342,20 @@ fn stage<L: Lanes, I: JointIndex, W: WeightElem>(
 #[repr(C, align(64))]
 struct Aligned<T>(T);
 
+/// What [`walk`] reads besides the chunk: the palette, its table and columns, the last
+/// joint, whether normals and tangents are written, and the slots used.
+type WalkArgs<'a> = (
+    Pal<'a>,
+    &'a [Row],
+    Option<&'a Columns>,
+    u32,
+    (bool, bool),
+    usize,
+);
+
 #[inline(always)]
 fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const SIGNED: bool>(
-    pal: Pal<'_>,
-    table: &[Row],
-    cols: Option<&Columns>,
-    last: u32,
-    (nrm, tan): (bool, bool),
+    (pal, table, cols, last, (nrm, tan), k): WalkArgs<'_>,
     c: &mut Chunk<'_, I, W, O>,
     n: usize,
 ) {
@@ -351,8 +363,8 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const SI
     // Cache-line aligned, so a vector store of a slot's lanes is never split across lines
     // and the per-lane loads that follow are forwarded from it.
     let (mut offs, mut ws) = (
-        Aligned([[0u32; MAX_LANES]; 4]),
-        Aligned([[0.0f32; MAX_LANES]; 4]),
+        Aligned([[0u32; MAX_LANES]; SLOTS]),
+        Aligned([[0.0f32; MAX_LANES]; SLOTS]),
     );
     let (offs, ws) = (&mut offs.0, &mut ws.0);
     let mul = if cols.is_some() { 1 } else { ROW as u32 };
@@ -362,12 +374,17 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const SI
         Pal::Dqs(p) if p.unit_scale => 8,
         Pal::Dqs(_) => 10,
     };
+    // Fields 8.. (LBS's third row, DQS's scale and weight sum) blended and transposed only
+    // where they are read.
+    let hi = fields > 8;
+    // Slots `k..K` (only when 5 to 7 slots run the 8-slot kernel) stay joint 0, weight 0.
+    let used = k.min(K);
     let mut i = 0;
     while i < n {
         let end = (i + L::N).min(n);
         let m = end - i;
         if m == L::N {
-            for s in 0..K {
+            for s in 0..used {
                 stage::<L, I, W>(
                     &c.idx[s][i..end],
                     &c.w[s][i..end],
@@ -380,10 +397,10 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const SI
         } else {
             // The last, partial vector: padding lanes are joint 0 with weight 1 (a valid
             // vertex: no lane computes on garbage or divides by zero).
-            *offs = [[0u32; MAX_LANES]; 4];
-            *ws = [[0.0f32; MAX_LANES]; 4];
+            *offs = [[0u32; MAX_LANES]; SLOTS];
+            *ws = [[0.0f32; MAX_LANES]; SLOTS];
             ws[0] = [1.0; MAX_LANES];
-            for s in 0..K {
+            for s in 0..used {
                 let (ix, wx) = (&c.idx[s][i..end], &c.w[s][i..end]);
                 for l in 0..m {
                     let j: u32 = ix[l].into();
@@ -407,8 +424,8 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const SI
                 let sws = &mut sws.0;
                 // Explicit loops (no `array::from_fn` closures): everything here must inline
                 // into the backend's `#[target_feature]` function.
-                let mut q = [[L::zero(); 4]; 4];
-                let mut w = [L::zero(); 4];
+                let mut q = [[L::zero(); 4]; SLOTS];
+                let mut w = [L::zero(); SLOTS];
                 for s in 0..K {
                     q[s] = L::gather_real(table, &offs[s]);
                     w[s] = L::load(&ws[s]);
@@ -428,11 +445,11 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const SI
                     );
                     L::select(d.lt(zero), w[s].neg(), w[s]).store(&mut sws[s]);
                 }
-                L::blend_rows::<K>(table, offs, sws, ws, &mut rows);
+                L::blend_rows::<K>(table, offs, sws, ws, &mut rows, hi);
             } else {
-                L::blend_rows::<K>(table, offs, ws, ws, &mut rows);
+                L::blend_rows::<K>(table, offs, ws, ws, &mut rows, hi);
             }
-            L::transpose_rows(&rows)
+            L::transpose_rows(&rows, hi)
         };
         let p = [
             ld(c.pos[0], i, end),
@@ -475,18 +492,18 @@ fn blend_columns<L: Lanes, const K: usize, const SIGNED: bool, const T: usize>(
     cols: &Columns,
     joints: usize,
     fields: usize,
-    idx: &[[u32; MAX_LANES]; 4],
-    ws: &[[f32; MAX_LANES]; 4],
+    idx: &[[u32; MAX_LANES]; SLOTS],
+    ws: &[[f32; MAX_LANES]; SLOTS],
 ) -> [L; ROW] {
     // Explicit loops (no `array::from_fn` closures): everything here must inline into the
     // backend's `#[target_feature]` function.
     let mut f = [L::zero(); ROW];
-    let mut w = [L::zero(); 4];
+    let mut w = [L::zero(); SLOTS];
     for s in 0..K {
         w[s] = L::load(&ws[s]);
     }
     if SIGNED {
-        let mut q = [[L::zero(); 4]; 4];
+        let mut q = [[L::zero(); 4]; SLOTS];
         for c in 0..4 {
             let v = L::lookup::<K, T>(cols, joints, c, idx);
             for s in 0..K {

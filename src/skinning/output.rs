@@ -134,7 +134,7 @@ impl Sink for &mut [f32] {
     }
     #[inline(always)]
     fn store3<L: Lanes>(&mut self, at: usize, stride: usize, m: usize, v: [L; 3]) {
-        L::store_strided(v, &mut self[at..], stride, m);
+        L::store_floats3(v, &mut self[at..], stride, m);
     }
 }
 
@@ -152,22 +152,9 @@ impl Sink for &mut [u8] {
     fn set(&mut self, at: usize, v: f32) {
         self[at..at + 4].copy_from_slice(&v.to_le_bytes());
     }
-    #[allow(
-        clippy::needless_range_loop,
-        reason = "lane- and component-indexed parallel arrays"
-    )]
     #[inline(always)]
     fn store3<L: Lanes>(&mut self, at: usize, stride: usize, m: usize, v: [L; 3]) {
-        let mut c = [[0.0f32; MAX_LANES]; 3];
-        for k in 0..3 {
-            v[k].store(&mut c[k]);
-        }
-        for l in 0..m {
-            let o = at + l * stride;
-            for k in 0..3 {
-                self.set(o + 4 * k, c[k][l]);
-            }
-        }
+        L::store_words3(v, &mut self[at..], stride, m);
     }
 }
 
@@ -296,8 +283,8 @@ fn chunk<'a, I, W, O>(skin: &'a Skin, j: &'a [I], w: &'a [W], out: O) -> Chunk<'
             let [x, y, z] = p.columns();
             [x, y, z, &w[..]]
         }),
-        idx: [0, 1, 2, 3].map(|s| &j[slot(s)..slot(s) + n]),
-        w: [0, 1, 2, 3].map(|s| &w[slot(s)..slot(s) + n]),
+        idx: core::array::from_fn(|s| &j[slot(s)..slot(s) + n]),
+        w: core::array::from_fn(|s| &w[slot(s)..slot(s) + n]),
         out,
     }
 }

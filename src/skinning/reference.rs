@@ -2,11 +2,12 @@
 //! crate's [`blend`](crate::blend) (Kavan's DLB) and `DualQuat::transform_point3` (DQS).
 
 use super::palette::{DqPalette, MatrixPalette};
+use crate::kernel::lanes::SLOTS;
 use crate::DualQuat;
 use glam::{Affine3A, Mat3A, Vec3, Vec3A};
 
-/// One vertex's influences, `(joint, weight)`, at most 4.
-pub(crate) type Influences = ([usize; 4], [f32; 4], usize);
+/// One vertex's influences: joints, weights and how many are used (at most [`SLOTS`]).
+pub(crate) type Influences = ([usize; SLOTS], [f32; SLOTS], usize);
 
 /// The blended matrix `Σ wᵢ Mᵢ` of one vertex.
 #[inline]
@@ -59,7 +60,7 @@ pub(crate) fn dqs_vertex(
     t: Option<Vec3>,
 ) -> (Vec3, Option<Vec3>, Option<Vec3>) {
     let (j, w, k) = inf;
-    let mut list = [(0.0f32, DualQuat::IDENTITY); 4];
+    let mut list = [(0.0f32, DualQuat::IDENTITY); SLOTS];
     let (mut ws, mut ss) = (0.0f32, 0.0f32);
     for s in 0..*k {
         list[s] = (w[s], pal.dqs[j[s]]);

@@ -1,12 +1,17 @@
 //! [`Skin`]: the bind-pose mesh and its influences in SoA, validated once when built.
 //!
 //! Provides: [`Skin`], [`SkinBuilder`], [`JointIndices`] (u8 or u16), [`Weights`] (f32,
-//! unorm8 or unorm16). Influence slot `s` of vertex `i` is stored at `s * len + i`: one column
-//! per slot, so a vector of lanes loads contiguous indices and weights.
+//! unorm8 or unorm16), [`MAX_INFLUENCES`]. Influence slot `s` (0 to 7) of vertex `i` is
+//! stored at `s * len + i`: one column per slot, so a vector of lanes loads contiguous
+//! indices and weights.
 
 use crate::batch::Points;
 use crate::error::Error;
 use glam::{Vec3, Vec4};
+
+/// The most influences a vertex may have: two glTF sets (`JOINTS_0`/`WEIGHTS_0` for slots
+/// 0-3, `JOINTS_1`/`WEIGHTS_1` for slots 4-7).
+pub const MAX_INFLUENCES: usize = 8;
 
 /// Joint indices of a skin, one column per influence slot (`slot * len + vertex`).
 #[derive(Clone, Debug, PartialEq)]
@@ -50,7 +55,7 @@ impl JointIndices {
     }
 }
 
-/// A mesh in its bind pose with 1 to 4 joint influences per vertex, in SoA columns: what
+/// A mesh in its bind pose with 1 to 8 joint influences per vertex, in SoA columns: what
 /// [`Engine::skin_lbs`](crate::Engine::skin_lbs) and
 /// [`Engine::skin_dqs`](crate::Engine::skin_dqs) read.
 ///
@@ -91,6 +96,8 @@ impl Skin {
             tangents: None,
             joints: None,
             weights: None,
+            joints1: None,
+            weights1: None,
             influences: 4,
             renormalize: false,
         }
@@ -108,7 +115,7 @@ impl Skin {
         self.len() == 0
     }
 
-    /// Influences per vertex (1 to 4).
+    /// Influences per vertex (1 to [`MAX_INFLUENCES`]).
     #[must_use]
     pub fn influences(&self) -> usize {
         self.influences
@@ -179,8 +186,25 @@ impl Skin {
 /// Builds a [`Skin`]; see [`Skin::builder`].
 ///
 /// Joints and weights are given per vertex as glTF holds them (`[_; 4]`, one `JOINTS_0` /
-/// `WEIGHTS_0` element per vertex); [`influences`](Self::influences) says how many of the
-/// four slots are used (default 4).
+/// `WEIGHTS_0` element per vertex, slots 0-3; `JOINTS_1` / `WEIGHTS_1` for slots 4-7 by
+/// [`joints1_u8`](Self::joints1_u8) and the like); [`influences`](Self::influences) says how
+/// many slots are used (default 4; more than 4 needs the second set).
+///
+/// ```
+/// use dualquat::skinning::Skin;
+/// use glam::Vec3;
+/// // 6 influences: slots 0-3 from the first set, 4-5 from the second.
+/// let skin = Skin::builder(&[Vec3::X])
+///     .joints_u8(&[[0, 1, 2, 3]])
+///     .weights_f32(&[[0.2, 0.2, 0.2, 0.2]])
+///     .joints1_u8(&[[4, 5, 0, 0]])
+///     .weights1_f32(&[[0.1, 0.1, 0.0, 0.0]])
+///     .influences(6)
+///     .build(6)?;
+/// assert_eq!(skin.influences(), 6);
+/// assert_eq!(skin.influence(0, 5), (5, 0.1));
+/// # Ok::<(), dualquat::Error>(())
+/// ```
 #[derive(Clone, Debug)]
 #[must_use]
 pub struct SkinBuilder {
@@ -189,6 +213,8 @@ pub struct SkinBuilder {
     tangents: Option<Vec<Vec4>>,
     joints: Option<JointIndicesIn>,
     weights: Option<WeightsIn>,
+    joints1: Option<JointIndicesIn>,
+    weights1: Option<WeightsIn>,
     influences: usize,
     renormalize: bool,
 }
@@ -206,7 +232,29 @@ enum WeightsIn {
     Unorm16(Vec<[u16; 4]>),
 }
 
+impl JointIndicesIn {
+    fn len(&self) -> usize {
+        match self {
+            JointIndicesIn::U8(v) => v.len(),
+            JointIndicesIn::U16(v) => v.len(),
+        }
+    }
+    fn name(&self) -> &'static str {
+        match self {
+            JointIndicesIn::U8(_) => "u8",
+            JointIndicesIn::U16(_) => "u16",
+        }
+    }
+}
+
 impl WeightsIn {
+    fn name(&self) -> &'static str {
+        match self {
+            WeightsIn::F32(_) => "f32",
+            WeightsIn::Unorm8(_) => "unorm8",
+            WeightsIn::Unorm16(_) => "unorm16",
+        }
+    }
     fn len(&self) -> usize {
         match self {
             WeightsIn::F32(v) => v.len(),
@@ -262,7 +310,35 @@ impl SkinBuilder {
         self.weights = Some(WeightsIn::Unorm16(w.to_vec()));
         self
     }
-    /// Influence slots used per vertex, 1 to 4 (default 4); slots past it are ignored.
+    /// One-byte joint indices of slots 4-7 (glTF's `JOINTS_1`); the type must match the
+    /// first set's ([`joints_u8`](Self::joints_u8)).
+    pub fn joints1_u8(mut self, j: &[[u8; 4]]) -> Self {
+        self.joints1 = Some(JointIndicesIn::U8(j.to_vec()));
+        self
+    }
+    /// Two-byte joint indices of slots 4-7; the type must match the first set's.
+    pub fn joints1_u16(mut self, j: &[[u16; 4]]) -> Self {
+        self.joints1 = Some(JointIndicesIn::U16(j.to_vec()));
+        self
+    }
+    /// `f32` weights of slots 4-7 (glTF's `WEIGHTS_1`); the type must match the first set's
+    /// ([`weights_f32`](Self::weights_f32)).
+    pub fn weights1_f32(mut self, w: &[[f32; 4]]) -> Self {
+        self.weights1 = Some(WeightsIn::F32(w.to_vec()));
+        self
+    }
+    /// Normalized `u8` weights of slots 4-7; the type must match the first set's.
+    pub fn weights1_unorm8(mut self, w: &[[u8; 4]]) -> Self {
+        self.weights1 = Some(WeightsIn::Unorm8(w.to_vec()));
+        self
+    }
+    /// Normalized `u16` weights of slots 4-7; the type must match the first set's.
+    pub fn weights1_unorm16(mut self, w: &[[u16; 4]]) -> Self {
+        self.weights1 = Some(WeightsIn::Unorm16(w.to_vec()));
+        self
+    }
+    /// Influence slots used per vertex, 1 to [`MAX_INFLUENCES`] (default 4); slots past it
+    /// are ignored. More than 4 needs the second set (`joints1_*` and `weights1_*`).
     pub fn influences(mut self, k: usize) -> Self {
         self.influences = k;
         self
@@ -277,17 +353,18 @@ impl SkinBuilder {
     /// The skin, for use with palettes of at least `palette_len` joints. Subnormal `f32`
     /// weights are stored as 0 (see the crate's ARCHITECTURE.md, "Skinning").
     ///
-    /// Errors: [`Error::InvalidSkin`] for missing or mismatched arrays or an influence count
-    /// outside 1..=4; [`Error::JointOutOfRange`] for an index `>= palette_len`;
+    /// Errors: [`Error::InvalidSkin`] for missing or mismatched arrays (lengths, or a second
+    /// set whose index or weight type differs from the first's, or only half of it), or an
+    /// influence count outside 1..=8 (more than 4 without the second set); [`Error::JointOutOfRange`] for an index `>= palette_len`;
     /// [`Error::BadWeights`] for a weight that is not finite or negative, a vertex whose
     /// weights are all zero, or (with [`renormalize`](Self::renormalize)) finite weights whose
     /// sum overflows `f32`.
     pub fn build(self, palette_len: usize) -> Result<Skin, Error> {
         let n = self.positions.len();
         let k = self.influences;
-        if !(1..=4).contains(&k) {
+        if !(1..=MAX_INFLUENCES).contains(&k) {
             return Err(Error::InvalidSkin(format!(
-                "{k} influences per vertex (supported: 1 to 4)"
+                "{k} influences per vertex (supported: 1 to {MAX_INFLUENCES})"
             )));
         }
         let joints = self
@@ -296,12 +373,37 @@ impl SkinBuilder {
         let weights = self
             .weights
             .ok_or_else(|| Error::InvalidSkin("no weights".into()))?;
-        let jn = match &joints {
-            JointIndicesIn::U8(v) => v.len(),
-            JointIndicesIn::U16(v) => v.len(),
-        };
-        for (what, len) in [("joint indices", jn), ("weights", weights.len())]
+        match (&self.joints1, &self.weights1) {
+            (Some(j1), _) if j1.name() != joints.name() => {
+                return Err(Error::InvalidSkin(format!(
+                    "joint indices of slots 4-7 are {}, those of slots 0-3 {}",
+                    j1.name(),
+                    joints.name()
+                )))
+            }
+            (_, Some(w1)) if w1.name() != weights.name() => {
+                return Err(Error::InvalidSkin(format!(
+                    "weights of slots 4-7 are {}, those of slots 0-3 {}",
+                    w1.name(),
+                    weights.name()
+                )))
+            }
+            (Some(_), None) | (None, Some(_)) => {
+                return Err(Error::InvalidSkin(
+                    "slots 4-7 need both joint indices and weights".into(),
+                ))
+            }
+            (None, None) if k > 4 => {
+                return Err(Error::InvalidSkin(format!(
+                    "{k} influences per vertex need slots 4-7 (joints1_* and weights1_*)"
+                )))
+            }
+            _ => {}
+        }
+        for (what, len) in [("joint indices", joints.len()), ("weights", weights.len())]
             .into_iter()
+            .chain(self.joints1.as_ref().map(|v| ("joint indices of slots 4-7", v.len())))
+            .chain(self.weights1.as_ref().map(|v| ("weights of slots 4-7", v.len())))
             .chain(self.normals.as_ref().map(|v| ("normals", v.len())))
             .chain(self.tangents.as_ref().map(|v| ("tangents", v.len())))
         {
@@ -311,11 +413,20 @@ impl SkinBuilder {
                 )));
             }
         }
+        let w1 = self.weights1.as_ref();
+        // Weight `s` (0..8) of vertex `i`, as f32.
+        let weight = |i: usize, s: usize| -> f32 {
+            match (s, w1) {
+                (0..=3, _) => weights.get(i, s),
+                (_, Some(w1)) => w1.get(i, s - 4),
+                _ => 0.0,
+            }
+        };
         // Weights: finite, not negative, not all zero.
         for i in 0..n {
             let mut sum = 0.0f32;
             for s in 0..k {
-                let w = weights.get(i, s);
+                let w = weight(i, s);
                 if !w.is_finite() {
                     return Err(Error::BadWeights {
                         vertex: i,
@@ -349,23 +460,29 @@ impl SkinBuilder {
             bound = bound.max(j + 1);
             Ok(())
         };
-        let joints = match joints {
-            JointIndicesIn::U8(v) => {
-                let mut col = vec![0u8; k * n];
-                for (i, j) in v.iter().enumerate() {
+        let joints = match (joints, self.joints1) {
+            (JointIndicesIn::U8(v), j1) => {
+                let v1 = match j1 {
+                    Some(JointIndicesIn::U8(v1)) => v1,
+                    _ => Vec::new(),
+                };
+                let col = slot_major(&v, &v1, k);
+                for i in 0..n {
                     for s in 0..k {
-                        check(usize::from(j[s]))?;
-                        col[s * n + i] = j[s];
+                        check(usize::from(col[s * n + i]))?;
                     }
                 }
                 JointIndices::U8(col)
             }
-            JointIndicesIn::U16(v) => {
-                let mut col = vec![0u16; k * n];
-                for (i, j) in v.iter().enumerate() {
+            (JointIndicesIn::U16(v), j1) => {
+                let v1 = match j1 {
+                    Some(JointIndicesIn::U16(v1)) => v1,
+                    _ => Vec::new(),
+                };
+                let col = slot_major(&v, &v1, k);
+                for i in 0..n {
                     for s in 0..k {
-                        check(usize::from(j[s]))?;
-                        col[s * n + i] = j[s];
+                        check(usize::from(col[s * n + i]))?;
                     }
                 }
                 JointIndices::U16(col)
@@ -374,7 +491,7 @@ impl SkinBuilder {
         let weights = if self.renormalize {
             let mut col = vec![0f32; k * n];
             for i in 0..n {
-                let sum: f32 = (0..k).map(|s| weights.get(i, s)).sum();
+                let sum: f32 = (0..k).map(|s| weight(i, s)).sum();
                 if !sum.is_finite() {
                     // Finite weights whose sum overflows: dividing by it would store zeros.
                     return Err(Error::BadWeights {
@@ -383,17 +500,33 @@ impl SkinBuilder {
                     });
                 }
                 for s in 0..k {
-                    col[s * n + i] = flush(weights.get(i, s) / sum);
+                    col[s * n + i] = flush(weight(i, s) / sum);
                 }
             }
             Weights::F32(col)
         } else {
-            match weights {
-                WeightsIn::F32(v) => {
-                    Weights::F32(slot_major(&v, k).into_iter().map(flush).collect())
+            match (weights, self.weights1) {
+                (WeightsIn::F32(v), w1) => {
+                    let v1 = match w1 {
+                        Some(WeightsIn::F32(v1)) => v1,
+                        _ => Vec::new(),
+                    };
+                    Weights::F32(slot_major(&v, &v1, k).into_iter().map(flush).collect())
                 }
-                WeightsIn::Unorm8(v) => Weights::Unorm8(slot_major(&v, k)),
-                WeightsIn::Unorm16(v) => Weights::Unorm16(slot_major(&v, k)),
+                (WeightsIn::Unorm8(v), w1) => {
+                    let v1 = match w1 {
+                        Some(WeightsIn::Unorm8(v1)) => v1,
+                        _ => Vec::new(),
+                    };
+                    Weights::Unorm8(slot_major(&v, &v1, k))
+                }
+                (WeightsIn::Unorm16(v), w1) => {
+                    let v1 = match w1 {
+                        Some(WeightsIn::Unorm16(v1)) => v1,
+                        _ => Vec::new(),
+                    };
+                    Weights::Unorm16(slot_major(&v, &v1, k))
+                }
             }
         };
         Ok(Skin {
@@ -423,12 +556,16 @@ pub(crate) fn flush(w: f32) -> f32 {
     }
 }
 
-fn slot_major<T: Copy + Default>(v: &[[T; 4]], k: usize) -> Vec<T> {
+/// Slots `0..k` of the two sets (`v1` may be empty when `k <= 4`; else it has `v.len()`
+/// elements) in slot-major columns: slot `s` of vertex `i` at `s * n + i`.
+fn slot_major<T: Copy + Default>(v: &[[T; 4]], v1: &[[T; 4]], k: usize) -> Vec<T> {
     let n = v.len();
     let mut col = vec![T::default(); k * n];
-    for (i, e) in v.iter().enumerate() {
-        for s in 0..k {
-            col[s * n + i] = e[s];
+    for s in 0..k {
+        let dst = &mut col[s * n..(s + 1) * n];
+        let src = if s < 4 { v } else { v1 };
+        for (d, e) in dst.iter_mut().zip(src) {
+            *d = e[s % 4];
         }
     }
     col

@@ -1,19 +1,23 @@
 //! What the skinning kernels (`crate::skinning::kernel`) need of a register beyond
 //! [`Lanes`]: [`SkinLanes`] (row blends, gathers of real parts, palette lookups by field,
-//! row transposes) and the palette layouts they read ([`Row`], [`Columns`]). The defaults
-//! here are portable (one float a lane through stack buffers); `kernel::x86` overrides them
-//! with register code.
+//! row transposes, and the loads and stores of records in a caller's vertex buffer) and the
+//! palette layouts they read ([`Row`], [`Columns`]). The defaults here are portable (one
+//! float a lane through stack buffers); `kernel::x86` overrides them with register code.
 //!
 //! `SkinLanes` is a supertrait of [`Lanes`], so generic code bounded by `L: Lanes` calls
 //! these methods as before; its methods ask `Self: Lanes` for the lane arithmetic.
 
 use super::{Lanes, MAX_LANES};
 
+/// Influence slots a kernel call stages (glTF's `JOINTS_0`/`JOINTS_1`: up to 8).
+pub(crate) const SLOTS: usize = 8;
+
 /// The skinning kernels' lane operations (see the module docs).
 pub(crate) trait SkinLanes: Copy {
     /// The blended palette row of each of the `N` lanes: `rows[l] = Σ_{s<K} w · row(offs[s][l])`
     /// with `w = sws[s][l]` for fields 0..8 and `ws[s][l]` for fields 8.. (`mul_add` in slot
-    /// order, the weights broadcast). `offs` are element offsets `joint * ROW` into the table,
+    /// order, the weights broadcast). With `hi` false only fields 0..8 are blended (a DQ
+    /// palette of unit scales needs no more); fields 8.. of `rows` are then left as they are. `offs` are element offsets `joint * ROW` into the table,
     /// clamped here to the last row, so any offset is safe. DQS passes its sign-aligned
     /// weights as `sws` (the dual quaternion's 8 fields) and the stored ones as `ws` (scale and
     /// 1, so `rows[l][8] = Σ w s`, `rows[l][9] = Σ w`); a plain blend passes `ws` twice. This
@@ -26,10 +30,11 @@ pub(crate) trait SkinLanes: Copy {
     #[inline(always)]
     fn blend_rows<const K: usize>(
         table: &[Row],
-        offs: &[[u32; MAX_LANES]; 4],
-        sws: &[[f32; MAX_LANES]; 4],
-        ws: &[[f32; MAX_LANES]; 4],
+        offs: &[[u32; MAX_LANES]; SLOTS],
+        sws: &[[f32; MAX_LANES]; SLOTS],
+        ws: &[[f32; MAX_LANES]; SLOTS],
         rows: &mut [Row; MAX_LANES],
+        hi: bool,
     ) where
         Self: Lanes,
     {
@@ -40,7 +45,7 @@ pub(crate) trait SkinLanes: Copy {
         }
         let low = Self::load(&first).lt(Self::splat(8.0));
         let last = table.len().saturating_sub(1);
-        let v = ROW / Self::N;
+        let v = if hi { ROW / Self::N } else { 8usize.div_ceil(Self::N) };
         for (l, out) in rows.iter_mut().enumerate().take(Self::N) {
             let mut acc = [Self::zero(); ROW];
             for s in 0..K {
@@ -98,13 +103,13 @@ pub(crate) trait SkinLanes: Copy {
         cols: &Columns,
         joints: usize,
         f: usize,
-        idx: &[[u32; MAX_LANES]; 4],
-    ) -> [Self; 4]
+        idx: &[[u32; MAX_LANES]; SLOTS],
+    ) -> [Self; SLOTS]
     where
         Self: Lanes,
     {
         let last = joints.clamp(1, COLUMN_JOINTS) - 1;
-        let mut out = [Self::zero(); 4];
+        let mut out = [Self::zero(); SLOTS];
         for (s, o) in out.iter_mut().enumerate().take(K) {
             let mut b = [0.0f32; MAX_LANES];
             for (x, &j) in b.iter_mut().zip(idx[s].iter()).take(Self::N) {
@@ -114,14 +119,16 @@ pub(crate) trait SkinLanes: Copy {
         }
         out
     }
-    /// `N` rows (lanes) to [`ROW`] vectors: vector `f` holds field `f` of every lane.
+    /// `N` rows (lanes) to [`ROW`] vectors: vector `f` holds field `f` of every lane. With
+    /// `hi` false only fields 0..8 (the others zero).
     #[inline(always)]
-    fn transpose_rows(rows: &[Row; MAX_LANES]) -> [Self; ROW]
+    fn transpose_rows(rows: &[Row; MAX_LANES], hi: bool) -> [Self; ROW]
     where
         Self: Lanes,
     {
         let mut out = [Self::zero(); ROW];
-        for (f, v) in out.iter_mut().enumerate() {
+        let fields = if hi { ROW } else { 8 };
+        for (f, v) in out.iter_mut().enumerate().take(fields) {
             let mut b = [0.0f32; MAX_LANES];
             for (x, row) in b.iter_mut().zip(rows).take(Self::N) {
                 *x = row.0[f];
@@ -129,6 +136,69 @@ pub(crate) trait SkinLanes: Copy {
             *v = Self::load(&b);
         }
         out
+    }
+    /// Words 0..4 of `N` records `stride` bytes apart in `bytes` (record `l` from byte
+    /// `l * stride`), transposed: lane `l` of vector `c` holds the bits of the little-endian
+    /// 32-bit word at byte `l * stride + 4 c`, as an `f32` bit pattern (moved, never computed
+    /// on). Reads 16 bytes a record. Panics unless `(N - 1) * stride + 16 <= bytes.len()`.
+    /// The x86 versions: one unaligned 128-bit load a record and a 4x4 transpose.
+    #[inline(always)]
+    fn load_words4(bytes: &[u8], stride: usize) -> [Self; 4]
+    where
+        Self: Lanes,
+    {
+        assert!((Self::N - 1) * stride + 16 <= bytes.len());
+        let mut c = [[0.0f32; MAX_LANES]; 4];
+        for l in 0..Self::N {
+            let r = &bytes[l * stride..l * stride + 16];
+            for (k, col) in c.iter_mut().enumerate() {
+                let w = [r[4 * k], r[4 * k + 1], r[4 * k + 2], r[4 * k + 3]];
+                col[l] = f32::from_bits(u32::from_le_bytes(w));
+            }
+        }
+        [
+            Self::load(&c[0]),
+            Self::load(&c[1]),
+            Self::load(&c[2]),
+            Self::load(&c[3]),
+        ]
+    }
+    /// Lanes `0..m` (`m <= N`) of three vectors as the little-endian `f32`s at bytes
+    /// `l * stride + 0..12` of `bytes` (`x, y, z` of record `l`); writes nothing else.
+    /// Panics unless `m == 0` or `(m - 1) * stride + 12 <= bytes.len()`. The x86 versions
+    /// (whole vectors): a 4x4 transpose and an 8-byte and a 4-byte store a record (no masked
+    /// stores, which are slow on AMD's cores).
+    #[inline(always)]
+    fn store_words3(v: [Self; 3], bytes: &mut [u8], stride: usize, m: usize)
+    where
+        Self: Lanes,
+    {
+        store_words3_scalar(v, bytes, stride, m);
+    }
+    /// As [`store_words3`](Self::store_words3) into floats: lanes `0..m` as
+    /// `s[l * stride..][..3]` (`stride` in floats); writes nothing else. Panics unless `m == 0`
+    /// or `(m - 1) * stride + 3 <= s.len()`.
+    #[inline(always)]
+    fn store_floats3(v: [Self; 3], s: &mut [f32], stride: usize, m: usize)
+    where
+        Self: Lanes,
+    {
+        super::scatter_strided(v, s, stride, m);
+    }
+}
+
+/// [`SkinLanes::store_words3`] one float at a time through a stack buffer.
+#[inline(always)]
+pub(crate) fn store_words3_scalar<L: Lanes>(v: [L; 3], bytes: &mut [u8], stride: usize, m: usize) {
+    let mut c = [[0.0f32; MAX_LANES]; 3];
+    for (col, x) in c.iter_mut().zip(v) {
+        x.store(col);
+    }
+    for l in 0..m.min(L::N) {
+        let r = &mut bytes[l * stride..l * stride + 12];
+        for (k, col) in c.iter().enumerate() {
+            r[4 * k..4 * k + 4].copy_from_slice(&col[l].to_le_bytes());
+        }
     }
 }
 

@@ -9,7 +9,7 @@ use core::arch::x86::*;
 use core::arch::x86_64::*;
 
 use super::{F32x16, F32x8};
-use crate::kernel::lanes::{self, Lanes, SkinLanes};
+use crate::kernel::lanes::{self, Lanes, SkinLanes, SLOTS};
 
 /// Joints up to which the AVX2 skinning kernels read the palette by field from registers
 /// ([`SkinLanes::lookup`]) rather than blending rows: 0, rows always. The lookup costs `2 T`
@@ -23,12 +23,42 @@ const AVX2_LOOKUP_JOINTS: usize = 0;
 
 impl SkinLanes for F32x8 {
     #[inline(always)]
-    fn transpose_rows(rows: &[lanes::Row; lanes::MAX_LANES]) -> [Self; 16] {
-        Self::transpose16(rows)
+    fn transpose_rows(rows: &[lanes::Row; lanes::MAX_LANES], hi: bool) -> [Self; 16] {
+        Self::transpose16(rows, hi)
     }
+    /// Eight 128-bit row loads and a 4x4 transpose in each half, not hardware gathers: on
+    /// the AMD EPYC (Zen 3) the 16 `vgatherdps` a vector of 4 slots needs cost about as
+    /// much as the whole rest of the DQS kernel (measured: the spread palette ran at 0.43x
+    /// the coherent one with gathers).
     #[inline(always)]
     fn gather_real(table: &[lanes::Row], offs: &[u32; lanes::MAX_LANES]) -> [Self; 4] {
-        Self::gather_real_hw(table, offs)
+        Self::gather_real_rows(table, offs)
+    }
+    #[inline(always)]
+    fn load_words4(bytes: &[u8], stride: usize) -> [Self; 4] {
+        assert!(7 * stride + 16 <= bytes.len());
+        // SAFETY: AVX2 present (module docs); record `l` reads bytes
+        // `l * stride..l * stride + 16`, inside `bytes` (checked above).
+        unsafe { Self::load_words4_raw(bytes.as_ptr(), stride) }
+    }
+    #[inline(always)]
+    fn store_words3(v: [Self; 3], bytes: &mut [u8], stride: usize, m: usize) {
+        if m < 8 || 7 * stride + 12 > bytes.len() {
+            return lanes::store_words3_scalar(v, bytes, stride, m);
+        }
+        // SAFETY: AVX2 present (module docs); record `l < 8` writes bytes
+        // `l * stride..l * stride + 12`, inside `bytes` (checked above).
+        unsafe { Self::store_words3_raw(v, bytes.as_mut_ptr(), stride) }
+    }
+    #[inline(always)]
+    fn store_floats3(v: [Self; 3], s: &mut [f32], stride: usize, m: usize) {
+        if m < 8 || 7 * stride + 3 > s.len() {
+            return lanes::scatter_strided(v, s, stride, m);
+        }
+        // SAFETY: AVX2 present (module docs); record `l < 8` writes floats
+        // `l * stride..l * stride + 3`, inside `s` (checked above); `4 * stride` cannot
+        // overflow since `7 * stride` fits a slice length of floats.
+        unsafe { Self::store_words3_raw(v, s.as_mut_ptr().cast(), 4 * stride) }
     }
     const LOOKUP_JOINTS: usize = AVX2_LOOKUP_JOINTS;
     /// A field's `16 T` joints are `2 T` vectors of 8; each slot's value is `vpermps` of each
@@ -40,14 +70,14 @@ impl SkinLanes for F32x8 {
         cols: &lanes::Columns,
         joints: usize,
         f: usize,
-        idx: &[[u32; 16]; 4],
-    ) -> [Self; 4] {
+        idx: &[[u32; 16]; SLOTS],
+    ) -> [Self; SLOTS] {
         // The kernels stage indices clamped to the last joint; a permute reads registers
         // only and uses the low bits, so even an index past the palette reads nothing outside
         // it (bits above 5 are ignored).
         let _ = joints;
         let c = &cols.0[f];
-        let mut out = [Self::splat(0.0); 4];
+        let mut out = [Self::splat(0.0); SLOTS];
         // SAFETY: AVX2 present (module docs); `c` is 64 floats, 64-byte aligned (`Columns`),
         // of which the first `16 T <= 64` are read as aligned vectors; `idx[s]` has 16
         // readable `u32`s (8 are read); the permutes and blends read registers only.
@@ -104,37 +134,73 @@ impl SkinLanes for F32x8 {
     #[inline(always)]
     fn blend_rows<const K: usize>(
         table: &[lanes::Row],
-        offs: &[[u32; 16]; 4],
-        sws: &[[f32; 16]; 4],
-        ws: &[[f32; 16]; 4],
+        offs: &[[u32; 16]; SLOTS],
+        sws: &[[f32; 16]; SLOTS],
+        ws: &[[f32; 16]; SLOTS],
         rows: &mut [lanes::Row; 16],
+        hi: bool,
     ) {
         let (o, base) = (
             clamp_offsets::<K>(table, offs),
             table.as_ptr().cast::<f32>(),
         );
+        // LBS passes the same weights twice: one broadcast a slot then.
+        let same = core::ptr::eq(sws, ws);
         for (l, out) in rows.iter_mut().enumerate().take(8) {
             // SAFETY: AVX + FMA present (module docs); every `o[s][l]` is at most
-            // `(len - 1) * 16` (`clamp_offsets`), so the 16 floats from it are in the table.
+            // `(len - 1) * 16` (`clamp_offsets`), so the 16 floats from it are in the table;
+            // `out` is a 64-byte aligned row.
             unsafe {
                 let (mut a, mut b) = (_mm256_setzero_ps(), _mm256_setzero_ps());
-                for s in 0..K {
-                    let r = base.add(o.0[s][l] as usize);
-                    let (sw, w) = (_mm256_set1_ps(sws[s][l]), _mm256_set1_ps(ws[s][l]));
-                    a = _mm256_fmadd_ps(_mm256_loadu_ps(r), sw, a);
-                    b = _mm256_fmadd_ps(_mm256_loadu_ps(r.add(8)), w, b);
+                if !hi {
+                    for s in 0..K {
+                        let r = base.add(o.0[s][l] as usize);
+                        a = _mm256_fmadd_ps(_mm256_load_ps(r), _mm256_set1_ps(sws[s][l]), a);
+                    }
+                    _mm256_store_ps(out.0.as_mut_ptr(), a);
+                } else {
+                    for s in 0..K {
+                        let r = base.add(o.0[s][l] as usize);
+                        let sw = _mm256_set1_ps(sws[s][l]);
+                        let w = if same { sw } else { _mm256_set1_ps(ws[s][l]) };
+                        a = _mm256_fmadd_ps(_mm256_load_ps(r), sw, a);
+                        b = _mm256_fmadd_ps(_mm256_load_ps(r.add(8)), w, b);
+                    }
+                    _mm256_store_ps(out.0.as_mut_ptr(), a);
+                    _mm256_store_ps(out.0.as_mut_ptr().add(8), b);
                 }
-                _mm256_store_ps(out.0.as_mut_ptr(), a);
-                _mm256_store_ps(out.0.as_mut_ptr().add(8), b);
             }
         }
     }
 }
 
 impl SkinLanes for F32x16 {
+    /// All 16 fields whatever `hi` (one 16x16 transpose; the unused fields are not read).
     #[inline(always)]
-    fn transpose_rows(rows: &[lanes::Row; lanes::MAX_LANES]) -> [Self; 16] {
+    fn transpose_rows(rows: &[lanes::Row; lanes::MAX_LANES], hi: bool) -> [Self; 16] {
+        let _ = hi;
         Self::transpose16(rows)
+    }
+    #[inline(always)]
+    fn load_words4(bytes: &[u8], stride: usize) -> [Self; 4] {
+        assert!(15 * stride + 16 <= bytes.len());
+        // SAFETY: AVX-512F present (module docs); record `l` reads bytes
+        // `l * stride..l * stride + 16`, inside `bytes` (checked above).
+        unsafe { Self::load_words4_raw(bytes.as_ptr(), stride) }
+    }
+    #[inline(always)]
+    fn store_words3(v: [Self; 3], bytes: &mut [u8], stride: usize, m: usize) {
+        if m < 16 || 15 * stride + 12 > bytes.len() {
+            return lanes::store_words3_scalar(v, bytes, stride, m);
+        }
+        // SAFETY: AVX-512F present (module docs); record `l < 16` writes bytes
+        // `l * stride..l * stride + 12`, inside `bytes` (checked above).
+        unsafe { Self::store_words3_raw(v, bytes.as_mut_ptr(), stride) }
+    }
+    /// The engine's AVX-512 strided store (masked 3-float stores, fast on Intel's cores).
+    #[inline(always)]
+    fn store_floats3(v: [Self; 3], s: &mut [f32], stride: usize, m: usize) {
+        Self::store_strided(v, s, stride, m);
     }
     #[inline(always)]
     fn gather_real(table: &[lanes::Row], offs: &[u32; lanes::MAX_LANES]) -> [Self; 4] {
@@ -146,10 +212,10 @@ impl SkinLanes for F32x16 {
         cols: &lanes::Columns,
         joints: usize,
         f: usize,
-        idx: &[[u32; 16]; 4],
-    ) -> [Self; 4] {
+        idx: &[[u32; 16]; SLOTS],
+    ) -> [Self; SLOTS] {
         let c = &cols.0[f];
-        let mut out = [Self::splat(0.0); 4];
+        let mut out = [Self::splat(0.0); SLOTS];
         // SAFETY: AVX-512F present (module docs); `c` is 64 floats, 64-byte aligned
         // (`Columns`), read as four aligned vectors; the permutes read registers only.
         unsafe {
@@ -183,11 +249,14 @@ impl SkinLanes for F32x16 {
     #[inline(always)]
     fn blend_rows<const K: usize>(
         table: &[lanes::Row],
-        offs: &[[u32; 16]; 4],
-        sws: &[[f32; 16]; 4],
-        ws: &[[f32; 16]; 4],
+        offs: &[[u32; 16]; SLOTS],
+        sws: &[[f32; 16]; SLOTS],
+        ws: &[[f32; 16]; SLOTS],
         rows: &mut [lanes::Row; 16],
+        hi: bool,
     ) {
+        // One vector a row: blending fields 8.. too costs nothing more.
+        let _ = hi;
         let (o, base) = (
             clamp_offsets::<K>(table, offs),
             table.as_ptr().cast::<f32>(),
@@ -222,7 +291,7 @@ impl SkinLanes for F32x16 {
 
 /// A slot's element offsets, aligned to a cache line.
 #[repr(C, align(64))]
-struct Offsets([[u32; 16]; 4]);
+struct Offsets([[u32; 16]; SLOTS]);
 
 /// `offs` (element offsets `row * 16`) of slots `0..K`, each clamped to the table's last row
 /// with a vector minimum: every clamped offset + 16 is inside `table`. Panics on an empty
@@ -232,10 +301,10 @@ struct Offsets([[u32; 16]; 4]);
     reason = "slot- and lane-indexed parallel arrays"
 )]
 #[inline(always)]
-fn clamp_offsets<const K: usize>(table: &[lanes::Row], offs: &[[u32; 16]; 4]) -> Offsets {
+fn clamp_offsets<const K: usize>(table: &[lanes::Row], offs: &[[u32; 16]; SLOTS]) -> Offsets {
     assert!(!table.is_empty() && table.len() <= u32::MAX as usize / 16);
     let last = ((table.len() - 1) * 16) as u32;
-    let mut o = Offsets([[0; 16]; 4]);
+    let mut o = Offsets([[0; 16]; SLOTS]);
     for s in 0..K {
         for (d, &x) in o.0[s].iter_mut().zip(&offs[s]) {
             *d = x.min(last);
@@ -278,20 +347,178 @@ impl F32x16 {
 }
 
 impl F32x8 {
-    /// Fields 0..4 of 8 rows: four hardware gathers.
+    /// Fields 0..4 of 8 rows: a 128-bit load a row, then a 4x4 transpose in each half.
     #[inline(always)]
-    fn gather_real_hw(table: &[lanes::Row], offs: &[u32; lanes::MAX_LANES]) -> [Self; 4] {
+    fn gather_real_rows(table: &[lanes::Row], offs: &[u32; lanes::MAX_LANES]) -> [Self; 4] {
         let idx = row_offsets(table, offs);
         let base = table.as_ptr().cast::<f32>();
-        // SAFETY: AVX2 present (module docs); as for `F32x16::gather_real_hw`.
+        // SAFETY: AVX present (module docs); every offset is at most `(len - 1) * 16` and a
+        // multiple of 16 (`row_offsets`), so each 4-float load is inside `table` and 16-byte
+        // aligned (rows are 64-byte aligned).
         unsafe {
-            let v = _mm256_loadu_si256(idx.as_ptr().cast());
+            let mut r = [_mm256_setzero_ps(); 4];
+            for (q, rq) in r.iter_mut().enumerate() {
+                let lo = _mm_load_ps(base.add(idx[q] as usize));
+                let hi = _mm_load_ps(base.add(idx[4 + q] as usize));
+                *rq = _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(lo), hi);
+            }
+            transpose4_in_halves(r)
+        }
+    }
+
+    /// [`SkinLanes::load_words4`] once checked.
+    ///
+    /// # Safety
+    /// AVX present; bytes `p + l * stride .. + 16` readable for `l < 8`.
+    #[inline(always)]
+    unsafe fn load_words4_raw(p: *const u8, stride: usize) -> [Self; 4] {
+        // SAFETY: the caller's contract.
+        unsafe {
+            let mut r = [_mm256_setzero_ps(); 4];
+            for (q, rq) in r.iter_mut().enumerate() {
+                let lo = _mm_loadu_ps(p.add(q * stride).cast());
+                let hi = _mm_loadu_ps(p.add((4 + q) * stride).cast());
+                *rq = _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(lo), hi);
+            }
+            transpose4_in_halves(r)
+        }
+    }
+
+    /// Lanes `0..8` of `v` as the `f32`s at `p + l * stride + 0..12` (bytes), nothing else.
+    ///
+    /// # Safety
+    /// AVX present; bytes `p + l * stride .. + 12` writable for `l < 8`.
+    #[inline(always)]
+    unsafe fn store_words3_raw(v: [Self; 3], p: *mut u8, stride: usize) {
+        // SAFETY: the caller's contract; `put3` writes 12 bytes at its address.
+        unsafe {
+            let r = untranspose3_in_halves(v);
+            for (q, rq) in r.iter().enumerate() {
+                put3(p.add(q * stride), _mm256_castps256_ps128(*rq));
+                put3(p.add((4 + q) * stride), _mm256_extractf128_ps::<1>(*rq));
+            }
+        }
+    }
+}
+
+/// Four registers whose half `j` holds record `4 j + q` (`q` the register) as 4 words, to
+/// four registers of one word each (lane `4 j + q` = record `4 j + q`).
+///
+/// # Safety
+/// AVX present.
+#[inline]
+#[target_feature(enable = "avx")]
+unsafe fn transpose4_in_halves(r: [__m256; 4]) -> [F32x8; 4] {
+    // Register shuffles only (safe inside this AVX function).
+    let t0 = _mm256_castps_pd(_mm256_unpacklo_ps(r[0], r[1]));
+    let t1 = _mm256_castps_pd(_mm256_unpackhi_ps(r[0], r[1]));
+    let t2 = _mm256_castps_pd(_mm256_unpacklo_ps(r[2], r[3]));
+    let t3 = _mm256_castps_pd(_mm256_unpackhi_ps(r[2], r[3]));
+    [
+        F32x8(_mm256_castpd_ps(_mm256_unpacklo_pd(t0, t2))),
+        F32x8(_mm256_castpd_ps(_mm256_unpackhi_pd(t0, t2))),
+        F32x8(_mm256_castpd_ps(_mm256_unpacklo_pd(t1, t3))),
+        F32x8(_mm256_castpd_ps(_mm256_unpackhi_pd(t1, t3))),
+    ]
+}
+
+/// The inverse of [`transpose4_in_halves`] for three words: register `q`, half `j`, holds
+/// `x, y, z, z` of record `4 j + q`.
+///
+/// # Safety
+/// AVX present.
+#[inline]
+#[target_feature(enable = "avx")]
+unsafe fn untranspose3_in_halves(v: [F32x8; 3]) -> [__m256; 4] {
+    // Register shuffles only (safe inside this AVX function).
+    let [x, y, z] = [v[0].0, v[1].0, v[2].0];
+    let s0 = _mm256_castps_pd(_mm256_unpacklo_ps(x, y));
+    let s1 = _mm256_castps_pd(_mm256_unpackhi_ps(x, y));
+    let s2 = _mm256_castps_pd(_mm256_unpacklo_ps(z, z));
+    let s3 = _mm256_castps_pd(_mm256_unpackhi_ps(z, z));
+    [
+        _mm256_castpd_ps(_mm256_unpacklo_pd(s0, s2)),
+        _mm256_castpd_ps(_mm256_unpackhi_pd(s0, s2)),
+        _mm256_castpd_ps(_mm256_unpacklo_pd(s1, s3)),
+        _mm256_castpd_ps(_mm256_unpackhi_pd(s1, s3)),
+    ]
+}
+
+/// Floats 0..3 of `x` at `p` (any alignment): one 8-byte and one 4-byte store.
+///
+/// # Safety
+/// SSE2 (every x86-64 CPU); 12 bytes at `p` writable.
+#[inline]
+#[target_feature(enable = "sse2")]
+unsafe fn put3(p: *mut u8, x: __m128) {
+    // SAFETY: the caller's contract; unaligned writes of 8 and 4 bytes inside those 12.
+    unsafe {
+        core::ptr::write_unaligned(p.cast::<f64>(), _mm_cvtsd_f64(_mm_castps_pd(x)));
+        core::ptr::write_unaligned(p.add(8).cast::<f32>(), _mm_cvtss_f32(_mm_movehl_ps(x, x)));
+    }
+}
+
+impl F32x16 {
+    /// [`SkinLanes::load_words4`] once checked: a 128-bit load a record, four per register
+    /// (register `q`, 128-bit lane `j` = record `4 j + q`), then the 4x4 transposes inside
+    /// each 128-bit lane.
+    ///
+    /// # Safety
+    /// AVX-512F present; bytes `p + l * stride .. + 16` readable for `l < 16`.
+    #[inline(always)]
+    unsafe fn load_words4_raw(p: *const u8, stride: usize) -> [Self; 4] {
+        // SAFETY: the caller's contract.
+        unsafe {
+            let mut r = [_mm512_setzero_ps(); 4];
+            for (q, rq) in r.iter_mut().enumerate() {
+                let a = _mm_loadu_ps(p.add(q * stride).cast());
+                let b = _mm_loadu_ps(p.add((4 + q) * stride).cast());
+                let c = _mm_loadu_ps(p.add((8 + q) * stride).cast());
+                let d = _mm_loadu_ps(p.add((12 + q) * stride).cast());
+                let v = _mm512_castps128_ps512(a);
+                let v = _mm512_insertf32x4::<1>(v, b);
+                let v = _mm512_insertf32x4::<2>(v, c);
+                *rq = _mm512_insertf32x4::<3>(v, d);
+            }
+            let t0 = _mm512_castps_pd(_mm512_unpacklo_ps(r[0], r[1]));
+            let t1 = _mm512_castps_pd(_mm512_unpackhi_ps(r[0], r[1]));
+            let t2 = _mm512_castps_pd(_mm512_unpacklo_ps(r[2], r[3]));
+            let t3 = _mm512_castps_pd(_mm512_unpackhi_ps(r[2], r[3]));
             [
-                Self(_mm256_i32gather_ps::<4>(base, v)),
-                Self(_mm256_i32gather_ps::<4>(base.add(1), v)),
-                Self(_mm256_i32gather_ps::<4>(base.add(2), v)),
-                Self(_mm256_i32gather_ps::<4>(base.add(3), v)),
+                Self(_mm512_castpd_ps(_mm512_unpacklo_pd(t0, t2))),
+                Self(_mm512_castpd_ps(_mm512_unpackhi_pd(t0, t2))),
+                Self(_mm512_castpd_ps(_mm512_unpacklo_pd(t1, t3))),
+                Self(_mm512_castpd_ps(_mm512_unpackhi_pd(t1, t3))),
             ]
+        }
+    }
+
+    /// Lanes `0..16` of `v` as the `f32`s at `p + l * stride + 0..12` (bytes), nothing else:
+    /// the inverse in-lane transposes, then an 8-byte and a 4-byte store a record.
+    ///
+    /// # Safety
+    /// AVX-512F present; bytes `p + l * stride .. + 12` writable for `l < 16`.
+    #[inline(always)]
+    unsafe fn store_words3_raw(v: [Self; 3], p: *mut u8, stride: usize) {
+        // SAFETY: the caller's contract; `put3` writes 12 bytes at its address.
+        unsafe {
+            let [x, y, z] = [v[0].0, v[1].0, v[2].0];
+            let s0 = _mm512_castps_pd(_mm512_unpacklo_ps(x, y));
+            let s1 = _mm512_castps_pd(_mm512_unpackhi_ps(x, y));
+            let s2 = _mm512_castps_pd(_mm512_unpacklo_ps(z, z));
+            let s3 = _mm512_castps_pd(_mm512_unpackhi_ps(z, z));
+            let r = [
+                _mm512_castpd_ps(_mm512_unpacklo_pd(s0, s2)),
+                _mm512_castpd_ps(_mm512_unpackhi_pd(s0, s2)),
+                _mm512_castpd_ps(_mm512_unpacklo_pd(s1, s3)),
+                _mm512_castpd_ps(_mm512_unpackhi_pd(s1, s3)),
+            ];
+            for (q, rq) in r.iter().enumerate() {
+                put3(p.add(q * stride), _mm512_extractf32x4_ps::<0>(*rq));
+                put3(p.add((4 + q) * stride), _mm512_extractf32x4_ps::<1>(*rq));
+                put3(p.add((8 + q) * stride), _mm512_extractf32x4_ps::<2>(*rq));
+                put3(p.add((12 + q) * stride), _mm512_extractf32x4_ps::<3>(*rq));
+            }
         }
     }
 }
@@ -338,11 +565,12 @@ impl F32x16 {
 }
 
 impl F32x8 {
-    /// 8 rows of 16 floats to 16 vectors of 8 lanes: two 8x8 in-register transposes.
+    /// 8 rows of 16 floats to 16 vectors of 8 lanes: two 8x8 in-register transposes (one,
+    /// fields 0..8, without `hi`; the others are then zero).
     #[inline(always)]
-    fn transpose16(rows: &[lanes::Row; lanes::MAX_LANES]) -> [Self; 16] {
+    fn transpose16(rows: &[lanes::Row; lanes::MAX_LANES], hi: bool) -> [Self; 16] {
         let mut out = [Self::splat(0.0); 16];
-        for h in 0..2 {
+        for h in 0..if hi { 2 } else { 1 } {
             let mut r = [Self::zero().0; 8];
             for (ri, row) in r.iter_mut().zip(rows) {
                 *ri = Self::load(&row.0[8 * h..]).0;
@@ -377,16 +605,16 @@ impl F32x8 {
 mod tests {
     //! Every backend's register lookup against the palette's own floats, lane by lane, for
     //! each palette size class (`T` = 1, 2, 4: up to 16, 32 and 64 joints) and slot count.
-    use crate::kernel::lanes::{Columns, Lanes, COLUMN_JOINTS, MAX_LANES, ROW};
+    use crate::kernel::lanes::{Columns, Lanes, COLUMN_JOINTS, MAX_LANES, ROW, SLOTS};
     use crate::kernel::{Isa, Workload};
     use crate::Backend;
 
     /// Results of `lookup::<K, T>` for every field, as floats: `[field][slot][lane]`.
-    type Got = Vec<[[f32; MAX_LANES]; 4]>;
+    type Got = Vec<[[f32; MAX_LANES]; SLOTS]>;
 
     struct Lookup<'a, const K: usize, const T: usize> {
         cols: &'a Columns,
-        idx: &'a [[u32; MAX_LANES]; 4],
+        idx: &'a [[u32; MAX_LANES]; SLOTS],
         out: &'a mut Got,
     }
 
@@ -394,7 +622,7 @@ mod tests {
         fn go<L: Lanes>(self) {
             for f in 0..ROW {
                 let v = L::lookup::<K, T>(self.cols, 16 * T, f, self.idx);
-                let mut r = [[0.0f32; MAX_LANES]; 4];
+                let mut r = [[0.0f32; MAX_LANES]; SLOTS];
                 for (d, x) in r.iter_mut().zip(v) {
                     x.store(d);
                 }
@@ -415,7 +643,7 @@ mod tests {
 
     fn check<const K: usize, const T: usize>(b: Backend, cols: &Columns, seed: u32) {
         let joints = 16 * T;
-        let mut idx = [[0u32; MAX_LANES]; 4];
+        let mut idx = [[0u32; MAX_LANES]; SLOTS];
         let mut s = seed;
         for slot in idx.iter_mut() {
             for j in slot.iter_mut() {
@@ -472,6 +700,8 @@ mod tests {
                 check::<1, 4>(b, &cols, seed);
                 check::<3, 2>(b, &cols, seed);
                 check::<2, 1>(b, &cols, seed);
+                check::<8, 4>(b, &cols, seed);
+                check::<8, 1>(b, &cols, seed);
             }
         }
     }
