@@ -411,7 +411,11 @@ fn one(a: &[String]) {
     let l8 = OutputLayout::POSITION_NORMAL_8;
     let e = engines()
         .into_iter()
-        .find(|(name, _)| name == variant.trim_end_matches("-interleaved").trim_end_matches("-into8"))
+        .find(|(name, _)| {
+            name == variant
+                .trim_end_matches("-interleaved")
+                .trim_end_matches("-into8")
+        })
         .map(|x| x.1);
     let t = Instant::now();
     for _ in 0..reps {

@@ -87,7 +87,8 @@ fn mesh(r: &mut Rng, n: usize, k: usize, joints: usize, u16_idx: bool, wk: W) ->
             b = b.joints1_u16(&j1);
         }
     } else {
-        let n8 = |v: &[[u16; 4]]| -> Vec<[u8; 4]> { v.iter().map(|j| j.map(|c| c as u8)).collect() };
+        let n8 =
+            |v: &[[u16; 4]]| -> Vec<[u8; 4]> { v.iter().map(|j| j.map(|c| c as u8)).collect() };
         b = b.joints_u8(&n8(&j0));
         if two {
             b = b.joints1_u8(&n8(&j1));
@@ -258,12 +259,16 @@ fn eight_influences_into_a_vertex_buffer_and_in_parallel_are_the_soa_bits() {
                 let (mut p2, mut n2) = (Points::zeros(n), Points::zeros(n));
                 let mut vb = vec![0.0f32; 8 * n];
                 if lbs {
-                    e.serial().skin_lbs(&m.skin, &lp, &mut p, Some(&mut nn)).unwrap();
+                    e.serial()
+                        .skin_lbs(&m.skin, &lp, &mut p, Some(&mut nn))
+                        .unwrap();
                     team.skin_lbs(&m.skin, &lp, &mut p2, Some(&mut n2)).unwrap();
                     e.skin_lbs_into(&m.skin, &lp, &mut vb, &OutputLayout::POSITION_NORMAL_8)
                         .unwrap();
                 } else {
-                    e.serial().skin_dqs(&m.skin, &dp, &mut p, Some(&mut nn)).unwrap();
+                    e.serial()
+                        .skin_dqs(&m.skin, &dp, &mut p, Some(&mut nn))
+                        .unwrap();
                     team.skin_dqs(&m.skin, &dp, &mut p2, Some(&mut n2)).unwrap();
                     e.skin_dqs_into(&m.skin, &dp, &mut vb, &OutputLayout::POSITION_NORMAL_8)
                         .unwrap();
@@ -273,8 +278,14 @@ fn eight_influences_into_a_vertex_buffer_and_in_parallel_are_the_soa_bits() {
                 for i in 0..n {
                     let got = Vec3::from_slice(&vb[8 * i..]);
                     let gn = Vec3::from_slice(&vb[8 * i + 4..]);
-                    assert_eq!(got.to_array().map(f32::to_bits), p.get(i).unwrap().to_array().map(f32::to_bits));
-                    assert_eq!(gn.to_array().map(f32::to_bits), nn.get(i).unwrap().to_array().map(f32::to_bits));
+                    assert_eq!(
+                        got.to_array().map(f32::to_bits),
+                        p.get(i).unwrap().to_array().map(f32::to_bits)
+                    );
+                    assert_eq!(
+                        gn.to_array().map(f32::to_bits),
+                        nn.get(i).unwrap().to_array().map(f32::to_bits)
+                    );
                 }
             }
         }
@@ -369,10 +380,8 @@ fn second_set_is_checked() {
         .unwrap();
     assert_eq!(s.influences(), 7);
     assert_eq!(s.influence(0, 6), (1, 1.0));
-    let pal = MatrixPalette::from_affines(&[
-        Affine3A::IDENTITY,
-        Affine3A::from_translation(Vec3::Z),
-    ]);
+    let pal =
+        MatrixPalette::from_affines(&[Affine3A::IDENTITY, Affine3A::from_translation(Vec3::Z)]);
     for b in Backend::available() {
         let mut out = Points::zeros(1);
         Engine::new()
@@ -459,7 +468,11 @@ fn interleaved_results_are_the_soa_bits() {
             let end = normal + if normals { 12 } else { 0 };
             let overwrite = case % 2 == 0;
             let out_position = if overwrite { position } else { end };
-            let out_normal = if overwrite { Some(normal) } else { Some(end + 12) };
+            let out_normal = if overwrite {
+                Some(normal)
+            } else {
+                Some(end + 12)
+            };
             let stride = if overwrite { end } else { end + 24 };
             let l = VertexLayout {
                 stride,
@@ -492,13 +505,17 @@ fn interleaved_results_are_the_soa_bits() {
                         e.serial()
                             .skin_lbs(&m.skin, &lp, &mut p, normals.then_some(&mut nn))
                             .unwrap();
-                        e.serial().skin_lbs_interleaved(&mut b1, &l, n, &lp).unwrap();
+                        e.serial()
+                            .skin_lbs_interleaved(&mut b1, &l, n, &lp)
+                            .unwrap();
                         team.skin_lbs_interleaved(&mut b2, &l, n, &lp).unwrap();
                     } else {
                         e.serial()
                             .skin_dqs(&m.skin, &dp, &mut p, normals.then_some(&mut nn))
                             .unwrap();
-                        e.serial().skin_dqs_interleaved(&mut b1, &l, n, &dp).unwrap();
+                        e.serial()
+                            .skin_dqs_interleaved(&mut b1, &l, n, &dp)
+                            .unwrap();
                         team.skin_dqs_interleaved(&mut b2, &l, n, &dp).unwrap();
                     }
                     assert_eq!(b1, b2, "{b} parallel");

@@ -1,6 +1,6 @@
 //! Skinning: linear-blend (LBS) and dual-quaternion (DQS, Kavan's DLB) skinning of meshes.
 //!
-//! - [`Skin`] (`skin.rs`): bind-pose positions, optional normals, 1 to 4 influences per vertex
+//! - [`Skin`] (`skin.rs`): bind-pose positions, optional normals, 1 to 8 influences per vertex
 //!   (u8 or u16 joint indices; f32, unorm8 or unorm16 weights) in SoA, validated once.
 //! - [`MatrixPalette`], [`DqPalette`] (`palette.rs`): joint matrices for LBS; unit dual
 //!   quaternions and uniform scales for DQS (from matrices by the polar decomposition).
@@ -32,4 +32,4 @@ pub use interleaved::{IndexFormat, VertexLayout, WeightFormat};
 pub use output::{BatchItem, OutputLayout};
 pub use palette::{DqPalette, MatrixPalette, JOINT_TOLERANCE};
 pub use pose::{blend_poses, BlendLayer, Skeleton, Trs};
-pub use skin::{JointIndices, Skin, SkinBuilder, Weights};
+pub use skin::{JointIndices, Skin, SkinBuilder, Weights, MAX_INFLUENCES};

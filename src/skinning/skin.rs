@@ -402,8 +402,16 @@ impl SkinBuilder {
         }
         for (what, len) in [("joint indices", joints.len()), ("weights", weights.len())]
             .into_iter()
-            .chain(self.joints1.as_ref().map(|v| ("joint indices of slots 4-7", v.len())))
-            .chain(self.weights1.as_ref().map(|v| ("weights of slots 4-7", v.len())))
+            .chain(
+                self.joints1
+                    .as_ref()
+                    .map(|v| ("joint indices of slots 4-7", v.len())),
+            )
+            .chain(
+                self.weights1
+                    .as_ref()
+                    .map(|v| ("weights of slots 4-7", v.len())),
+            )
             .chain(self.normals.as_ref().map(|v| ("normals", v.len())))
             .chain(self.tangents.as_ref().map(|v| ("tangents", v.len())))
         {

@@ -45,7 +45,11 @@ pub(crate) trait SkinLanes: Copy {
         }
         let low = Self::load(&first).lt(Self::splat(8.0));
         let last = table.len().saturating_sub(1);
-        let v = if hi { ROW / Self::N } else { 8usize.div_ceil(Self::N) };
+        let v = if hi {
+            ROW / Self::N
+        } else {
+            8usize.div_ceil(Self::N)
+        };
         for (l, out) in rows.iter_mut().enumerate().take(Self::N) {
             let mut acc = [Self::zero(); ROW];
             for s in 0..K {
