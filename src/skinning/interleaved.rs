@@ -480,20 +480,22 @@ fn check_fast<L: Lanes>(
     while i < n {
         let c = (n - i).min(L::N);
         influences::<L>(l, buf, i, c, &mut idx, &mut w);
-        let mut bad = [false; MAX_LANES];
+        // Branch-free lane loops (`&`, not `&&`), so LLVM keeps them in vectors.
+        let mut ok = [true; MAX_LANES];
         let mut sum = [0.0f32; MAX_LANES];
         for s in 0..l.influences {
             for lane in 0..L::N {
                 let x = w[s][lane];
-                // Not (0 <= x <= MAX): negative, infinite or NaN.
-                bad[lane] |= idx[s][lane] >= limit || !(0.0..=f32::MAX).contains(&x);
+                // 0 <= x <= MAX: not negative, infinite or NaN.
+                ok[lane] &= (idx[s][lane] < limit) & (x >= 0.0) & (x <= f32::MAX);
                 sum[lane] += x;
             }
         }
-        let mut any = false;
-        for lane in 0..c {
-            any |= bad[lane] || sum[lane] < f32::MIN_POSITIVE;
+        let mut all = true;
+        for lane in 0..L::N {
+            all &= (ok[lane] & (sum[lane] >= f32::MIN_POSITIVE)) | (lane >= c);
         }
+        let any = !all;
         if any {
             check_vertices(l, buf, i..i + c, palette_len)?;
         }
@@ -513,7 +515,7 @@ struct Blocks<'a> {
 }
 
 /// What a block's kernel call reads: its stack columns, and the buffer it writes.
-type BlockWork<'a> = Work<'a, u16, f32, Strided<&'a mut [u8]>>;
+type BlockWork<'a> = Work<'a, u32, f32, Strided<&'a mut [u8]>>;
 
 /// How [`blocks`] runs one block: the oracle or a lane type, chosen at compile time.
 trait RunBlock {
@@ -554,7 +556,7 @@ impl Workload for Blocks<'_> {
 struct Cols {
     pos: [[f32; BLOCK]; 3],
     nrm: [[f32; BLOCK]; 3],
-    idx: [[u16; BLOCK]; 4],
+    idx: [[u32; BLOCK]; 4],
     w: [[f32; BLOCK]; 4],
 }
 
@@ -597,12 +599,14 @@ fn blocks<G: Lanes, R: RunBlock>(pal: Pal<'_>, l: &VertexLayout, buf: &mut [u8],
                 }
             }
             influences::<G>(l, buf, v, cnt, &mut idx, &mut w);
+            // Whole vectors into the columns (a block is a multiple of the lanes); weights
+            // below `f32::MIN_POSITIVE` stored as 0, as a `Skin` stores them (they are not
+            // negative: checked), by a select, not a branch a lane.
+            let tiny = G::splat(f32::MIN_POSITIVE);
             for s in 0..k {
-                for lane in 0..G::N {
-                    // Indices are below the palette (checked) and at most u16 (the format).
-                    c.idx[s][i + lane] = idx[s][lane] as u16;
-                    c.w[s][i + lane] = super::skin::flush(w[s][lane]);
-                }
+                c.idx[s][i..i + G::N].copy_from_slice(&idx[s][..G::N]);
+                let x = G::load(&w[s]);
+                G::select(x.lt(tiny), G::zero(), x).store(&mut c.w[s][i..]);
             }
             i += cnt;
         }

@@ -21,6 +21,8 @@ use glam::Vec3;
 pub(crate) trait JointIndex: Copy + Into<u32> + Send + Sync {}
 impl JointIndex for u8 {}
 impl JointIndex for u16 {}
+/// The interleaved path's stack columns (indices already checked against the palette).
+impl JointIndex for u32 {}
 
 /// A weight type of a skin (f32, unorm8, unorm16), read as `f32` lanes.
 pub(crate) trait WeightElem: Copy + Send + Sync {
