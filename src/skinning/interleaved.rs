@@ -487,7 +487,7 @@ fn check_fast<L: Lanes>(
             for lane in 0..L::N {
                 let x = w[s][lane];
                 // 0 <= x <= MAX: not negative, infinite or NaN.
-                ok[lane] &= (idx[s][lane] < limit) & (x >= 0.0) & (x <= f32::MAX);
+                ok[lane] &= (idx[s][lane] < limit) & (0.0..=f32::MAX).contains(&x);
                 sum[lane] += x;
             }
         }
