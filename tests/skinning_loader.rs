@@ -433,22 +433,19 @@ fn integer_positions_with_the_dequantisation_in_the_inverse_bind_matrices() {
 // ---------------------------------------------------------------- influences
 
 #[test]
-fn more_than_four_influences_error_or_keep_the_four_largest() {
-    // MERGE (8 influences, gltf_mesh::MAX_INFLUENCES = 8): the default load then succeeds;
-    // replace the three error assertions below by
-    //     let m = load("influences8.gltf");
-    //     assert_eq!(influences(m.skin(), 3).len(), 8);
-    //     assert!(max_dist(&lbs(m.skin(), &m, None, 0.0), &vec3s(&x["skinned_all"])) < 1e-5);
-    // (with `x` read first) and keep the rest: keep_largest_four still keeps 4.
-    let e = load_err("influences8.gltf", &LoadOptions::default());
-    assert!(e.contains("vertex 2") && e.contains("6 non-zero"), "{e}");
-    assert!(e.contains("keep_largest_four"), "{e}");
+fn up_to_eight_influences_load_or_keep_the_four_largest() {
+    // Up to 8 influences load as they are (JOINTS_0/1, WEIGHTS_0/1): vertex 3 keeps all 8,
+    // and the skinned result is the numpy oracle's over every influence.
+    let x = extras("influences8.gltf");
+    let m = load("influences8.gltf");
+    assert_eq!(m.skin().influences(), 8);
+    assert_eq!(influences(m.skin(), 3).len(), 8);
+    assert!(max_dist(&lbs(m.skin(), &m, None, 0.0), &vec3s(&x["skinned_all"])) < 1e-5);
     let keep = LoadOptions {
         keep_largest_four: true,
         ..LoadOptions::default()
     };
     let m = Model::load_with(path("influences8.gltf"), &keep).unwrap();
-    let x = extras("influences8.gltf");
     let s = m.skin();
     for (i, want) in x["keep4"].as_array().unwrap().iter().enumerate() {
         let want: Vec<(usize, f32)> = want

@@ -25,11 +25,9 @@ fn err(m: impl Into<String>) -> Error {
     Error::Gltf(m.into())
 }
 
-/// The most non-zero influences a vertex may keep in a [`Skin`] built by the loader.
-///
-/// MERGE (8 influences): once `SkinBuilder` has `joints1_u8/_u16`, `weights1_*` and
-/// `influences(1..=8)`, set this to 8 and wire set 1 in [`Influences::apply`].
-pub(crate) const MAX_INFLUENCES: usize = 4;
+/// The most non-zero influences a vertex may keep in a [`Skin`] built by the loader (the
+/// skinning kernels' limit, [`crate::skinning::MAX_INFLUENCES`]).
+pub(crate) const MAX_INFLUENCES: usize = super::MAX_INFLUENCES;
 
 /// One node with a mesh and a skin: its mesh skinned by the node's skin.
 #[derive(Clone, Debug)]
@@ -110,20 +108,19 @@ impl Influences {
             Some(2) => b.weights_unorm16(&self.raw[0]),
             _ => b.weights_f32(&self.weights[0]),
         };
-        // MERGE (8 influences), with MAX_INFLUENCES = 8:
-        // if self.slots > 4 {
-        //     b = if self.u16_indices || joint_count > 256 {
-        //         b.joints1_u16(&self.joints[1])
-        //     } else {
-        //         b.joints1_u8(&narrow(&self.joints[1]))
-        //     };
-        //     b = match self.kind {
-        //         Some(1) => b.weights1_unorm8(&narrow(&self.raw[1])),
-        //         Some(2) => b.weights1_unorm16(&self.raw[1]),
-        //         _ => b.weights1_f32(&self.weights[1]),
-        //     };
-        //     return b.influences(self.slots);
-        // }
+        if self.slots > 4 {
+            b = if self.u16_indices || joint_count > 256 {
+                b.joints1_u16(&self.joints[1])
+            } else {
+                b.joints1_u8(&narrow(&self.joints[1]))
+            };
+            b = match self.kind {
+                Some(1) => b.weights1_unorm8(&narrow(&self.raw[1])),
+                Some(2) => b.weights1_unorm16(&self.raw[1]),
+                _ => b.weights1_f32(&self.weights[1]),
+            };
+            return b.influences(self.slots);
+        }
         b.influences(4)
     }
 }
