@@ -73,10 +73,13 @@ impl<A: Split, B: Split, C: Split> Split for (A, B, C) {
     }
 }
 
-/// A run of items of any kind (one instance each in a batch call), split at an item index.
+/// A run of items of any kind (one instance each in a batch call), split at an item index
+/// (used by the glTF sampler's batch).
+#[cfg(feature = "gltf")]
 #[derive(Debug)]
 pub(crate) struct Each<'a, T>(pub &'a mut [T]);
 
+#[cfg(feature = "gltf")]
 impl<T: Send> Split for Each<'_, T> {
     #[inline]
     fn split_at(self, mid: usize) -> (Self, Self) {
