@@ -214,6 +214,16 @@ impl Chain {
         self.chain.dof()
     }
 
+    /// Screw axes as an `(n, 6)` array of rows `[ω, v]`.
+    fn screws_array<'py>(
+        &self,
+        py: Python<'py>,
+        screws: Vec<DTwist>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let v = screws.iter().flat_map(|s| s.to_array()).collect();
+        out_array(py, v, Some(self.dof()), &[6])
+    }
+
     /// FK or Jacobians in f32 through the engine's batch kernel, for an `(m, n)` float32
     /// batch: `(poses (m, 8) float32, jacobians (m, 6, n) float32 or None)`.
     fn f32_batch<'py>(
@@ -441,24 +451,12 @@ impl Chain {
 
     /// The screw axes in the base frame at home, `(n, 6)` rows `[ω, v]`.
     fn space_screws<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let v = self
-            .chain
-            .space_screws()
-            .iter()
-            .flat_map(|s| s.to_array())
-            .collect();
-        out_array(py, v, Some(self.dof()), &[6])
+        self.screws_array(py, self.chain.space_screws())
     }
 
     /// The screw axes in the tip frame at home, `(n, 6)` (modern_robotics' `Blist.T`).
     fn body_screws<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let v = self
-            .chain
-            .body_screws()
-            .iter()
-            .flat_map(|s| s.to_array())
-            .collect();
-        out_array(py, v, Some(self.dof()), &[6])
+        self.screws_array(py, self.chain.body_screws())
     }
 
     /// The tip pose at `q` `(n,)` -> `(8,)`, or of each row of `(m, n)` -> `(m, 8)`, in
