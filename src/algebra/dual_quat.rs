@@ -223,8 +223,8 @@ macro_rules! impl_dual_quat_core {
             /// `r p r* + t`: the point `p` moved by the rigid motion (equal to
             /// `Q̂ (1 + ε p) Q̂‡` with the combined conjugate).
             ///
-            /// Each precision computes in itself (the f32 transform in f32, with glam's
-            /// `Quat::mul_vec3` formula), within `4 ε · max(1, |p|, |t|)` of the f64 result of
+            /// Each precision computes in itself (the f32 transform in f32, as the vector part
+            /// of `(r p + 2 d) r*`), within `4 ε · max(1, |p|, |t|)` of the f64 result of
             /// the same input (DESIGN's budget); f64 users have `DDualQuat`. For bulk work use
             /// [`Engine`](crate::Engine).
             ///
@@ -463,16 +463,17 @@ impl_dual_quat_core!(DualQuat, Quat, Vec3, f32, Line, DualVec3);
 impl_dual_quat_core!(DDualQuat, DQuat, DVec3, f64, DLine, DDualVec3);
 
 // The point and vector transforms, each in its own precision (f32 in f32, as glam's
-// `Quat::mul_vec3` does): `r p r* + t` with glam's rotation formula
-// `v (w² − b·b) + 2 b (b·v) + 2 w (b × v)` and the translation
-// `t = 2 (r.w d⃗ − d.w r⃗ + r⃗ × d⃗)` (the vector part of `2 d r*`, written out).
+// `Quat::mul_vec3` does). Vectors: glam's rotation formula `v (w² − b·b) + 2 b (b·v) +
+// 2 w (b × v)`. Points: `r p r* + t` with `t = 2 d r*` is `(r p + 2 d) r*`, two quaternion
+// products with the translation folded into the first (`u = r p + 2 d`, then the vector
+// part of `u r*`): ~45 operations a call, where the rotation and a separate `t` took ~65.
 //
-// The f32 forms are plain `f32` arithmetic, component by component, in glam's order of
-// operations for the rotation (no SIMD types in the expression, no branches): a loop of calls
-// under one motion then vectorises across points (LLVM hoists the motion's terms and
-// computes 4 points a vector), which a `Vec3A`/`__m128` formulation, one point a register,
-// cannot; a single call costs the same as glam's SIMD `Quat::mul_vec3 + t`
-// (BENCHMARKS.md, "Scalar algebra"). The `Vec3A` forms below keep glam's SIMD types.
+// The f32 forms are plain `f32` arithmetic, component by component (no SIMD types in the
+// expression, no branches): a loop of calls under one motion then vectorises across points
+// (LLVM computes 4 points a vector, with the motion's loads hoisted once it has checked
+// that the output does not overlap them), which a `Vec3A`/`__m128` formulation, one point a
+// register, cannot; one call stays short (BENCHMARKS.md, "Scalar algebra"). The `Vec3A`
+// forms below keep glam's SIMD types.
 
 /// `v (w² − b·b) + 2 b (b·v) + 2 w (b × v)`: glam's `Quat::mul_vec3` on plain floats, with
 /// `b = (x, y, z)` (the operations in glam's order).
@@ -506,12 +507,22 @@ impl DualQuat {
     fn vector_kernel(self, v: Vec3) -> Vec3 {
         Vec3::from_array(rotate_f32(self.real.to_array(), v.to_array()))
     }
+    /// The vector part of `(r p + 2 d) r*`, with `r p = (w p + b × p, −b·p)` and the
+    /// vector part of `u r*` = `w u⃗ − u_w b + b × u⃗` (`b = (x, y, z)`).
     #[inline]
     fn point_kernel(self, p: Vec3) -> Vec3 {
-        let r = self.real.to_array();
-        let [tx, ty, tz] = translation_f32(r, self.dual.to_array());
-        let [x, y, z] = rotate_f32(r, p.to_array());
-        Vec3::new(x + tx, y + ty, z + tz)
+        let [x, y, z, w] = self.real.to_array();
+        let [dx, dy, dz, dw] = self.dual.to_array();
+        let [px, py, pz] = p.to_array();
+        let ux = (w * px + (y * pz - z * py)) + (dx + dx);
+        let uy = (w * py + (z * px - x * pz)) + (dy + dy);
+        let uz = (w * pz + (x * py - y * px)) + (dz + dz);
+        let uw = (dw + dw) - (x * px + y * py + z * pz);
+        Vec3::new(
+            (w * ux - uw * x) + (y * uz - z * uy),
+            (w * uy - uw * y) + (z * ux - x * uz),
+            (w * uz - uw * z) + (x * uy - y * ux),
+        )
     }
     #[inline]
     fn inverse_point_kernel(self, p: Vec3) -> Vec3 {
