@@ -109,12 +109,7 @@ impl Engine {
     /// # Ok::<(), dualquat::Error>(())
     /// ```
     pub fn transform_dvec3s_in_place(&self, q: &DDualQuat, p: &mut [DVec3]) -> Result<(), Error> {
-        let a = Affine64::new(q);
-        let n = p.len();
-        self.run(Vec3s(p), n, COST64, |c: Vec3s<'_>| Geo64Aos {
-            a: &a,
-            p: c.0,
-        });
+        self.geo64(q, false, p.len(), COST64, PartMut(p));
         Ok(())
     }
 
@@ -139,15 +134,7 @@ impl Engine {
         dst: &mut [DVec3],
     ) -> Result<(), Error> {
         check_len(src.len(), dst.len())?;
-        let a = Affine64::new(q);
-        let n = src.len();
-        self.run((Vec3sRef(src), Vec3s(dst)), n, COST64_OUT, |(s, d)| {
-            Geo64AosOut {
-                a: &a,
-                src: s.0,
-                dst: d.0,
-            }
-        });
+        self.geo64(q, false, src.len(), COST64_OUT, (Part(src), PartMut(dst)));
         Ok(())
     }
 
@@ -182,17 +169,9 @@ impl Engine {
         for l in [y.len(), z.len(), xo.len(), yo.len(), zo.len()] {
             check_len(n, l)?;
         }
-        let a = Affine64::new(q);
-        self.run(
-            (ColsRef64([x, y, z]), Cols64([xo, yo, zo])),
-            n,
-            COST64_OUT,
-            |(s, d)| Geo64Out {
-                a: &a,
-                src: s.0,
-                dst: d.0,
-            },
-        );
+        let src = [Part(x), Part(y), Part(z)];
+        let dst = [PartMut(xo), PartMut(yo), PartMut(zo)];
+        self.geo64(q, false, n, COST64_OUT, (src, dst));
         Ok(())
     }
 
@@ -269,26 +248,12 @@ impl Engine {
     ) -> Result<(), Error> {
         let sw = strided_window(src.len(), 0, src_stride, count)?;
         let dw = strided_window(dst.len(), 0, dst_stride, count)?;
-        if count == 0 {
-            return Ok(());
+        if count > 0 {
+            let src = Stride(Part(&src[sw]), src_stride);
+            let dst = Stride(PartMut(&mut dst[dw]), dst_stride);
+            let cost = strided_cost64(src_stride.max(dst_stride));
+            self.geo64(q, false, count, cost, (src, dst));
         }
-        let a = Affine64::new(q);
-        let parts = (
-            StridedRef64 {
-                buf: &src[sw],
-                stride: src_stride,
-            },
-            Strided64 {
-                buf: &mut dst[dw],
-                stride: dst_stride,
-            },
-        );
-        let cost = strided_cost64(src_stride.max(dst_stride));
-        self.run(parts, count, cost, |(s, d)| Geo64StridedOut {
-            a: &a,
-            src: s,
-            dst: d,
-        });
         Ok(())
     }
 
@@ -347,20 +312,10 @@ impl Engine {
         rotate_only: bool,
     ) -> Result<(), Error> {
         let win = strided_window(buf.len(), offset, stride, count)?;
-        if count == 0 {
-            return Ok(());
+        if count > 0 {
+            let rows = Stride(PartMut(&mut buf[win]), stride);
+            self.geo64(q, rotate_only, count, strided_cost64(stride), rows);
         }
-        let mut a = Affine64::new(q);
-        if rotate_only {
-            a.t = DVec3::ZERO;
-        }
-        let parts = Strided64 {
-            buf: &mut buf[win],
-            stride,
-        };
-        self.run(parts, count, strided_cost64(stride), |s: Strided64<'_>| {
-            Geo64Strided { a: &a, s }
-        });
         Ok(())
     }
 
@@ -375,15 +330,19 @@ impl Engine {
         let n = x.len();
         check_len(n, y.len())?;
         check_len(n, z.len())?;
+        let cols = [PartMut(x), PartMut(y), PartMut(z)];
+        self.geo64(q, rotate_only, n, COST64, cols);
+        Ok(())
+    }
+
+    /// Every f64 entry after its checks: the motion as [`Affine64`] once (rotation only when
+    /// `rotate_only`), then the `n` points of `rows` split as the engine's policy says.
+    fn geo64<R: Rows64>(&self, q: &DDualQuat, rotate_only: bool, n: usize, cost: Cost, rows: R) {
         let mut a = Affine64::new(q);
         if rotate_only {
             a.t = DVec3::ZERO;
         }
-        self.run(Cols64([x, y, z]), n, COST64, |c: Cols64<'_>| Geo64 {
-            a: &a,
-            cols: c.0,
-        });
-        Ok(())
+        self.run(rows, n, cost, |rows| Geo64 { a: &a, rows });
     }
 }
 
@@ -419,234 +378,154 @@ impl Affine64 {
         }
     }
 
+    /// `R (a, b, c) + t`, each row summed left to right: the one formula of every layout
+    /// (no FMA calls: without the `fma` target feature `mul_add` is a library call; and
+    /// without fast-math LLVM never fuses, so the bits are the same on every backend).
     #[inline(always)]
-    fn point(&self, p: DVec3) -> DVec3 {
-        self.m.x_axis * p.x + self.m.y_axis * p.y + self.m.z_axis * p.z + self.t
-    }
-
-    /// The column loop, written so that LLVM vectorises it (no FMA calls: without the `fma`
-    /// target feature `mul_add` is a library call; and without fast-math LLVM never fuses, so
-    /// the bits are the same on every backend).
-    #[inline(always)]
-    fn columns(&self, x: &mut [f64], y: &mut [f64], z: &mut [f64]) {
+    fn xyz(&self, a: f64, b: f64, c: f64) -> [f64; 3] {
         let (c0, c1, c2, t) = (self.m.x_axis, self.m.y_axis, self.m.z_axis, self.t);
-        for ((x, y), z) in x.iter_mut().zip(y.iter_mut()).zip(z.iter_mut()) {
-            let (a, b, c) = (*x, *y, *z);
-            *x = c0.x * a + c1.x * b + c2.x * c + t.x;
-            *y = c0.y * a + c1.y * b + c2.y * c + t.y;
-            *z = c0.z * a + c1.z * b + c2.z * c + t.z;
+        [
+            c0.x * a + c1.x * b + c2.x * c + t.x,
+            c0.y * a + c1.y * b + c2.y * c + t.y,
+            c0.z * a + c1.z * b + c2.z * c + t.z,
+        ]
+    }
+
+    #[inline(always)]
+    fn point(&self, p: &[f64]) -> [f64; 3] {
+        self.xyz(p[0], p[1], p[2])
+    }
+}
+
+/// f64 points in one of the layouts the entries take (in place, or a source and a
+/// destination), cut for the engine's parallel split; [`apply`](Self::apply) moves them.
+/// Each layout's loop is plain code, written so that LLVM vectorises the column loops.
+trait Rows64: Split {
+    fn apply(self, a: &Affine64);
+}
+
+/// The f64 kernel as a [`Workload`]: the engine runs it inside its backend's
+/// `#[target_feature]` entry, so the vectorised loops use that CPU's vectors. Every
+/// backend, the reference included, runs the same loop (the same bits).
+struct Geo64<'a, R> {
+    a: &'a Affine64,
+    rows: R,
+}
+
+impl<R: Rows64> Workload for Geo64<'_, R> {
+    #[inline(always)]
+    fn reference(self) {
+        self.rows.apply(self.a);
+    }
+    #[inline(always)]
+    fn simd<L: Lanes>(self) {
+        self.rows.apply(self.a);
+    }
+}
+
+/// A read-only slice (a column, or `DVec3`s), cut at an element index.
+struct Part<'a, T>(&'a [T]);
+
+/// A slice to write, cut at an element index.
+struct PartMut<'a, T>(&'a mut [T]);
+
+/// Points `.1` elements apart in one buffer, from the first point's x to the last one's z
+/// (so the last point may end right after its z), cut at a point index (as `par::Strided`
+/// for f32).
+struct Stride<S>(S, usize);
+
+impl<T: Sync> Split for Part<'_, T> {
+    fn split_at(self, mid: usize) -> (Self, Self) {
+        let (a, b) = self.0.split_at(mid.min(self.0.len()));
+        (Part(a), Part(b))
+    }
+}
+
+impl<T: Send> Split for PartMut<'_, T> {
+    fn split_at(self, mid: usize) -> (Self, Self) {
+        let (a, b) = self.0.split_at_mut(mid.min(self.0.len()));
+        (PartMut(a), PartMut(b))
+    }
+}
+
+impl<S: Split> Split for Stride<S> {
+    fn split_at(self, mid: usize) -> (Self, Self) {
+        let (a, b) = self.0.split_at(mid.saturating_mul(self.1));
+        (Stride(a, self.1), Stride(b, self.1))
+    }
+}
+
+/// Three columns in place.
+impl Rows64 for [PartMut<'_, f64>; 3] {
+    #[inline(always)]
+    fn apply(self, a: &Affine64) {
+        let a = *a;
+        let [x, y, z] = self;
+        for ((x, y), z) in x.0.iter_mut().zip(y.0.iter_mut()).zip(z.0.iter_mut()) {
+            [*x, *y, *z] = a.xyz(*x, *y, *z);
         }
     }
 }
 
-/// The f64 column kernel as a [`Workload`]: the engine runs it inside its backend's
-/// `#[target_feature]` entry, so the vectorised loop uses that CPU's vectors. Every backend,
-/// the reference included, runs the same loop.
-struct Geo64<'a> {
-    a: &'a Affine64,
-    cols: [&'a mut [f64]; 3],
-}
-
-impl Workload for Geo64<'_> {
+/// Three columns into three more.
+impl Rows64 for ([Part<'_, f64>; 3], [PartMut<'_, f64>; 3]) {
     #[inline(always)]
-    fn reference(self) {
-        let [x, y, z] = self.cols;
-        self.a.columns(x, y, z);
-    }
-    #[inline(always)]
-    fn simd<L: Lanes>(self) {
-        self.reference();
-    }
-}
-
-/// [`Geo64`] on `&mut [DVec3]`.
-struct Geo64Aos<'a> {
-    a: &'a Affine64,
-    p: &'a mut [DVec3],
-}
-
-impl Workload for Geo64Aos<'_> {
-    #[inline(always)]
-    fn reference(self) {
-        for v in self.p.iter_mut() {
-            *v = self.a.point(*v);
+    fn apply(self, a: &Affine64) {
+        let a = *a;
+        let ([x, y, z], [xo, yo, zo]) = self;
+        let src = x.0.iter().zip(y.0).zip(z.0);
+        let dst = xo.0.iter_mut().zip(yo.0.iter_mut()).zip(zo.0.iter_mut());
+        for (((x, y), z), ((xo, yo), zo)) in src.zip(dst) {
+            [*xo, *yo, *zo] = a.xyz(*x, *y, *z);
         }
     }
-    #[inline(always)]
-    fn simd<L: Lanes>(self) {
-        self.reference();
-    }
 }
 
-/// [`Geo64`] out of place: the same loop body, reading `src` and writing `dst`.
-struct Geo64Out<'a> {
-    a: &'a Affine64,
-    src: [&'a [f64]; 3],
-    dst: [&'a mut [f64]; 3],
-}
-
-impl Workload for Geo64Out<'_> {
+/// `DVec3`s in place.
+impl Rows64 for PartMut<'_, DVec3> {
     #[inline(always)]
-    fn reference(self) {
-        let (c0, c1, c2, t) = (self.a.m.x_axis, self.a.m.y_axis, self.a.m.z_axis, self.a.t);
-        let [x, y, z] = self.src;
-        let [xo, yo, zo] = self.dst;
-        let src = x.iter().zip(y).zip(z);
-        let dst = xo.iter_mut().zip(yo.iter_mut()).zip(zo.iter_mut());
-        for (((a, b), c), ((xo, yo), zo)) in src.zip(dst) {
-            let (a, b, c) = (*a, *b, *c);
-            *xo = c0.x * a + c1.x * b + c2.x * c + t.x;
-            *yo = c0.y * a + c1.y * b + c2.y * c + t.y;
-            *zo = c0.z * a + c1.z * b + c2.z * c + t.z;
+    fn apply(self, a: &Affine64) {
+        let a = *a;
+        for v in self.0.iter_mut() {
+            *v = DVec3::from_array(a.xyz(v.x, v.y, v.z));
         }
     }
-    #[inline(always)]
-    fn simd<L: Lanes>(self) {
-        self.reference();
-    }
 }
 
-/// [`Geo64Aos`] out of place.
-struct Geo64AosOut<'a> {
-    a: &'a Affine64,
-    src: &'a [DVec3],
-    dst: &'a mut [DVec3],
-}
-
-impl Workload for Geo64AosOut<'_> {
+/// `DVec3`s into `DVec3`s.
+impl Rows64 for (Part<'_, DVec3>, PartMut<'_, DVec3>) {
     #[inline(always)]
-    fn reference(self) {
-        for (d, s) in self.dst.iter_mut().zip(self.src) {
-            *d = self.a.point(*s);
+    fn apply(self, a: &Affine64) {
+        let a = *a;
+        for (d, s) in self.1 .0.iter_mut().zip(self.0 .0) {
+            *d = DVec3::from_array(a.xyz(s.x, s.y, s.z));
         }
     }
-    #[inline(always)]
-    fn simd<L: Lanes>(self) {
-        self.reference();
-    }
 }
 
-/// [`Geo64Aos`] on a strided view, in place.
-struct Geo64Strided<'a> {
-    a: &'a Affine64,
-    s: Strided64<'a>,
-}
-
-impl Workload for Geo64Strided<'_> {
+/// A strided view in place: each chunk starts at a point's x and holds at least its three
+/// elements (the view ends at the last point's z).
+impl Rows64 for Stride<PartMut<'_, f64>> {
     #[inline(always)]
-    fn reference(self) {
-        // Each chunk starts at a point's x and holds at least its three elements (the
-        // window ends at the last point's z).
-        for p in self.s.buf.chunks_mut(self.s.stride) {
-            let v = self.a.point(DVec3::new(p[0], p[1], p[2]));
-            p[..3].copy_from_slice(&v.to_array());
+    fn apply(self, a: &Affine64) {
+        let a = *a;
+        for p in self.0 .0.chunks_mut(self.1) {
+            let v = a.point(p);
+            p[..3].copy_from_slice(&v);
         }
     }
-    #[inline(always)]
-    fn simd<L: Lanes>(self) {
-        self.reference();
-    }
 }
 
-/// [`Geo64AosOut`] between two strided views.
-struct Geo64StridedOut<'a> {
-    a: &'a Affine64,
-    src: StridedRef64<'a>,
-    dst: Strided64<'a>,
-}
-
-impl Workload for Geo64StridedOut<'_> {
+/// One strided view into another.
+impl Rows64 for (Stride<Part<'_, f64>>, Stride<PartMut<'_, f64>>) {
     #[inline(always)]
-    fn reference(self) {
-        let src = self.src.buf.chunks(self.src.stride);
-        for (d, s) in self.dst.buf.chunks_mut(self.dst.stride).zip(src) {
-            let v = self.a.point(DVec3::new(s[0], s[1], s[2]));
-            d[..3].copy_from_slice(&v.to_array());
+    fn apply(self, a: &Affine64) {
+        let a = *a;
+        let (src, dst) = self;
+        for (d, s) in dst.0 .0.chunks_mut(dst.1).zip(src.0 .0.chunks(src.1)) {
+            let v = a.point(s);
+            d[..3].copy_from_slice(&v);
         }
-    }
-    #[inline(always)]
-    fn simd<L: Lanes>(self) {
-        self.reference();
-    }
-}
-
-/// Three read-only f64 columns, cut together for the engine's parallel split.
-struct ColsRef64<'a>([&'a [f64]; 3]);
-
-impl Split for ColsRef64<'_> {
-    fn split_at(self, mid: usize) -> (Self, Self) {
-        let [x, y, z] = self.0;
-        let (x0, x1) = x.split_at(mid);
-        let (y0, y1) = y.split_at(mid);
-        let (z0, z1) = z.split_at(mid);
-        (ColsRef64([x0, y0, z0]), ColsRef64([x1, y1, z1]))
-    }
-}
-
-/// `&[DVec3]`, cut for the engine's parallel split.
-struct Vec3sRef<'a>(&'a [DVec3]);
-
-impl Split for Vec3sRef<'_> {
-    fn split_at(self, mid: usize) -> (Self, Self) {
-        let (a, b) = self.0.split_at(mid);
-        (Vec3sRef(a), Vec3sRef(b))
-    }
-}
-
-/// f64 points `stride` elements apart in one buffer, from the first point's x to the last
-/// one's z, cut at a point index (as `par::Strided` for f32).
-struct Strided64<'a> {
-    buf: &'a mut [f64],
-    stride: usize,
-}
-
-impl Split for Strided64<'_> {
-    fn split_at(self, mid: usize) -> (Self, Self) {
-        let at = mid.saturating_mul(self.stride).min(self.buf.len());
-        let (a, b) = self.buf.split_at_mut(at);
-        let stride = self.stride;
-        (Strided64 { buf: a, stride }, Strided64 { buf: b, stride })
-    }
-}
-
-/// [`Strided64`], read-only.
-struct StridedRef64<'a> {
-    buf: &'a [f64],
-    stride: usize,
-}
-
-impl Split for StridedRef64<'_> {
-    fn split_at(self, mid: usize) -> (Self, Self) {
-        let at = mid.saturating_mul(self.stride).min(self.buf.len());
-        let (a, b) = self.buf.split_at(at);
-        let stride = self.stride;
-        (
-            StridedRef64 { buf: a, stride },
-            StridedRef64 { buf: b, stride },
-        )
-    }
-}
-
-/// Three f64 columns, cut together for the engine's parallel split.
-struct Cols64<'a>([&'a mut [f64]; 3]);
-
-impl Split for Cols64<'_> {
-    fn split_at(self, mid: usize) -> (Self, Self) {
-        let [x, y, z] = self.0;
-        let (x0, x1) = x.split_at_mut(mid);
-        let (y0, y1) = y.split_at_mut(mid);
-        let (z0, z1) = z.split_at_mut(mid);
-        (Cols64([x0, y0, z0]), Cols64([x1, y1, z1]))
-    }
-}
-
-/// `&mut [DVec3]`, cut for the engine's parallel split.
-struct Vec3s<'a>(&'a mut [DVec3]);
-
-impl Split for Vec3s<'_> {
-    fn split_at(self, mid: usize) -> (Self, Self) {
-        let (a, b) = self.0.split_at_mut(mid);
-        (Vec3s(a), Vec3s(b))
     }
 }
 

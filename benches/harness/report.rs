@@ -8,7 +8,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use super::cli::Args;
 use super::data::Data;
-use super::timing::{measure, Opts, Stats, Summary};
+use super::timing::{measure, paired, Opts, Stats, Summary};
 use super::workloads::{Family, Spec, Stream};
 use super::{cells, chosen, Cell, Kind, Rows};
 
@@ -129,8 +129,9 @@ impl Runner {
             "ser / par: Engine::new().serial() / Engine::new() (parallel when the call pays); \
              x base: serial over the workload's baseline peer; best peer: the fastest other \
              crate's loop (any thread count); %1T / %2T: serial / parallel over the streaming \
-             copy of the same bytes on 1 / {} threads; p/s id: parallel over serial with 1 ms \
-             idle before each call",
+             copy of the same bytes on 1 / {} threads; p/s: parallel over serial, the median of \
+             the rounds' ratios (each round times both rows); p/s id: the same with 1 ms idle \
+             before each call",
             rayon::current_num_threads()
         );
         println!(
@@ -352,9 +353,11 @@ fn print_table(
                 parallel: true,
             } => match serial(backend) {
                 Some(ser) => (
-                    format!("{:.2}", ser.b2b.median / s.b2b.median),
+                    format!("{:.2}", paired(&ser.rounds.0, &s.rounds.0)),
                     match (&ser.idle, &s.idle) {
-                        (Some(a), Some(b)) => format!("{:.2}", a.median / b.median),
+                        (Some(_), Some(_)) => {
+                            format!("{:.2}", paired(&ser.rounds.1, &s.rounds.1))
+                        }
                         _ => "-".into(),
                     },
                 ),
@@ -440,11 +443,13 @@ fn print_table(
         )
     };
     let (ser, par) = (engine(chosen(), false)?, engine(chosen(), true)?);
-    let idle = |s: &Stats| s.idle.map_or(f64::NAN, |i| i.median);
     let mut worst = (f64::INFINITY, f64::INFINITY, "");
     for b in super::backends() {
         if let (Some(s), Some(p)) = (engine(b, false), engine(b, true)) {
-            let r = (s.b2b.median / p.b2b.median, idle(s) / idle(p));
+            let r = (
+                paired(&s.rounds.0, &p.rounds.0),
+                paired(&s.rounds.1, &p.rounds.1),
+            );
             if r.0.min(r.1) < worst.0.min(worst.1) {
                 worst = (r.0, r.1, b.name());
             }
@@ -466,8 +471,8 @@ fn print_table(
         n,
         ser: rate(&ser.b2b),
         par: rate(&par.b2b),
-        ps: ser.b2b.median / par.b2b.median,
-        ps_idle: idle(ser) / idle(par),
+        ps: paired(&ser.rounds.0, &par.rounds.0),
+        ps_idle: paired(&ser.rounds.1, &par.rounds.1),
         worst,
         ser_stream: rate(&ser.b2b) * 1e6 * spec.bytes as f64 / 1e9 / s1,
         par_stream: rate(&par.b2b) * 1e6 * spec.bytes as f64 / 1e9 / s1.max(s2),

@@ -87,6 +87,27 @@ pub struct Stats {
     pub b2b: Summary,
     /// Engine cells only.
     pub idle: Option<Summary>,
+    /// The samples in round order (seconds per call), back to back and idle, for
+    /// [`paired`] ratios.
+    pub rounds: (Vec<f64>, Vec<f64>),
+}
+
+/// The median over rounds of `a`'s sample over `b`'s in the same round (two cells of one
+/// table: the rounds alternate every cell, so a round's pair ran seconds apart under the
+/// same load, where the medians of the two cells may come from rounds minutes apart). NaN
+/// when the cells share no round.
+pub fn paired(a: &[f64], b: &[f64]) -> f64 {
+    let mut r: Vec<f64> = a.iter().zip(b).map(|(x, y)| x / y).collect();
+    if r.is_empty() {
+        return f64::NAN;
+    }
+    r.sort_by(f64::total_cmp);
+    let k = r.len();
+    if k % 2 == 1 {
+        r[k / 2]
+    } else {
+        0.5 * (r[k / 2 - 1] + r[k / 2])
+    }
 }
 
 fn secs(d: Duration) -> f64 {
@@ -181,8 +202,9 @@ pub fn measure(cells: &mut [Cell<'_>], opts: &Opts, tick: &mut dyn FnMut(&str)) 
     b2b.into_iter()
         .zip(idle)
         .map(|(b, i)| Stats {
-            b2b: Summary::of(b),
-            idle: (!i.is_empty()).then(|| Summary::of(i)),
+            b2b: Summary::of(b.clone()),
+            idle: (!i.is_empty()).then(|| Summary::of(i.clone())),
+            rounds: (b, i),
         })
         .collect()
 }
