@@ -446,15 +446,17 @@ fn one(a: &[String]) {
     );
 }
 
-/// `--fox N`: the frame of N Fox instances (tests/data/Fox.glb, 1,728 vertices, 24 joints):
-/// sampling with cursors, model space, DQ palettes in place, DQS with normals (from the
-/// triangles) into stride-8 float buffers by one batch call; serial and parallel frames
-/// interleaved, medians in ms. (The skinning example's `--instances` prints the same with
-/// allocations; this is the same run for both engines.)
+/// `--fox N`: the frame of N Fox instances (tests/data/Fox.glb, 1,728 vertices, 24 joints),
+/// DQS with normals (from the triangles) into stride-8 float buffers, the current pipeline
+/// two ways: step by step (`Model::sample_batch`, `Engine::dq_palettes_batch` (DQ palettes
+/// from the local pose), `Engine::skin_dqs_batch`: three splits) and in one call
+/// (`Model::frame_dqs_batch`: one split), each serial and parallel, the four frames
+/// interleaved (300 µs idle after each), medians in ms. (The skinning example's
+/// `--instances` prints the same with allocations.)
 fn fox(n: usize) {
     use dualquat::glam::Affine3A;
-    use dualquat::skinning::gltf::Model;
-    use dualquat::skinning::{BatchItem, DqPalette, Trs};
+    use dualquat::skinning::gltf::{FrameItem, FrameMesh, Model, SampleItem};
+    use dualquat::skinning::{BatchItem, DqPalette, PaletteItem, Trs};
     let m = Model::load("tests/data/Fox.glb").expect("Fox.glb");
     let sk = m.skeleton();
     let p = m.skin().positions().to_vec3s();
@@ -469,58 +471,122 @@ fn fox(n: usize) {
     let skin = m.skin().clone().with_normals(&nrm).unwrap();
     let l8 = OutputLayout::POSITION_NORMAL_8;
     let ident = vec![Affine3A::IDENTITY; sk.palette_len()];
-    let mut cur: Vec<_> = (0..n).map(|i| m.cursor(i % 3).unwrap()).collect();
-    let mut local = vec![vec![Trs::IDENTITY; sk.len()]; n];
-    let mut world = vec![vec![Affine3A::IDENTITY; sk.len()]; n];
-    let mut pal: Vec<DqPalette> = (0..n)
-        .map(|_| DqPalette::from_affines(&ident).unwrap())
-        .collect();
-    let mut out = vec![vec![0.0f32; 8 * skin.len()]; n];
-    let engines = [Engine::new().serial(), Engine::new()];
-    let mut ts = vec![[Vec::new(), Vec::new(), Vec::new()]; 2];
+    struct Set {
+        cur: Vec<dualquat::skinning::gltf::Cursor>,
+        local: Vec<Vec<Trs>>,
+        pal: Vec<DqPalette>,
+        out: Vec<Vec<f32>>,
+    }
+    let make = || Set {
+        cur: (0..n).map(|i| m.cursor(i % 3).unwrap()).collect(),
+        local: vec![vec![Trs::IDENTITY; sk.len()]; n],
+        pal: (0..n)
+            .map(|_| DqPalette::from_affines(&ident).unwrap())
+            .collect(),
+        out: vec![vec![0.0f32; 8 * skin.len()]; n],
+    };
+    let ways = [
+        ("steps, serial", Engine::new().serial(), false),
+        ("steps, parallel", Engine::new(), false),
+        ("one call, serial", Engine::new().serial(), true),
+        ("one call, parallel", Engine::new(), true),
+    ];
+    let mut sets: Vec<Set> = ways.iter().map(|_| make()).collect();
+    let mut ts = vec![Vec::new(); ways.len()];
     for f in 0..400 {
-        for (k, e) in engines.iter().enumerate() {
-            let t = f as f32 / 60.0;
+        let t = f as f32 / 60.0;
+        let time = |i: usize| t + 0.37 * i as f32;
+        for (k, (_, e, one)) in ways.iter().enumerate() {
+            let s = &mut sets[k];
             let c0 = Instant::now();
-            for i in 0..n {
-                m.sample_into(t + 0.37 * i as f32, &mut cur[i], &mut local[i])
-                    .unwrap();
-                sk.local_to_model(&local[i], &mut world[i]).unwrap();
-                pal[i].update_from_model(sk, &world[i]).unwrap();
+            if *one {
+                let mut meshes: Vec<[FrameMesh<'_>; 1]> = s
+                    .out
+                    .iter_mut()
+                    .map(|o| {
+                        [FrameMesh {
+                            skin: &skin,
+                            out: o,
+                        }]
+                    })
+                    .collect();
+                let mut items: Vec<FrameItem<'_, '_, DqPalette>> = s
+                    .cur
+                    .iter_mut()
+                    .zip(s.local.iter_mut())
+                    .zip(s.pal.iter_mut())
+                    .zip(meshes.iter_mut())
+                    .enumerate()
+                    .map(|(i, (((c, l), p), ms))| FrameItem {
+                        time: time(i),
+                        cursor: Some(c),
+                        local: l,
+                        palette: p,
+                        meshes: ms,
+                    })
+                    .collect();
+                m.frame_dqs_batch(e, &mut items, &l8).unwrap();
+            } else {
+                let mut items: Vec<SampleItem<'_>> = s
+                    .cur
+                    .iter_mut()
+                    .zip(s.local.iter_mut())
+                    .enumerate()
+                    .map(|(i, (c, l))| SampleItem {
+                        time: time(i),
+                        cursor: c,
+                        local: l,
+                    })
+                    .collect();
+                m.sample_batch(e, &mut items).unwrap();
+                let mut items: Vec<PaletteItem<'_, DqPalette>> = s
+                    .local
+                    .iter()
+                    .zip(s.pal.iter_mut())
+                    .map(|(l, p)| PaletteItem {
+                        local: l,
+                        palette: p,
+                    })
+                    .collect();
+                e.dq_palettes_batch(sk, &mut items).unwrap();
+                let mut items: Vec<BatchItem<'_, DqPalette>> = s
+                    .pal
+                    .iter()
+                    .zip(s.out.iter_mut())
+                    .map(|(p, o)| BatchItem {
+                        palette: p,
+                        skin: &skin,
+                        out: o,
+                    })
+                    .collect();
+                e.skin_dqs_batch(&mut items, &l8).unwrap();
             }
-            let c1 = Instant::now();
-            let mut items: Vec<BatchItem<'_, DqPalette>> = pal
-                .iter()
-                .zip(out.iter_mut())
-                .map(|(p, o)| BatchItem {
-                    palette: p,
-                    skin: &skin,
-                    out: o,
-                })
-                .collect();
-            e.skin_dqs_batch(&mut items, &l8).unwrap();
-            let c2 = Instant::now();
             if f >= 20 {
-                let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
-                ts[k][0].push(ms(c0, c1));
-                ts[k][1].push(ms(c1, c2));
-                ts[k][2].push(ms(c0, c2));
+                ts[k].push(c0.elapsed().as_secs_f64() * 1e3);
             }
             std::thread::sleep(Duration::from_micros(300));
         }
     }
-    println!("{n} Fox instances, DQS with normals into stride-8 float buffers, {} backend, medians of 380 frames (serial and parallel interleaved)\n", engines[0].backend());
-    println!("| engine | pose + palettes ms | skinning ms | frame ms |");
-    println!("|---|---|---|---|");
-    let mut frame = [0.0; 2];
-    for (k, name) in ["serial", "parallel"].iter().enumerate() {
-        let med: Vec<f64> = ts[k].iter().map(|v| Series(v.clone()).median()).collect();
-        frame[k] = med[2];
-        println!("| {name} | {:.3} | {:.3} | {:.3} |", med[0], med[1], med[2]);
+    assert!(
+        sets[1..].iter().all(|s| s.out == sets[0].out),
+        "the four ways' outputs differ"
+    );
+    println!("{n} Fox instances, DQS with normals into stride-8 float buffers, {} backend, medians of 380 frames (four ways interleaved)\n", ways[0].1.backend());
+    println!("| way | frame ms | spread (p10-p90) |");
+    println!("|---|---|---|");
+    let mut med = Vec::new();
+    for ((name, _, _), v) in ways.iter().zip(&ts) {
+        let mut v = v.clone();
+        v.sort_by(f64::total_cmp);
+        let q = |p: f64| v[((v.len() - 1) as f64 * p) as usize];
+        med.push(q(0.5));
+        println!("| {name} | {:.3} | {:.3}-{:.3} |", q(0.5), q(0.1), q(0.9));
     }
     println!(
-        "\nparallel frame: {:.2}x the serial one",
-        frame[0] / frame[1]
+        "\nparallel frame: steps {:.2}x their serial frame, one call {:.2}x its serial frame; one call parallel {:.2}x the steps parallel",
+        med[0] / med[1],
+        med[2] / med[3],
+        med[1] / med[3]
     );
 }
 

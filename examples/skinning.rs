@@ -19,13 +19,17 @@
 //! lines. Without MODEL, a cylinder of 3 joints whose middle joint twists by 150° and bends by
 //! 40° is drawn with LBS and DQS side by side (default `skinning_cylinder.png`).
 //!
-//! `--instances N` runs a frame loop of N characters (each its own animation time, cursor,
-//! local pose, model space and palette; the animation given, else the model's animations in
-//! turn), skinning positions and normals (computed from the triangles when the file has
-//! none) into one stride-8 float vertex buffer per instance, and prints the median ms a frame
-//! of sampling, palettes and skinning, serial and parallel, and the allocations a frame.
+//! `--instances N` runs a frame loop of N characters, each with every instance of every
+//! model of the file (each model its own animation time, cursor, local pose and palette;
+//! the animation given, else the model's animations in turn; `--node` picks one instance),
+//! skinning positions and normals (computed from the triangles when the file has none)
+//! into one stride-8 float vertex buffer per instance. Four ways, their frames interleaved:
+//! step by step (`sample_batch`, `*_palettes_batch`, `skin_*_batch`: three splits a model)
+//! and in one call a model (`Model::frame_{lbs,dqs}_batch`: one split), each serial and
+//! parallel. It prints the median ms a frame (and of each step), the allocations a frame,
+//! and whether the four outputs agree bit for bit.
 
-use dualquat::skinning::gltf::{Cursor, LoadOptions, Model, SampleItem};
+use dualquat::skinning::gltf::{Cursor, FrameItem, FrameMesh, LoadOptions, Model, SampleItem};
 use dualquat::skinning::{
     demo, BatchItem, DqPalette, MatrixPalette, OutputLayout, PaletteItem, Skin, Trs,
 };
@@ -252,18 +256,26 @@ fn vertex_normals(p: &[Vec3], tris: &[[u32; 3]]) -> Vec<Vec3> {
     n.into_iter().map(|v| v.normalize_or(Vec3::Y)).collect()
 }
 
-/// One character of the frame loop: everything it needs, allocated once.
-struct Instance {
+/// One character's pose state for one model (skin) of the file, allocated once.
+struct Character {
     cursor: Option<Cursor>,
     phase: f32,
     local: Vec<Trs>,
     lbs: MatrixPalette,
     dqs: DqPalette,
-    out: Vec<f32>,
+}
+
+/// The characters of one way of running the frame: per model, each character's pose state
+/// and its vertex buffers (one per instance of the model: `outs[c * instances + k]`), and
+/// the item lists kept between frames.
+struct Set {
+    chars: Vec<Vec<Character>>,
+    outs: Vec<Vec<Vec<f32>>>,
+    lists: Lists,
 }
 
 /// The same allocation, emptied, for items of another lifetime: the items borrow the
-/// instances for one frame only, and the list is kept for the next (std collects a
+/// characters for one frame only, and the list is kept for the next (std collects a
 /// `Vec`'s `into_iter` of a same-sized type into the same allocation; the allocation count
 /// printed would show it if it did not).
 fn recycle<T, U>(mut v: Vec<T>) -> Vec<U> {
@@ -276,7 +288,7 @@ fn median(v: &mut [f64]) -> f64 {
     v[v.len() / 2]
 }
 
-/// The item lists of one engine's frames, kept between frames (see [`recycle`]).
+/// The item lists of one set's frames, kept between frames (see [`recycle`]).
 #[derive(Default)]
 struct Lists {
     sample: Vec<SampleItem<'static>>,
@@ -284,80 +296,151 @@ struct Lists {
     dqs_pal: Vec<PaletteItem<'static, DqPalette>>,
     lbs: Vec<BatchItem<'static, MatrixPalette>>,
     dqs: Vec<BatchItem<'static, DqPalette>>,
+    meshes: Vec<FrameMesh<'static>>,
+    frame_lbs: Vec<FrameItem<'static, 'static, MatrixPalette>>,
+    frame_dqs: Vec<FrameItem<'static, 'static, DqPalette>>,
 }
 
-/// One frame of `inst` at time `t`: sampling, palettes and skinning, each one batch call;
-/// the three times in ms.
-#[allow(
-    clippy::too_many_arguments,
-    reason = "the frame loop's state, passed as it is"
-)]
-fn frame(
-    engine: &Engine,
-    model: &Model,
-    skin: &Skin,
-    layout: &OutputLayout,
+/// What the frame loop runs on: the models, each instance's skin (with normals), the layout.
+struct Scene {
+    models: Vec<Model>,
+    skins: Vec<Vec<Skin>>,
+    layout: OutputLayout,
     lbs: bool,
-    inst: &mut [Instance],
-    lists: &mut Lists,
+}
+
+/// One frame at time `t`, step by step: per model, sampling, palettes and skinning, each one
+/// batch call (three splits a model); the three times in ms.
+fn frame_steps(
+    engine: &Engine,
+    sc: &Scene,
+    set: &mut Set,
     t: f32,
 ) -> Result<[f64; 3], dualquat::Error> {
-    let sk = model.skeleton();
-    let c0 = Instant::now();
-    let mut items: Vec<SampleItem<'_>> = recycle(std::mem::take(&mut lists.sample));
-    for x in inst.iter_mut() {
-        match x.cursor.as_mut() {
-            Some(c) => items.push(SampleItem {
-                time: t + x.phase,
-                cursor: c,
-                local: &mut x.local,
-            }),
-            None => x.local.copy_from_slice(sk.rest_pose()),
+    let mut ms = [0.0; 3];
+    let since = |a: Instant| a.elapsed().as_secs_f64() * 1e3;
+    let lists = &mut set.lists;
+    for (((model, skins), chars), outs) in sc
+        .models
+        .iter()
+        .zip(&sc.skins)
+        .zip(&mut set.chars)
+        .zip(&mut set.outs)
+    {
+        let (sk, ni) = (model.skeleton(), skins.len());
+        let c0 = Instant::now();
+        let mut items: Vec<SampleItem<'_>> = recycle(std::mem::take(&mut lists.sample));
+        for x in chars.iter_mut() {
+            match x.cursor.as_mut() {
+                Some(c) => items.push(SampleItem {
+                    time: t + x.phase,
+                    cursor: c,
+                    local: &mut x.local,
+                }),
+                None => x.local.copy_from_slice(sk.rest_pose()),
+            }
         }
+        model.sample_batch(engine, &mut items)?;
+        lists.sample = recycle(items);
+        ms[0] += since(c0);
+        let c1 = Instant::now();
+        if sc.lbs {
+            let mut items = recycle(std::mem::take(&mut lists.lbs_pal));
+            items.extend(chars.iter_mut().map(|x| PaletteItem {
+                local: &x.local,
+                palette: &mut x.lbs,
+            }));
+            engine.matrix_palettes_batch(sk, &mut items)?;
+            lists.lbs_pal = recycle(items);
+        } else {
+            let mut items = recycle(std::mem::take(&mut lists.dqs_pal));
+            items.extend(chars.iter_mut().map(|x| PaletteItem {
+                local: &x.local,
+                palette: &mut x.dqs,
+            }));
+            engine.dq_palettes_batch(sk, &mut items)?;
+            lists.dqs_pal = recycle(items);
+        }
+        ms[1] += since(c1);
+        let c2 = Instant::now();
+        let outs = outs.iter_mut().enumerate();
+        if sc.lbs {
+            let mut items = recycle(std::mem::take(&mut lists.lbs));
+            items.extend(outs.map(|(i, o)| BatchItem {
+                palette: &chars[i / ni].lbs,
+                skin: &skins[i % ni],
+                out: o,
+            }));
+            engine.skin_lbs_batch(&mut items, &sc.layout)?;
+            lists.lbs = recycle(items);
+        } else {
+            let mut items = recycle(std::mem::take(&mut lists.dqs));
+            items.extend(outs.map(|(i, o)| BatchItem {
+                palette: &chars[i / ni].dqs,
+                skin: &skins[i % ni],
+                out: o,
+            }));
+            engine.skin_dqs_batch(&mut items, &sc.layout)?;
+            lists.dqs = recycle(items);
+        }
+        ms[2] += since(c2);
     }
-    model.sample_batch(engine, &mut items)?;
-    lists.sample = recycle(items);
-    let c1 = Instant::now();
-    if lbs {
-        let mut items = recycle(std::mem::take(&mut lists.lbs_pal));
-        items.extend(inst.iter_mut().map(|x| PaletteItem {
-            local: &x.local,
-            palette: &mut x.lbs,
+    Ok(ms)
+}
+
+/// One frame at time `t` in one call a model (`Model::frame_{lbs,dqs}_batch`: sampling,
+/// palette and skinning of each character on one thread, one split); the time in ms.
+fn frame_one_split(
+    engine: &Engine,
+    sc: &Scene,
+    set: &mut Set,
+    t: f32,
+) -> Result<f64, dualquat::Error> {
+    let c0 = Instant::now();
+    let lists = &mut set.lists;
+    for (((model, skins), chars), outs) in sc
+        .models
+        .iter()
+        .zip(&sc.skins)
+        .zip(&mut set.chars)
+        .zip(&mut set.outs)
+    {
+        let ni = skins.len();
+        let mut meshes: Vec<FrameMesh<'_>> = recycle(std::mem::take(&mut lists.meshes));
+        meshes.extend(outs.iter_mut().enumerate().map(|(i, o)| FrameMesh {
+            skin: &skins[i % ni],
+            out: o,
         }));
-        engine.matrix_palettes_batch(sk, &mut items)?;
-        lists.lbs_pal = recycle(items);
-    } else {
-        let mut items = recycle(std::mem::take(&mut lists.dqs_pal));
-        items.extend(inst.iter_mut().map(|x| PaletteItem {
-            local: &x.local,
-            palette: &mut x.dqs,
-        }));
-        engine.dq_palettes_batch(sk, &mut items)?;
-        lists.dqs_pal = recycle(items);
+        let mut rest = &mut meshes[..];
+        macro_rules! items {
+            ($list:ident, $pal:ident) => {{
+                let mut items = recycle(std::mem::take(&mut lists.$list));
+                for x in chars.iter_mut() {
+                    let (mine, r) = std::mem::take(&mut rest).split_at_mut(ni);
+                    rest = r;
+                    items.push(FrameItem {
+                        time: t + x.phase,
+                        cursor: x.cursor.as_mut(),
+                        local: &mut x.local,
+                        palette: &mut x.$pal,
+                        meshes: mine,
+                    });
+                }
+                items
+            }};
+        }
+        if sc.lbs {
+            let mut items = items!(frame_lbs, lbs);
+            model.frame_lbs_batch(engine, &mut items, &sc.layout)?;
+            lists.frame_lbs = recycle(items);
+        } else {
+            let mut items = items!(frame_dqs, dqs);
+            model.frame_dqs_batch(engine, &mut items, &sc.layout)?;
+            lists.frame_dqs = recycle(items);
+        }
+        lists.meshes = recycle(meshes);
     }
-    let c2 = Instant::now();
-    if lbs {
-        let mut items = recycle(std::mem::take(&mut lists.lbs));
-        items.extend(inst.iter_mut().map(|x| BatchItem {
-            palette: &x.lbs,
-            skin,
-            out: &mut x.out,
-        }));
-        engine.skin_lbs_batch(&mut items, layout)?;
-        lists.lbs = recycle(items);
-    } else {
-        let mut items = recycle(std::mem::take(&mut lists.dqs));
-        items.extend(inst.iter_mut().map(|x| BatchItem {
-            palette: &x.dqs,
-            skin,
-            out: &mut x.out,
-        }));
-        engine.skin_dqs_batch(&mut items, layout)?;
-        lists.dqs = recycle(items);
-    }
-    let c3 = Instant::now();
-    let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
-    Ok([ms(c0, c1), ms(c1, c2), ms(c2, c3)])
+    Ok(c0.elapsed().as_secs_f64() * 1e3)
 }
 
 fn run_instances(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
@@ -368,118 +451,157 @@ fn run_instances(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
     if method != "lbs" && method != "dqs" {
         return Err(format!("--method must be lbs or dqs, not `{method}`").into());
     }
-    let model = Model::load_with(
-        path,
-        &LoadOptions {
-            renormalize: a.renormalize,
-            ..LoadOptions::default()
-        },
-    )?;
-    let sk = model.skeleton();
-    let skin = match model.skin().normals() {
-        Some(_) => model.skin().clone(),
-        None => model.skin().clone().with_normals(&vertex_normals(
-            &model.skin().positions().to_vec3s(),
-            model.triangles(),
-        ))?,
+    let models = load_models(a)?;
+    // Every instance of every model, with normals (from its triangles where the file has none).
+    let mut skins = Vec::new();
+    for m in &models {
+        let mut v = Vec::new();
+        for inst in m.instances() {
+            let s = inst.skin();
+            v.push(match s.normals() {
+                Some(_) => s.clone(),
+                None => s
+                    .clone()
+                    .with_normals(&vertex_normals(&s.positions().to_vec3s(), inst.triangles()))?,
+            });
+        }
+        skins.push(v);
+    }
+    let anims = models
+        .iter()
+        .map(|m| {
+            a.animation
+                .as_deref()
+                .map(|k| find_animation(m, k))
+                .transpose()
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let sc = Scene {
+        models,
+        skins,
+        layout: OutputLayout::POSITION_NORMAL_8,
+        lbs: method == "lbs",
     };
-    let anim = a
-        .animation
-        .as_deref()
-        .map(|k| find_animation(&model, k))
-        .transpose()?;
-    let count = model.animations().len();
-    let layout = OutputLayout::POSITION_NORMAL_8;
-    let ident = vec![Affine3A::IDENTITY; sk.palette_len()];
-    let make = || -> Result<Vec<Instance>, dualquat::Error> {
-        (0..n)
-            .map(|i| {
-                let which = anim.or((count > 0).then_some(i % count.max(1)));
-                Ok(Instance {
-                    cursor: which.and_then(|w| model.cursor(w)),
-                    phase: 0.37 * i as f32,
-                    local: vec![Trs::IDENTITY; sk.len()],
-                    lbs: MatrixPalette::from_affines(&ident),
-                    dqs: DqPalette::from_affines(&ident)?,
-                    out: vec![0.0; skin.len() * layout.stride],
-                })
-            })
-            .collect()
+    let make = || -> Result<Set, dualquat::Error> {
+        let (mut chars, mut outs) = (Vec::new(), Vec::new());
+        for ((m, skins), anim) in sc.models.iter().zip(&sc.skins).zip(&anims) {
+            let sk = m.skeleton();
+            let count = m.animations().len();
+            let ident = vec![Affine3A::IDENTITY; sk.palette_len()];
+            chars.push(
+                (0..n)
+                    .map(|i| {
+                        let which = anim.or((count > 0).then_some(i % count.max(1)));
+                        Ok(Character {
+                            cursor: which.and_then(|w| m.cursor(w)),
+                            phase: 0.37 * i as f32,
+                            local: vec![Trs::IDENTITY; sk.len()],
+                            lbs: MatrixPalette::from_affines(&ident),
+                            dqs: DqPalette::from_affines(&ident)?,
+                        })
+                    })
+                    .collect::<Result<Vec<_>, dualquat::Error>>()?,
+            );
+            outs.push(
+                (0..n)
+                    .flat_map(|_| skins.iter().map(|s| vec![0.0; s.len() * sc.layout.stride]))
+                    .collect(),
+            );
+        }
+        Ok(Set {
+            chars,
+            outs,
+            lists: Lists::default(),
+        })
     };
-    // One set of characters per engine, the two engines' frames interleaved (serial, then
-    // parallel, at the same animation time), so both see the same machine.
-    let engines = [
-        ("serial", Engine::new().serial()),
-        ("parallel", Engine::new()),
+    // Four sets of characters, their frames interleaved at the same animation time, so every
+    // way sees the same machine: step by step and in one call, each serial and parallel.
+    let ways = [
+        ("steps, serial", Engine::new().serial(), false),
+        ("steps, parallel", Engine::new(), false),
+        ("one call, serial", Engine::new().serial(), true),
+        ("one call, parallel", Engine::new(), true),
     ];
-    let mut sets = [make()?, make()?];
-    let mut lists: [Lists; 2] = Default::default();
+    let mut sets = Vec::new();
+    for _ in &ways {
+        sets.push(make()?);
+    }
+    let meshes: usize = sc.skins.iter().map(Vec::len).sum();
+    let vertices: usize = sc.skins.iter().flatten().map(Skin::len).sum();
     println!(
-        "{path}: {n} instances x {} vertices, {} joints, {method} with normals into a stride-{} \
-         float buffer, {frames} frames, serial and parallel interleaved ({} backend)",
-        skin.len(),
-        sk.palette_len(),
-        layout.stride,
+        "{path}: {n} characters x {} skin(s), {meshes} mesh(es), {vertices} vertices and {} joints a character, {method} with normals into a stride-{} \
+         float buffer, {frames} frames, four ways interleaved ({} backend)",
+        sc.models.len(),
+        sc.models.iter().map(|m| m.skeleton().palette_len()).sum::<usize>(),
+        sc.layout.stride,
         Engine::new().backend()
     );
-    let lbs = method == "lbs";
-    let mut ts: [[Vec<f64>; 4]; 2] = Default::default();
-    let mut allocs = [0usize; 2];
+    let mut ts: Vec<[Vec<f64>; 4]> = (0..ways.len()).map(|_| Default::default()).collect();
+    let mut allocs = [0usize; 4];
     let mut same = true;
     for f in 0..frames + 10 {
         let t = f as f32 / 60.0;
-        for (k, (_, engine)) in engines.iter().enumerate() {
+        for (k, (_, engine, one)) in ways.iter().enumerate() {
             let a0 = allocations();
-            let c = frame(
-                engine,
-                &model,
-                &skin,
-                &layout,
-                lbs,
-                &mut sets[k],
-                &mut lists[k],
-                t,
-            )?;
+            let c = if *one {
+                let ms = frame_one_split(engine, &sc, &mut sets[k], t)?;
+                [f64::NAN, f64::NAN, f64::NAN, ms]
+            } else {
+                let c = frame_steps(engine, &sc, &mut sets[k], t)?;
+                [c[0], c[1], c[2], c.iter().sum()]
+            };
             let used = allocations() - a0;
             if f >= 10 {
                 allocs[k] += used;
-                for (i, v) in c.into_iter().chain([c.iter().sum()]).enumerate() {
+                for (i, v) in c.into_iter().enumerate() {
                     ts[k][i].push(v);
                 }
             }
             // Idle time between frames, as a game has (the engine's workers may sleep).
             std::thread::sleep(std::time::Duration::from_micros(500));
         }
-        same &= sets[0].iter().zip(&sets[1]).all(|(x, y)| {
-            x.out
+        let bits = |s: &Set| -> Vec<u32> {
+            s.outs
                 .iter()
+                .flatten()
+                .flatten()
                 .map(|v| v.to_bits())
-                .eq(y.out.iter().map(|v| v.to_bits()))
-        });
+                .collect()
+        };
+        let b0 = bits(&sets[0]);
+        same &= sets[1..].iter().all(|s| bits(s) == b0);
     }
-    println!(
-        "| engine | sampling ms | palettes ms | skinning ms | frame ms | allocations a frame |"
-    );
+    println!("| way | sampling ms | palettes ms | skinning ms | frame ms | allocations a frame |");
     println!("|---|---|---|---|---|---|");
-    let mut frame_ms = [0.0; 2];
-    for (k, (name, _)) in engines.iter().enumerate() {
+    let mut frame_ms = [0.0; 4];
+    for (k, (name, _, _)) in ways.iter().enumerate() {
         let m: Vec<f64> = ts[k].iter_mut().map(|v| median(v)).collect();
         frame_ms[k] = m[3];
+        let cell = |x: f64| {
+            if x.is_nan() {
+                "-".to_string()
+            } else {
+                format!("{x:.3}")
+            }
+        };
         println!(
-            "| {name} | {:.3} | {:.3} | {:.3} | {:.3} | {:.1} |",
-            m[0],
-            m[1],
-            m[2],
+            "| {name} | {} | {} | {} | {:.3} | {:.1} |",
+            cell(m[0]),
+            cell(m[1]),
+            cell(m[2]),
             m[3],
             allocs[k] as f64 / frames as f64
         );
     }
     println!(
-        "parallel frame: {:.2}x the serial one (medians of {frames} frames)",
-        frame_ms[0] / frame_ms[1]
+        "parallel frame: steps {:.2}x their serial frame, one call {:.2}x its serial frame; one call parallel {:.2}x the steps parallel (medians of {frames} frames)",
+        frame_ms[0] / frame_ms[1],
+        frame_ms[2] / frame_ms[3],
+        frame_ms[1] / frame_ms[3]
     );
-    if !lbs {
-        let coherent = sets[1].iter().filter(|x| x.dqs.is_coherent()).count();
+    if !sc.lbs {
+        let (skin, chars) = (&sc.skins[0][0], &sets[1].chars[0]);
+        let coherent = chars.iter().filter(|x| x.dqs.is_coherent()).count();
         // Whether the palette would need no sign flip on this skin: every pair of joints
         // that share a vertex (with non-zero weights) in one hemisphere.
         let mut pairs = std::collections::BTreeSet::new();
@@ -496,7 +618,7 @@ fn run_instances(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
             }
         }
         // In the table's signs (each joint canonical to joint 0's hemisphere).
-        let by_skin = sets[1]
+        let by_skin = chars
             .iter()
             .filter(|x| {
                 let q = x.dqs.dual_quats();
@@ -506,15 +628,17 @@ fn run_instances(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
             })
             .count();
         println!(
-            "coherent DQ palettes in the last frame (DQS without per-vertex sign alignment): \
-             {coherent} of {n}; coherent over the {} joint pairs that share a vertex: {by_skin} of {n}",
+            "coherent DQ palettes of the first skin in the last frame (DQS without per-vertex sign alignment): \
+             {coherent} of {n}; coherent over the {} joint pairs that share a vertex of its first mesh: {by_skin} of {n}",
             pairs.len()
         );
     }
     let finite = sets
         .iter()
-        .all(|s| s.iter().all(|x| x.out.iter().all(|v| v.is_finite())));
-    println!("every skinned value finite: {finite}; parallel output = serial output, bit for bit: {same}");
+        .all(|s| s.outs.iter().flatten().flatten().all(|v| v.is_finite()));
+    println!(
+        "every skinned value finite: {finite}; all four ways' outputs equal, bit for bit: {same}"
+    );
     Ok(())
 }
 

@@ -44,6 +44,7 @@ pub struct Engine {
 const DEFAULT_POLICY: Policy = Policy {
     parallel: true,
     threshold_ns: None,
+    spin_ns: None,
 };
 
 /// `DUALQUAT_BACKEND` read once per process for [`Engine::new`].
@@ -177,9 +178,43 @@ impl Engine {
             policy: Policy {
                 parallel,
                 threshold_ns,
+                ..self.policy
             },
             ..self
         }
+    }
+
+    /// The same engine, whose split calls leave the crate's helper threads spinning for
+    /// `spin` after each call (so the next call of a frame finds them awake) before they
+    /// park, instead of the default: `DUALQUAT_HELPER_SPIN_US` microseconds when that
+    /// variable is set to a non-negative integer (read once per process), else 200 µs.
+    /// `Duration::ZERO` parks them at once (for a process that shares its cores); a spin as
+    /// long as the gap between two frames keeps a frame loop's helpers awake (their cores
+    /// busy all along). The helpers follow the spin of the last split call.
+    ///
+    /// ```
+    /// use dualquat::Engine;
+    /// use std::time::Duration;
+    /// let e = Engine::new().with_helper_spin(Duration::ZERO);
+    /// assert_eq!(e.helper_spin(), Duration::ZERO);
+    /// ```
+    #[must_use]
+    pub fn with_helper_spin(self, spin: Duration) -> Self {
+        let ns = u64::try_from(spin.as_nanos()).unwrap_or(u64::MAX);
+        Self {
+            policy: Policy {
+                spin_ns: Some(ns),
+                ..self.policy
+            },
+            ..self
+        }
+    }
+
+    /// How long the helper threads spin after this engine's split calls (see
+    /// [`with_helper_spin`](Self::with_helper_spin)).
+    #[must_use]
+    pub fn helper_spin(&self) -> Duration {
+        Duration::from_nanos(self.policy.spin_ns())
     }
 
     /// The backend calls run on.

@@ -67,6 +67,14 @@ pub enum Error {
     /// A glTF file that cannot be loaded (malformed, truncated, or using a feature the
     /// loader refuses, such as sparse accessors or morph targets).
     Gltf(String),
+    /// Item `item` of a batch call failed with `error` (a batch call's error that only
+    /// running the item finds, such as [`Error::UnsupportedJoint`] of its palette).
+    InItem {
+        /// The item's index in the batch.
+        item: usize,
+        /// What went wrong with it.
+        error: Box<Error>,
+    },
 }
 
 impl core::fmt::Display for Error {
@@ -116,11 +124,19 @@ impl core::fmt::Display for Error {
             ),
             Error::InvalidSkin(m) => write!(f, "invalid skin: {m}"),
             Error::Gltf(m) => write!(f, "glTF: {m}"),
+            Error::InItem { item, error } => write!(f, "batch item {item}: {error}"),
         }
     }
 }
 
-impl std::error::Error for Error {}
+impl std::error::Error for Error {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Error::InItem { error, .. } => Some(error.as_ref()),
+            _ => None,
+        }
+    }
+}
 
 /// `Ok(())` when `found == expected`.
 #[inline]

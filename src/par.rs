@@ -189,7 +189,8 @@ impl Cost {
     }
 }
 
-/// How a call may split: whether at all, and the estimated serial time from which it pays.
+/// How a call may split: whether at all, the estimated serial time from which it pays, and
+/// how long the helper threads wait spinning for the next call after it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub(crate) struct Policy {
     /// `false`: always one serial call.
@@ -198,7 +199,27 @@ pub(crate) struct Policy {
     /// automatic, [`AUTO_MIN_NS`] or twice the measured time workers take to join a team,
     /// whichever is larger.
     pub threshold_ns: Option<u64>,
+    /// How long, in nanoseconds, the team's helper threads keep spinning for the next call
+    /// after a split call before they park; `None`: [`default_spin_ns`].
+    pub spin_ns: Option<u64>,
 }
+
+/// The helpers' spin after a call when the engine sets none: `DUALQUAT_HELPER_SPIN_US`
+/// (microseconds, read once per process) when it is set to a non-negative integer, else
+/// [`DEFAULT_SPIN_NS`].
+pub(crate) fn default_spin_ns() -> u64 {
+    static ENV: std::sync::OnceLock<u64> = std::sync::OnceLock::new();
+    *ENV.get_or_init(|| {
+        std::env::var("DUALQUAT_HELPER_SPIN_US")
+            .ok()
+            .and_then(|v| v.trim().parse::<u64>().ok())
+            .map_or(DEFAULT_SPIN_NS, |us| us.saturating_mul(1000))
+    })
+}
+
+/// 200 µs: the calls of one frame come back to back, and a parked helper takes 50-100 µs
+/// to wake here; a frame loop's gap between frames is longer, so the helpers park there.
+pub(crate) const DEFAULT_SPIN_NS: u64 = 200_000;
 
 /// The least estimated serial time at which the automatic policy splits a call: twice what
 /// waking rayon's sleeping workers from a plain thread costs on the development machine
@@ -207,6 +228,11 @@ pub(crate) struct Policy {
 pub(crate) const AUTO_MIN_NS: u64 = 200_000;
 
 impl Policy {
+    /// The helpers' spin after a split call, in nanoseconds.
+    pub(crate) fn spin_ns(self) -> u64 {
+        self.spin_ns.unwrap_or_else(default_spin_ns)
+    }
+
     /// The threshold in force now, in nanoseconds.
     pub(crate) fn threshold_ns(self) -> u64 {
         self.threshold_ns
@@ -270,6 +296,13 @@ pub(crate) fn run<S: Split, F: Fn(S) + Sync>(
 
 /// [`run`] with block boundaries at multiples of `grain` elements (1 for a batch of items,
 /// each a whole call of its own).
+///
+/// Blocks shrink as the call goes (guided self-scheduling): each claim takes the unclaimed
+/// elements divided by twice the team's size, rounded up to the grain, but not fewer than
+/// the least block (about [`BLOCK_NS`] of estimated work, at most
+/// [`BLOCKS_PER_THREAD`] a member for element calls; one grain for a batch of items). The
+/// first blocks are long (few claims), the last ones short, so the members finish within
+/// about one short block of each other.
 pub(crate) fn run_grain<S: Split, F: Fn(S) + Sync>(
     parts: S,
     len: usize,
@@ -284,9 +317,19 @@ pub(crate) fn run_grain<S: Split, F: Fn(S) + Sync>(
         let est = cost.serial_ns(len);
         let threads = rayon::current_num_threads();
         if threads > 1 && len >= 2 * grain && policy.splits(est) {
-            let blocks = ((est / BLOCK_NS) as usize).clamp(2, threads * BLOCKS_PER_THREAD);
-            let block = len.div_ceil(blocks).div_ceil(grain) * grain;
-            team::run(parts, len, block, threads - 1, f);
+            let most = if grain == 1 {
+                len
+            } else {
+                threads * BLOCKS_PER_THREAD
+            };
+            let blocks = ((est / BLOCK_NS) as usize).clamp(2, most.max(2));
+            let least = len.div_ceil(blocks).div_ceil(grain) * grain;
+            let split = team::Blocks {
+                least,
+                grain,
+                members: threads,
+            };
+            team::run(parts, len, split, policy.spin_ns(), f);
             return;
         }
     }
@@ -328,11 +371,31 @@ mod team {
         }
     }
 
+    /// How a call is cut into blocks (see [`run_grain`](super::run_grain)).
+    #[derive(Clone, Copy, Debug)]
+    pub(super) struct Blocks {
+        /// The least block, in elements (a multiple of `grain`, except that the last block
+        /// takes what is left).
+        pub least: usize,
+        /// Block boundaries are multiples of this many elements.
+        pub grain: usize,
+        /// Threads of the team, the caller included.
+        pub members: usize,
+    }
+
+    impl Blocks {
+        /// The length of the next block when `left` elements are unclaimed.
+        #[inline]
+        fn next(self, left: usize) -> usize {
+            let guided = left.div_ceil(2 * self.members.max(1));
+            let g = self.grain.max(1);
+            (guided.div_ceil(g) * g).max(self.least).min(left)
+        }
+    }
+
     /// The blocks not yet claimed: the rest of the parts, cut one block off at each claim
     /// (so no list of parts is made).
     struct Claim<S> {
-        /// The next block's number.
-        next: usize,
         /// Elements in `rest`.
         left: usize,
         /// The unclaimed elements (`None` once every block is claimed).
@@ -343,7 +406,7 @@ mod team {
     /// the call's `work`) through a thin pointer.
     struct Head {
         /// `work` of the [`Call`] this head starts.
-        work: unsafe fn(*const Head, usize),
+        work: unsafe fn(*const Head, bool),
         /// When the caller started the team (helpers measure how late they join).
         start: Instant,
         /// The first block's panic payload. Later ones are forgotten, not dropped: a
@@ -357,31 +420,30 @@ mod team {
     struct Call<'a, S, F> {
         head: Head,
         claim: Mutex<Claim<S>>,
-        blocks: usize,
-        block: usize,
+        blocks: Blocks,
         f: &'a F,
     }
 
     impl<S: Split, F: Fn(S) + Sync> Call<'_, S, F> {
-        /// Claims and runs blocks until fewer than `keep + 1` are left unclaimed: the caller
-        /// passes 0 and takes everything; a helper passes 1 and leaves the last block to the
-        /// caller, so a helper that joins late (its caches cold, or its core shared) never
-        /// holds the caller up by more than a block of its own.
-        fn work(&self, keep: usize) {
+        /// Claims and runs blocks until none is left; a helper (`leave_last`) stops before
+        /// the last block and leaves it to the caller, so a helper that joins late (its
+        /// caches cold, or its core shared) never holds the caller up by more than a block
+        /// of its own.
+        fn work(&self, leave_last: bool) {
             loop {
                 let part = {
                     let mut c = self.claim.lock().unwrap_or_else(PoisonError::into_inner);
-                    if c.next + keep >= self.blocks {
+                    let take = self.blocks.next(c.left);
+                    if leave_last && take >= c.left {
                         return;
                     }
                     let Some(rest) = c.rest.take() else {
                         return;
                     };
-                    c.next += 1;
-                    if c.left > self.block {
-                        let (a, b) = rest.split_at(self.block);
+                    if take < c.left {
+                        let (a, b) = rest.split_at(take);
                         c.rest = Some(b);
-                        c.left -= self.block;
+                        c.left -= take;
                         a
                     } else {
                         c.left = 0;
@@ -398,11 +460,11 @@ mod team {
         ///
         /// # Safety
         /// `head` points to the `head` of a live `Call<S, F>` of these types.
-        unsafe fn work_erased(head: *const Head, keep: usize) {
+        unsafe fn work_erased(head: *const Head, leave_last: bool) {
             // SAFETY: `Call` is `repr(C)` with `head` first, so the pointer to the head is
             // a pointer to the call; the caller guarantees it is live and of these types.
             let call = unsafe { &*head.cast::<Self>() };
-            call.work(keep);
+            call.work(leave_last);
         }
     }
 
@@ -444,9 +506,10 @@ mod team {
     static EPOCH: AtomicU64 = AtomicU64::new(0);
     static ACTIVE: AtomicUsize = AtomicUsize::new(0);
 
-    /// How long a helper keeps spinning for the next call after one (calls of one frame
-    /// come back to back) before it parks.
-    const SPIN: Duration = Duration::from_micros(200);
+    /// How long, in nanoseconds, a helper keeps spinning for the next call after one before
+    /// it parks: the spin of the last call published (its engine's
+    /// [`Policy::spin_ns`](super::Policy::spin_ns)).
+    static SPIN_NS: AtomicU64 = AtomicU64::new(super::DEFAULT_SPIN_NS);
 
     /// Helpers that have started (their thread's own set-up, allocations included, done).
     static STARTED: AtomicUsize = AtomicUsize::new(0);
@@ -486,6 +549,7 @@ mod team {
         let mut seen = EPOCH.load(SeqCst);
         loop {
             let idle = Instant::now();
+            let spin = Duration::from_nanos(SPIN_NS.load(SeqCst));
             let mut spins = 0u32;
             loop {
                 let e = EPOCH.load(SeqCst);
@@ -494,7 +558,7 @@ mod team {
                     break;
                 }
                 spins += 1;
-                if !spins.is_multiple_of(64) || idle.elapsed() < SPIN {
+                if !spins.is_multiple_of(64) || idle.elapsed() < spin {
                     core::hint::spin_loop();
                     continue;
                 }
@@ -513,23 +577,26 @@ mod team {
                 unsafe {
                     let late = (*head).start.elapsed().as_nanos();
                     record_join(u64::try_from(late).unwrap_or(u64::MAX));
-                    ((*head).work)(head, 1);
+                    ((*head).work)(head, true);
                 }
             }
             ACTIVE.fetch_sub(1, SeqCst);
         }
     }
 
-    /// Runs `f` on blocks of `block` elements of `parts` with the calling thread and up to
-    /// `helpers` other threads.
+    /// Runs `f` on blocks of `parts` (`len` elements, cut as `blocks` says) with the calling
+    /// thread and up to `blocks.members - 1` other threads; the crate's helpers then spin
+    /// `spin_ns` for the next call before they park.
     pub(super) fn run<S: Split, F: Fn(S) + Sync>(
         parts: S,
         len: usize,
-        block: usize,
-        helpers: usize,
+        blocks: Blocks,
+        spin_ns: u64,
         f: &F,
     ) {
-        let block = block.max(1);
+        let helpers = blocks.members.saturating_sub(1);
+        // Helpers worth waking: at most one fewer than the least blocks the call has.
+        let wake = len.div_ceil(blocks.least.max(1)).max(1) - 1;
         let call = Call {
             head: Head {
                 work: Call::<S, F>::work_erased,
@@ -537,12 +604,10 @@ mod team {
                 panic: Mutex::new(None),
             },
             claim: Mutex::new(Claim {
-                next: 0,
                 left: len,
                 rest: Some(parts),
             }),
-            blocks: len.div_ceil(block).max(1),
-            block,
+            blocks,
             f,
         };
         let plain = rayon::current_thread_index().is_none();
@@ -552,13 +617,14 @@ mod team {
             // could still be running a block of `parts` or reading the call.
             let guard = AbortIfPanic;
             JOB.store(ptr::from_ref(&call.head).cast_mut(), SeqCst);
+            SPIN_NS.store(spin_ns, SeqCst);
             EPOCH.fetch_add(1, SeqCst);
-            for h in pool.helpers.iter().take(call.blocks - 1) {
+            for h in pool.helpers.iter().take(wake) {
                 if h.sleeping.load(SeqCst) {
                     h.thread.unpark();
                 }
             }
-            call.work(0);
+            call.work(false);
             JOB.store(ptr::null_mut(), SeqCst);
             let mut spins = 0u32;
             while ACTIVE.load(SeqCst) != 0 {
@@ -572,17 +638,17 @@ mod team {
             core::mem::forget(guard);
             BUSY.store(false, SeqCst);
         } else {
-            let n = helpers.min(call.blocks - 1);
+            let n = helpers.min(wake);
             let call = &call;
             rayon::scope(|s| {
                 for _ in 0..n {
                     s.spawn(move |_| {
                         let late = call.head.start.elapsed().as_nanos();
                         record_join(u64::try_from(late).unwrap_or(u64::MAX));
-                        call.work(1);
+                        call.work(true);
                     });
                 }
-                call.work(0);
+                call.work(false);
             });
         }
         let p = call
@@ -623,17 +689,26 @@ mod team {
                 c[0] = b as f32;
             }
             let (running, done) = (AtomicUsize::new(0), AtomicUsize::new(0));
+            // A part may hold several 16-float chunks (the first blocks of a guided split
+            // are the longest): each chunk counts once.
             let f = |part: &mut [f32]| {
                 running.fetch_add(1, SeqCst);
                 std::thread::sleep(Duration::from_millis(20));
-                part[1] = 1.0;
+                for c in part.chunks_mut(16) {
+                    c[1] = 1.0;
+                }
                 let b = part[0] as usize;
                 running.fetch_sub(1, SeqCst);
-                done.fetch_add(1, SeqCst);
+                done.fetch_add(part.len() / 16, SeqCst);
                 panic_any(Bomb(b));
             };
             let r = catch_unwind(AssertUnwindSafe(|| {
-                run(&mut data[..], 16 * blocks, 16, 1, &f)
+                let cut = super::Blocks {
+                    least: 16,
+                    grain: 16,
+                    members: 2,
+                };
+                run(&mut data[..], 16 * blocks, cut, 0, &f)
             }));
             // Read at once: had the caller unwound early, a worker's block would still sleep.
             let (running, done) = (running.load(SeqCst), done.load(SeqCst));

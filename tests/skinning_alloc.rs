@@ -2,15 +2,22 @@
 //! space, palettes updated in place and skinning into the caller's buffers, counted by a
 //! global allocator (this test binary's own, which counts every thread's allocations, the
 //! engine's helper threads included). Serial frames one instance at a time, then batch frames
-//! (`sample_batch`, `dq_palettes_batch` / `matrix_palettes_batch`, `skin_*_batch`) on an
-//! engine that splits every call (threshold 0), so the parallel team runs in every step.
+//! (`sample_batch`, `dq_palettes_batch` / `matrix_palettes_batch`, `skin_*_batch`, and the
+//! one-call `frame_dqs_batch` / `frame_lbs_batch`) serial and on an engine that splits every
+//! call (threshold 0), so the parallel team runs in every step. Also here (the tests of this
+//! binary run one at a time, as the counter is process-wide): the helpers' spin after a call
+//! is the engine's.
 #![cfg(feature = "gltf")]
 
-use dualquat::skinning::gltf::{Cursor, Model, SampleItem};
+use dualquat::skinning::gltf::{Cursor, FrameItem, FrameMesh, Model, SampleItem};
 use dualquat::skinning::{BatchItem, DqPalette, MatrixPalette, OutputLayout, PaletteItem, Trs};
-use dualquat::{Engine, Points};
+use dualquat::{DualQuat, Engine, Points};
 use glam::Affine3A;
-use std::time::Duration;
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+/// Held by each test: the allocation counter and the helper threads are process-wide.
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
 #[path = "alloc_count/mod.rs"]
 mod alloc_count;
@@ -73,9 +80,70 @@ fn seen() -> String {
     first_seen().unwrap_or_default()
 }
 
-// One test function: the counter is process-wide, so the two loops must not overlap.
+/// The one-call frame (`frame_dqs_batch` or, on odd frames, `frame_lbs_batch`) of `inst`
+/// into `outs`, with the item lists kept in `meshes` / `dq` / `lbs` between frames.
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the frame loop's state, passed as it is"
+)]
+fn one_call_frame(
+    m: &Model,
+    e: &Engine,
+    f: usize,
+    inst: &mut [Instance],
+    outs: &mut [Vec<f32>],
+    meshes: &mut Vec<FrameMesh<'static>>,
+    dq: &mut Vec<FrameItem<'static, 'static, DqPalette>>,
+    lbs: &mut Vec<FrameItem<'static, 'static, MatrixPalette>>,
+    layout: &OutputLayout,
+) {
+    let t = 0.016 * f as f32;
+    let mut ms: Vec<FrameMesh<'_>> = recycle(std::mem::take(meshes));
+    ms.extend(outs.iter_mut().map(|o| FrameMesh {
+        skin: m.skin(),
+        out: o,
+    }));
+    if f.is_multiple_of(2) {
+        let mut it: Vec<FrameItem<'_, '_, DqPalette>> = recycle(std::mem::take(dq));
+        it.extend(
+            inst.iter_mut()
+                .zip(ms.chunks_mut(1))
+                .enumerate()
+                .map(|(i, (x, mesh))| FrameItem {
+                    time: t + 0.3 * i as f32,
+                    cursor: Some(&mut x.cursor),
+                    local: &mut x.local,
+                    palette: &mut x.dqs,
+                    meshes: mesh,
+                }),
+        );
+        m.frame_dqs_batch(e, &mut it, layout).unwrap();
+        *dq = recycle(it);
+    } else {
+        let mut it: Vec<FrameItem<'_, '_, MatrixPalette>> = recycle(std::mem::take(lbs));
+        it.extend(
+            inst.iter_mut()
+                .zip(ms.chunks_mut(1))
+                .enumerate()
+                .map(|(i, (x, mesh))| FrameItem {
+                    time: t + 0.3 * i as f32,
+                    cursor: (i != 1).then_some(&mut x.cursor),
+                    local: &mut x.local,
+                    palette: &mut x.lbs,
+                    meshes: mesh,
+                }),
+        );
+        m.frame_lbs_batch(e, &mut it, layout).unwrap();
+        *lbs = recycle(it);
+    }
+    *meshes = recycle(ms);
+}
+
 #[test]
 fn steady_state_frames_allocate_nothing_serial_and_parallel() {
+    let _one = ONE_AT_A_TIME
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
     let m = Model::load("tests/data/Fox.glb").unwrap();
     let sk = m.skeleton();
 
@@ -171,6 +239,42 @@ fn steady_state_frames_allocate_nothing_serial_and_parallel() {
         "{during} allocations in 196 parallel batch frames"
     );
 
+    // The one-call frame, serial and split (threshold 0).
+    for e in [
+        Engine::new().serial(),
+        Engine::new().with_parallel_threshold(Duration::ZERO),
+    ] {
+        let mut inst = instances(&m, 12);
+        let mut outs = vec![vec![0.0f32; 3 * m.skin().len()]; inst.len()];
+        let mut meshes = Vec::with_capacity(inst.len());
+        let mut dq = Vec::with_capacity(inst.len());
+        let mut lbs = Vec::with_capacity(inst.len());
+        let during = count(|f| {
+            one_call_frame(
+                &m,
+                &e,
+                f,
+                &mut inst,
+                &mut outs,
+                &mut meshes,
+                &mut dq,
+                &mut lbs,
+                &layout,
+            );
+        });
+        assert_eq!(
+            during,
+            0,
+            "{during} allocations in 196 one-call frames ({}); the first {}",
+            if e.is_parallel() {
+                "parallel"
+            } else {
+                "serial"
+            },
+            seen()
+        );
+    }
+
     // The counter sees allocations (so the zeros above mean something), on any thread.
     let before = allocations();
     let v = std::hint::black_box(vec![1u8; 3]);
@@ -181,4 +285,97 @@ fn steady_state_frames_allocate_nothing_serial_and_parallel() {
         .join()
         .unwrap();
     assert!(allocations() - before >= 1);
+}
+
+/// The scheduler states (`R` running or runnable, `S` sleeping, ...) of the crate's helper
+/// threads (named `dualquat-team-N`), from `/proc`.
+#[cfg(target_os = "linux")]
+fn helper_states() -> Vec<char> {
+    let mut v = Vec::new();
+    for e in std::fs::read_dir("/proc/self/task").unwrap().flatten() {
+        let d = e.path();
+        let comm = std::fs::read_to_string(d.join("comm")).unwrap_or_default();
+        if comm.starts_with("dualquat-team") {
+            let stat = std::fs::read_to_string(d.join("stat")).unwrap_or_default();
+            // The state is the field after the `)` that closes the thread's name.
+            if let Some(c) = stat
+                .rsplit_once(')')
+                .and_then(|(_, r)| r.trim_start().chars().next())
+            {
+                v.push(c);
+            }
+        }
+    }
+    v
+}
+
+/// The helpers spin after a split call for as long as its engine says, then park: with a
+/// spin of 0 they are soon asleep; with 400 ms they stay runnable (spinning) for that long
+/// and are asleep only after it.
+#[cfg(target_os = "linux")]
+#[test]
+fn helpers_spin_as_long_as_the_engine_says() {
+    let _one = ONE_AT_A_TIME
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    let e = Engine::new().with_parallel_threshold(Duration::ZERO);
+    assert_eq!(
+        e.with_helper_spin(Duration::from_millis(3)).helper_spin(),
+        Duration::from_millis(3)
+    );
+    if std::env::var_os("DUALQUAT_HELPER_SPIN_US").is_none() {
+        assert_eq!(e.helper_spin(), Duration::from_micros(200));
+    }
+    let q = DualQuat::from_translation(glam::Vec3::X);
+    let mut p = Points::zeros(100_000);
+    let mut call = |spin: Duration| {
+        e.with_helper_spin(spin)
+            .transform_points_in_place(&q, &mut p)
+            .unwrap();
+        Instant::now()
+    };
+    call(Duration::ZERO);
+    if helper_states().is_empty() {
+        // One core (or RAYON_NUM_THREADS=1): no helper threads, nothing spins.
+        assert_eq!(
+            std::thread::available_parallelism().map_or(1, usize::from),
+            1,
+            "a split call on a machine of several cores started no helper"
+        );
+        return;
+    }
+    let asleep = || {
+        let s = helper_states();
+        !s.is_empty() && s.iter().all(|&c| c == 'S')
+    };
+    let wait_asleep = |from: Instant| -> Duration {
+        while !asleep() {
+            assert!(
+                from.elapsed() < Duration::from_secs(10),
+                "helpers still awake: {:?}",
+                helper_states()
+            );
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        from.elapsed()
+    };
+    // Spin 0: asleep soon (within seconds even on a busy machine).
+    wait_asleep(call(Duration::ZERO));
+    // Spin 400 ms: never asleep before it has passed; asleep after.
+    let spin = Duration::from_millis(400);
+    let start = call(spin);
+    std::thread::sleep(Duration::from_millis(50));
+    let states = helper_states();
+    if start.elapsed() < Duration::from_millis(300) {
+        assert!(states.iter().all(|&c| c == 'R'), "{states:?}");
+    }
+    let slept = wait_asleep(start);
+    assert!(
+        slept >= spin,
+        "asleep after {slept:?}, the spin is {spin:?}"
+    );
+    // And 0 again: asleep soon, not 400 ms later.
+    let start = call(Duration::ZERO);
+    let slept = wait_asleep(start);
+    assert!(slept < Duration::from_secs(5), "{slept:?}");
 }

@@ -630,8 +630,357 @@ fn batches_equal_the_one_item_calls_and_check_first() {
         items[2].local = &zero;
         items[5].local = &zero;
         let err = e.dq_palettes_batch(sk, &mut items).unwrap_err();
-        assert!(matches!(err, Error::UnsupportedJoint { .. }), "{err}");
+        assert!(
+            matches!(&err, Error::InItem { item: 2, error } if matches!(**error, Error::UnsupportedJoint { .. })),
+            "{err}"
+        );
+        assert!(err.to_string().starts_with("batch item 2: joint "), "{err}");
         assert_eq!(dq[2].dual_quats(), &before[2][..]);
         assert_eq!(dq[5].dual_quats(), &before[5][..]);
     }
+}
+
+/// One character of the frame tests: cursor, local pose, both palettes, two vertex buffers
+/// (two meshes sharing the skeleton: the Fox skin with normals, and its first half).
+#[derive(Clone)]
+struct Char {
+    cursor: Option<dualquat::skinning::gltf::Cursor>,
+    local: Vec<Trs>,
+    dq: DqPalette,
+    mp: MatrixPalette,
+    outs: [Vec<f32>; 2],
+}
+
+/// What [`one_call`] spoils in item 6 before the call.
+#[derive(Clone, Copy, Debug)]
+enum Spoil<'c> {
+    Nothing,
+    /// A NaN time.
+    Time,
+    /// A local pose one joint short.
+    ShortPose,
+    /// Mesh `k`'s buffer one float short.
+    SmallOut(usize),
+    /// A cursor of another model.
+    Cursor(&'c dualquat::skinning::gltf::Cursor),
+}
+
+/// The frame of `chars` in one call (`frame_lbs_batch` or `frame_dqs_batch`), each
+/// character's two vertex buffers its two meshes, item 6 spoiled as `spoil` says.
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the test's state, passed as it is"
+)]
+fn one_call(
+    m: &Model,
+    e: &Engine,
+    chars: &mut [Char],
+    skins: [&dualquat::skinning::Skin; 2],
+    layout: &dualquat::skinning::OutputLayout,
+    times: impl Fn(usize) -> f32,
+    lbs: bool,
+    spoil: Spoil<'_>,
+) -> Result<(), Error> {
+    use dualquat::skinning::gltf::{FrameItem, FrameMesh};
+    let mut short = vec![Trs::IDENTITY; m.skeleton().len() - 1];
+    let mut small = match spoil {
+        Spoil::SmallOut(k) => vec![0.0f32; (skins[k].len() - 1) * layout.stride + 6],
+        _ => Vec::new(),
+    };
+    let mut other = match spoil {
+        Spoil::Cursor(c) => Some(c.clone()),
+        _ => None,
+    };
+    let mut meshes: Vec<[FrameMesh<'_>; 2]> = Vec::new();
+    let mut poses = Vec::new();
+    for c in chars.iter_mut() {
+        let [o0, o1] = &mut c.outs;
+        meshes.push([
+            FrameMesh {
+                skin: skins[0],
+                out: o0,
+            },
+            FrameMesh {
+                skin: skins[1],
+                out: o1,
+            },
+        ]);
+        poses.push((&mut c.cursor, &mut c.local, &mut c.dq, &mut c.mp));
+    }
+    macro_rules! call {
+        ($batch:ident, $pal:tt) => {{
+            let mut items: Vec<_> = poses
+                .into_iter()
+                .zip(meshes.iter_mut())
+                .enumerate()
+                .map(|(i, (p, ms))| FrameItem {
+                    time: times(i),
+                    cursor: p.0.as_mut(),
+                    local: p.1,
+                    palette: p.$pal,
+                    meshes: ms,
+                })
+                .collect();
+            match spoil {
+                Spoil::Nothing => {}
+                Spoil::Time => items[6].time = f32::NAN,
+                Spoil::ShortPose => items[6].local = &mut short,
+                Spoil::SmallOut(k) => items[6].meshes[k].out = &mut small,
+                Spoil::Cursor(_) => items[6].cursor = other.as_mut(),
+            }
+            m.$batch(e, &mut items, layout)
+        }};
+    }
+    if lbs {
+        call!(frame_lbs_batch, 3)
+    } else {
+        call!(frame_dqs_batch, 2)
+    }
+}
+
+#[test]
+fn frame_batch_equals_the_step_by_step_calls_and_checks_first() {
+    use dualquat::skinning::gltf::{FrameItem, FrameMesh, SampleItem};
+    use dualquat::skinning::{BatchItem, OutputLayout, PaletteItem, Skin};
+    let m = fox();
+    let sk = m.skeleton();
+    let n = m.skin().len();
+    let nrm: Vec<Vec3> = (0..n)
+        .map(|i| Vec3::new(1.0, i as f32, 0.5).normalize())
+        .collect();
+    let full = m.skin().clone().with_normals(&nrm).unwrap();
+    let half = {
+        let p = full.positions().to_vec3s();
+        let k = full.influences();
+        let joints: Vec<[u8; 4]> = (0..n / 2)
+            .map(|i| {
+                core::array::from_fn(|s| {
+                    if s < k {
+                        full.influence(i, s).0 as u8
+                    } else {
+                        0
+                    }
+                })
+            })
+            .collect();
+        let weights: Vec<[f32; 4]> = (0..n / 2)
+            .map(|i| core::array::from_fn(|s| if s < k { full.influence(i, s).1 } else { 0.0 }))
+            .collect();
+        Skin::builder(&p[..n / 2])
+            .normals(&nrm[..n / 2])
+            .joints_u8(&joints)
+            .weights_f32(&weights)
+            .influences(k)
+            .build(sk.palette_len())
+            .unwrap()
+    };
+    let skins = [&full, &half];
+    let layout = OutputLayout::POSITION_NORMAL_8;
+    let ident = vec![Affine3A::IDENTITY; sk.palette_len()];
+    let k = 11;
+    let make = || -> Vec<Char> {
+        (0..k)
+            .map(|i| Char {
+                // Character 3 stands in the rest pose.
+                cursor: (i != 3).then(|| m.cursor(i % 3).unwrap()),
+                local: vec![Trs::IDENTITY; sk.len()],
+                dq: DqPalette::from_affines(&ident).unwrap(),
+                mp: MatrixPalette::from_affines(&ident),
+                outs: skins.map(|s| vec![0.5; s.len() * layout.stride]),
+            })
+            .collect()
+    };
+    let time = |f: usize, i: usize| 0.05 * f as f32 + 0.4 * i as f32;
+    // The step-by-step frame: three batch calls, serial.
+    let steps = |chars: &mut [Char], f: usize, lbs: bool| {
+        let e = Engine::new().serial();
+        let mut items: Vec<SampleItem<'_>> = Vec::new();
+        for (i, c) in chars.iter_mut().enumerate() {
+            match c.cursor.as_mut() {
+                Some(cur) => items.push(SampleItem {
+                    time: time(f, i),
+                    cursor: cur,
+                    local: &mut c.local,
+                }),
+                None => c.local.copy_from_slice(sk.rest_pose()),
+            }
+        }
+        m.sample_batch(&e, &mut items).unwrap();
+        if lbs {
+            let mut items: Vec<_> = chars
+                .iter_mut()
+                .map(|c| PaletteItem {
+                    local: &c.local,
+                    palette: &mut c.mp,
+                })
+                .collect();
+            e.matrix_palettes_batch(sk, &mut items).unwrap();
+            let mut items: Vec<_> = chars
+                .iter_mut()
+                .flat_map(|c| {
+                    let (p, [o0, o1]) = (&c.mp, &mut c.outs);
+                    [(p, skins[0], o0), (p, skins[1], o1)]
+                })
+                .map(|(palette, skin, out)| BatchItem { palette, skin, out })
+                .collect();
+            e.skin_lbs_batch(&mut items, &layout).unwrap();
+        } else {
+            let mut items: Vec<_> = chars
+                .iter_mut()
+                .map(|c| PaletteItem {
+                    local: &c.local,
+                    palette: &mut c.dq,
+                })
+                .collect();
+            e.dq_palettes_batch(sk, &mut items).unwrap();
+            let mut items: Vec<_> = chars
+                .iter_mut()
+                .flat_map(|c| {
+                    let (p, [o0, o1]) = (&c.dq, &mut c.outs);
+                    [(p, skins[0], o0), (p, skins[1], o1)]
+                })
+                .map(|(palette, skin, out)| BatchItem { palette, skin, out })
+                .collect();
+            e.skin_dqs_batch(&mut items, &layout).unwrap();
+        }
+    };
+    let same = |a: &[Char], b: &[Char]| {
+        for (x, y) in a.iter().zip(b) {
+            assert_eq!(x.local, y.local);
+            assert_eq!(x.cursor, y.cursor);
+            assert_eq!(x.dq.dual_quats(), y.dq.dual_quats());
+            assert_eq!(x.dq.scales(), y.dq.scales());
+            assert_eq!(x.mp.matrices(), y.mp.matrices());
+            for (o, p) in x.outs.iter().zip(&y.outs) {
+                assert!(o.iter().zip(p).all(|(u, v)| u.to_bits() == v.to_bits()));
+            }
+        }
+    };
+    let call = |e: &Engine, c: &mut [Char], skins: [&Skin; 2], f: usize, lbs: bool, spoil| {
+        one_call(&m, e, c, skins, &layout, |i| time(f, i), lbs, spoil)
+    };
+    for e in [
+        Engine::new().with_parallel_threshold(std::time::Duration::ZERO),
+        Engine::new().serial(),
+    ] {
+        for lbs in [false, true] {
+            let (mut a, mut b) = (make(), make());
+            for f in 0..12 {
+                steps(&mut a, f, lbs);
+                call(&e, &mut b, skins, f, lbs, Spoil::Nothing).unwrap();
+                same(&a, &b);
+            }
+            // The gap floats of the layout stay as they were.
+            assert!(b.iter().all(|c| c
+                .outs
+                .iter()
+                .all(|o| o.chunks(8).all(|v| v[3] == 0.5 && v[7] == 0.5))));
+            // The one call skins as the SoA call of the sampled palette does.
+            let mut pos = Points::zeros(n);
+            let mut nrm_out = Points::zeros(n);
+            let one = Engine::new().serial();
+            if lbs {
+                one.skin_lbs(&full, &b[5].mp, &mut pos, Some(&mut nrm_out))
+                    .unwrap();
+            } else {
+                one.skin_dqs(&full, &b[5].dq, &mut pos, Some(&mut nrm_out))
+                    .unwrap();
+            }
+            for (v, p) in b[5].outs[0].chunks(8).zip(pos.to_vec3s()) {
+                assert_eq!(Vec3::new(v[0], v[1], v[2]), p);
+            }
+        }
+    }
+
+    // Bad input: an error naming the item; nothing written (cursors, poses, palettes and
+    // buffers as they were).
+    let e = Engine::new().with_parallel_threshold(std::time::Duration::ZERO);
+    let mut chars = make();
+    call(&e, &mut chars, skins, 2, false, Spoil::Nothing).unwrap();
+    let before = chars.clone();
+    let other = Model::load("tests/data/gltf_loader/two_skins.gltf")
+        .unwrap()
+        .cursor(0)
+        .unwrap();
+    for (spoil, lbs) in [
+        (Spoil::Time, false),
+        (Spoil::ShortPose, true),
+        (Spoil::SmallOut(0), false),
+        (Spoil::SmallOut(1), true),
+        (Spoil::Cursor(&other), false),
+    ] {
+        let mut c = chars.clone();
+        let err = call(&e, &mut c, skins, 3, lbs, spoil).unwrap_err();
+        assert!(
+            matches!(&err, Error::InvalidSkin(s) if s.contains("batch item 6")),
+            "{spoil:?}: {err}"
+        );
+        same(&c, &before);
+    }
+    // A skin using more joints than the palette: `JointOutOfRange` inside `InItem`.
+    let p = full.positions().to_vec3s();
+    let wide = Skin::builder(&p)
+        .normals(&nrm)
+        .joints_u8(&vec![[0, 0, 0, sk.palette_len() as u8]; n])
+        .weights_f32(&vec![[0.5, 0.0, 0.0, 0.5]; n])
+        .build(sk.palette_len() + 1)
+        .unwrap();
+    let mut c = chars.clone();
+    let err = call(&e, &mut c, [&full, &wide], 3, false, Spoil::Nothing).unwrap_err();
+    assert!(
+        matches!(&err, Error::InItem { item: 0, error } if matches!(**error, Error::JointOutOfRange { .. })),
+        "{err}"
+    );
+    same(&c, &before);
+    // A joint DQS cannot represent, found only while the items run: a model whose rest pose
+    // scales a joint by 0 (so every sampled pose does). The lowest item is named, palettes
+    // and buffers stay as they were, the local poses hold the sampled pose.
+    let mut json: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string("tests/data/gltf_loader/simple_skin_normals.gltf").unwrap(),
+    )
+    .unwrap();
+    json["nodes"][2]["scale"] = serde_json::json!([0.0, 0.0, 0.0]);
+    let flat = Model::from_slice(json.to_string().as_bytes(), None).unwrap();
+    let fsk = flat.skeleton();
+    let ident = vec![Affine3A::IDENTITY; fsk.palette_len()];
+    let mut pals = vec![DqPalette::from_affines(&ident).unwrap(); 4];
+    let mut curs: Vec<_> = (0..4).map(|_| flat.cursor(0).unwrap()).collect();
+    let mut locals = vec![vec![Trs::IDENTITY; fsk.len()]; 4];
+    let mut outs = vec![vec![0.5f32; 8 * flat.skin().len()]; 4];
+    let mut meshes: Vec<[FrameMesh<'_>; 1]> = outs
+        .iter_mut()
+        .map(|o| {
+            [FrameMesh {
+                skin: flat.skin(),
+                out: o,
+            }]
+        })
+        .collect();
+    let mut items: Vec<_> = curs
+        .iter_mut()
+        .zip(locals.iter_mut())
+        .zip(pals.iter_mut())
+        .zip(meshes.iter_mut())
+        .enumerate()
+        .map(|(i, (((c, l), p), ms))| FrameItem {
+            time: 0.3,
+            cursor: (i % 2 == 1).then_some(c),
+            local: l,
+            palette: p,
+            meshes: ms,
+        })
+        .collect();
+    let err = flat.frame_dqs_batch(&e, &mut items, &layout).unwrap_err();
+    assert!(
+        matches!(&err, Error::InItem { item: 0, error } if matches!(**error, Error::UnsupportedJoint { .. })),
+        "{err}"
+    );
+    drop(items);
+    assert!(pals
+        .iter()
+        .all(|p| p.dual_quats() == DqPalette::from_affines(&ident).unwrap().dual_quats()));
+    assert!(outs.iter().flatten().all(|v| *v == 0.5));
+    assert!(locals
+        .iter()
+        .all(|l| l.iter().any(|x| x.scale == Vec3::ZERO)));
 }

@@ -25,7 +25,10 @@
 //! KHR_mesh_quantization.
 
 pub use super::gltf_mesh::Instance;
-use super::{gltf_accessors, gltf_mesh, Skeleton, Skin, Trs};
+use super::pose::{keep_first, take_first, FromLocal, PALETTE_NS_PER_JOINT};
+use super::{
+    gltf_accessors, gltf_mesh, DqPalette, MatrixPalette, OutputLayout, Skeleton, Skin, Trs,
+};
 use crate::error::Error;
 use glam::{Affine3A, Mat4, Quat, Vec3};
 use gltf::accessor::{DataType, Dimensions};
@@ -133,6 +136,34 @@ pub struct SampleItem<'a> {
 /// What sampling one channel costs the parallel decision (key step, slerp; measured on the
 /// AMD EPYC at about 30 ns).
 const CHANNEL_NS: f32 = 30.0;
+
+/// One skinned mesh of a [`FrameItem`]: a skin of the model's skeleton and the float buffer
+/// its skinned vertices go to (laid out by the batch's [`OutputLayout`]).
+#[derive(Debug)]
+pub struct FrameMesh<'a> {
+    /// The bind data (instances may share one).
+    pub skin: &'a Skin,
+    /// Where its skinned vertices go.
+    pub out: &'a mut [f32],
+}
+
+/// One character of [`Model::frame_dqs_batch`] / [`Model::frame_lbs_batch`]: what to sample,
+/// its local pose and palette (updated in place), and the meshes its palette skins. Every
+/// buffer is the caller's, made once.
+#[derive(Debug)]
+pub struct FrameItem<'a, 'm, P> {
+    /// Seconds into the cursor's animation (unused without a cursor).
+    pub time: f32,
+    /// The character's playback cursor (which animation it plays); `None`: the rest pose.
+    pub cursor: Option<&'a mut Cursor>,
+    /// Its local pose (the skeleton's length), written by the sampling.
+    pub local: &'a mut [Trs],
+    /// Its palette ([`DqPalette`] or [`MatrixPalette`]), updated from the local pose.
+    pub palette: &'a mut P,
+    /// The meshes it skins (one for most characters; several where meshes share the
+    /// skeleton, as a model's [`instances`](Model::instances) do).
+    pub meshes: &'a mut [FrameMesh<'m>],
+}
 
 /// The skinned mesh of a glTF file with its skeleton and animations.
 #[derive(Clone, Debug)]
@@ -694,6 +725,164 @@ impl Model {
             },
         );
         Ok(())
+    }
+
+    /// A whole frame of many characters in one call, split across cores once: per item,
+    /// [`sample_into`](Self::sample_into) (or the rest pose without a cursor), then
+    /// [`DqPalette::update_from_local`], then [`Engine::skin_dqs_into`](crate::Engine::skin_dqs_into)
+    /// of each of its meshes by `layout` (in floats). Each item runs on one thread, start
+    /// to end, so its local pose, palette and outputs are those of the step-by-step calls
+    /// ([`sample_batch`](Self::sample_batch), [`Engine::dq_palettes_batch`](crate::Engine::dq_palettes_batch),
+    /// [`Engine::skin_dqs_batch`](crate::Engine::skin_dqs_batch)), bit for bit, serial or
+    /// parallel; the items are shared across cores by `engine`'s time-based policy (one
+    /// split and join a frame, instead of one a step). Allocates nothing once every palette
+    /// has been updated once.
+    ///
+    /// Errors, checked before anything is written (naming the first bad item:
+    /// [`Error::InvalidSkin`] with `batch item i` in its message, or [`Error::InItem`]): a
+    /// time that is not finite, a cursor of another model, a local pose not the skeleton's
+    /// length, a mesh whose skin uses joints the skeleton's palette lacks
+    /// ([`Error::JointOutOfRange`]) or whose buffer does not fit the layout (as
+    /// [`Engine::skin_dqs_into`](crate::Engine::skin_dqs_into)). A joint DQS cannot
+    /// represent is found only while the item runs: [`Error::InItem`] holding its
+    /// [`Error::UnsupportedJoint`] (of the lowest failing item), after the other items are
+    /// done; that item's local pose and cursor are sampled, its palette and meshes
+    /// unchanged.
+    ///
+    /// ```
+    /// use dualquat::skinning::gltf::{FrameItem, FrameMesh, Model};
+    /// use dualquat::skinning::{DqPalette, OutputLayout, Trs};
+    /// use dualquat::Engine;
+    /// use glam::Affine3A;
+    /// let m = Model::load("tests/data/Fox.glb")?;
+    /// let sk = m.skeleton();
+    /// let skin = m.skin().clone().with_normals(&vec![glam::Vec3::Y; m.skin().len()])?;
+    /// // Made once: a character's cursor, local pose, palette and vertex buffer.
+    /// let mut cursor = m.cursor(0).unwrap();
+    /// let mut local = vec![Trs::IDENTITY; sk.len()];
+    /// let mut palette = DqPalette::from_affines(&vec![Affine3A::IDENTITY; sk.palette_len()])?;
+    /// let layout = OutputLayout::POSITION_NORMAL_8;
+    /// let mut vb = vec![0.0f32; skin.len() * layout.stride];
+    /// // Each frame:
+    /// let mut meshes = [FrameMesh { skin: &skin, out: &mut vb }];
+    /// let mut items = [FrameItem {
+    ///     time: 0.5,
+    ///     cursor: Some(&mut cursor),
+    ///     local: &mut local,
+    ///     palette: &mut palette,
+    ///     meshes: &mut meshes,
+    /// }];
+    /// m.frame_dqs_batch(&Engine::new(), &mut items, &layout)?;
+    /// # Ok::<(), dualquat::Error>(())
+    /// ```
+    pub fn frame_dqs_batch(
+        &self,
+        engine: &crate::Engine,
+        items: &mut [FrameItem<'_, '_, DqPalette>],
+        layout: &OutputLayout,
+    ) -> Result<(), Error> {
+        self.frame_batch(engine, items, layout)
+    }
+
+    /// [`frame_dqs_batch`](Self::frame_dqs_batch) with LBS: [`MatrixPalette::update_from_local`]
+    /// and [`Engine::skin_lbs_into`](crate::Engine::skin_lbs_into) (the same bits as
+    /// [`sample_batch`](Self::sample_batch), [`Engine::matrix_palettes_batch`](crate::Engine::matrix_palettes_batch)
+    /// and [`Engine::skin_lbs_batch`](crate::Engine::skin_lbs_batch)). Errors: as
+    /// [`frame_dqs_batch`](Self::frame_dqs_batch), except that every LBS palette can be
+    /// built, so every error is found before anything is written.
+    pub fn frame_lbs_batch(
+        &self,
+        engine: &crate::Engine,
+        items: &mut [FrameItem<'_, '_, MatrixPalette>],
+        layout: &OutputLayout,
+    ) -> Result<(), Error> {
+        self.frame_batch(engine, items, layout)
+    }
+
+    fn frame_batch<P: FromLocal>(
+        &self,
+        engine: &crate::Engine,
+        items: &mut [FrameItem<'_, '_, P>],
+        layout: &OutputLayout,
+    ) -> Result<(), Error> {
+        let sk = &self.skeleton;
+        let (n, pal_len) = (sk.len(), sk.palette_len());
+        let (mut channels, mut vertices) = (0usize, 0usize);
+        for (i, it) in items.iter().enumerate() {
+            let bad = |m: String| Error::InvalidSkin(format!("batch item {i}: {m}"));
+            if let Some(c) = it.cursor.as_deref() {
+                if !it.time.is_finite() {
+                    return Err(bad(format!("animation time {} is not finite", it.time)));
+                }
+                let a = self
+                    .animations
+                    .get(c.animation)
+                    .filter(|a| a.channels.len() == c.keys.len())
+                    .ok_or_else(|| bad("a cursor of another model".into()))?;
+                channels += a.channels.len();
+            }
+            if it.local.len() != n {
+                return Err(bad(format!(
+                    "local pose: {} entries, the skeleton needs {n}",
+                    it.local.len()
+                )));
+            }
+            for (k, m) in it.meshes.iter().enumerate() {
+                super::output::check(m.skin, pal_len, layout, m.out.len(), 1).map_err(
+                    |e| match e {
+                        Error::InvalidSkin(s) => bad(format!("mesh {k}: {s}")),
+                        e => Error::InItem {
+                            item: i,
+                            error: Box::new(e),
+                        },
+                    },
+                )?;
+                vertices = vertices.saturating_add(m.skin.len());
+            }
+        }
+        if items.is_empty() {
+            return Ok(());
+        }
+        // One item's cost for the parallel decision: the mean item's channels, joints and
+        // vertices (bind data read and the layout's stride written).
+        let len = items.len();
+        let per = |x: usize| x as f32 / len as f32;
+        let v = P::VERTEX_COST;
+        let cost = crate::par::Cost {
+            bytes: (per(vertices) * (44 + 4 * layout.stride) as f32).min(u32::MAX as f32) as u32,
+            ns: per(channels) * CHANNEL_NS + n as f32 * PALETTE_NS_PER_JOINT + per(vertices) * v.ns,
+        };
+        let first_err = std::sync::Mutex::new(None);
+        let one = engine.serial();
+        crate::par::run_grain(
+            crate::par::EachAt { start: 0, items },
+            len,
+            1,
+            engine.policy(),
+            cost,
+            &|part: crate::par::EachAt<'_, FrameItem<'_, '_, P>>| {
+                for (k, it) in part.items.iter_mut().enumerate() {
+                    match it.cursor.as_deref_mut() {
+                        Some(c) => {
+                            let a = &self.animations[c.animation];
+                            self.sample_checked(a, it.time, c, it.local);
+                        }
+                        None => it.local.copy_from_slice(sk.rest_pose()),
+                    }
+                    if let Err(e) = it.palette.update(sk, it.local) {
+                        keep_first(&first_err, part.start + k, e);
+                        continue;
+                    }
+                    for m in it.meshes.iter_mut() {
+                        // Checked above: cannot fail.
+                        if let Err(e) = it.palette.skin_into(&one, m.skin, m.out, layout) {
+                            keep_first(&first_err, part.start + k, e);
+                        }
+                    }
+                }
+            },
+        );
+        take_first(first_err)
     }
 
     /// The body of [`sample_into`](Self::sample_into) once its checks have passed.

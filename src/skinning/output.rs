@@ -254,7 +254,7 @@ fn cost(pal: Pal<'_>, stride_bytes: usize) -> Cost {
 }
 
 /// The checks every call shares: the palette covers the skin, the layout fits the buffer.
-fn check(
+pub(crate) fn check(
     skin: &Skin,
     palette_len: usize,
     l: &OutputLayout,

@@ -550,26 +550,58 @@ pub struct PaletteItem<'a, P> {
     pub palette: &'a mut P,
 }
 
-/// A palette updated from a local pose, for the batch calls.
-trait FromLocal: Send {
+/// A palette updated from a local pose and skinning by it, for the batch calls (the
+/// palette batches here, the frame batches of `gltf::Model`).
+pub(crate) trait FromLocal: Send + Sync {
+    /// What a skinned vertex costs the parallel decision (see `engine.rs`).
+    const VERTEX_COST: crate::par::Cost;
+    /// `update_from_local`.
     fn update(&mut self, skeleton: &Skeleton, local: &[Trs]) -> Result<(), Error>;
+    /// `skin_lbs_into` / `skin_dqs_into` by this palette, on `engine`.
+    fn skin_into(
+        &self,
+        engine: &crate::Engine,
+        skin: &crate::skinning::Skin,
+        out: &mut [f32],
+        layout: &crate::skinning::OutputLayout,
+    ) -> Result<(), Error>;
 }
 
 impl FromLocal for DqPalette {
+    const VERTEX_COST: crate::par::Cost = super::engine::DQS_COST;
     fn update(&mut self, skeleton: &Skeleton, local: &[Trs]) -> Result<(), Error> {
         self.update_from_local(skeleton, local)
+    }
+    fn skin_into(
+        &self,
+        engine: &crate::Engine,
+        skin: &crate::skinning::Skin,
+        out: &mut [f32],
+        layout: &crate::skinning::OutputLayout,
+    ) -> Result<(), Error> {
+        engine.skin_dqs_into(skin, self, out, layout)
     }
 }
 
 impl FromLocal for MatrixPalette {
+    const VERTEX_COST: crate::par::Cost = super::engine::LBS_COST;
     fn update(&mut self, skeleton: &Skeleton, local: &[Trs]) -> Result<(), Error> {
         self.update_from_local(skeleton, local)
+    }
+    fn skin_into(
+        &self,
+        engine: &crate::Engine,
+        skin: &crate::skinning::Skin,
+        out: &mut [f32],
+        layout: &crate::skinning::OutputLayout,
+    ) -> Result<(), Error> {
+        engine.skin_lbs_into(skin, self, out, layout)
     }
 }
 
 /// What one palette update costs the parallel decision, per skeleton joint (measured on the
 /// AMD EPYC: about 40 ns a joint for the DQ fast path, sampling not included).
-const PALETTE_NS_PER_JOINT: f32 = 40.0;
+pub(crate) const PALETTE_NS_PER_JOINT: f32 = 40.0;
 
 impl crate::Engine {
     /// [`DqPalette::update_from_local`] of many instances of one skeleton in one call,
@@ -579,8 +611,8 @@ impl crate::Engine {
     ///
     /// Errors: a local pose not the skeleton's length ([`Error::InvalidSkin`], naming the
     /// item; checked before any palette changes); a joint DQS cannot represent
-    /// ([`Error::UnsupportedJoint`], of the lowest failing item: that item's palette is
-    /// unchanged, the other items' palettes are updated).
+    /// ([`Error::InItem`] holding the [`Error::UnsupportedJoint`] of the lowest failing
+    /// item: that item's palette is unchanged, the other items' palettes are updated).
     pub fn dq_palettes_batch(
         &self,
         skeleton: &Skeleton,
@@ -633,13 +665,21 @@ impl crate::Engine {
                 }
             },
         );
-        match first_err
-            .into_inner()
-            .unwrap_or_else(std::sync::PoisonError::into_inner)
-        {
-            Some((_, e)) => Err(e),
-            None => Ok(()),
-        }
+        take_first(first_err)
+    }
+}
+
+/// The error [`keep_first`] kept, as [`Error::InItem`] naming its item.
+pub(crate) fn take_first(slot: std::sync::Mutex<Option<(usize, Error)>>) -> Result<(), Error> {
+    match slot
+        .into_inner()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+    {
+        Some((item, e)) => Err(Error::InItem {
+            item,
+            error: Box::new(e),
+        }),
+        None => Ok(()),
     }
 }
 
