@@ -328,11 +328,13 @@ fn helpers_spin_as_long_as_the_engine_says() {
     }
     let q = DualQuat::from_translation(glam::Vec3::X);
     let mut p = Points::zeros(100_000);
+    // When the call started (a helper's spin starts after the blocks it ran, so no earlier).
     let mut call = |spin: Duration| {
+        let start = Instant::now();
         e.with_helper_spin(spin)
             .transform_points_in_place(&q, &mut p)
             .unwrap();
-        Instant::now()
+        start
     };
     call(Duration::ZERO);
     if helper_states().is_empty() {
