@@ -344,44 +344,41 @@ fn frame_steps(
         lists.sample = recycle(items);
         ms[0] += since(c0);
         let c1 = Instant::now();
+        macro_rules! palettes {
+            ($list:ident, $pal:ident, $batch:ident) => {{
+                let mut items = recycle(std::mem::take(&mut lists.$list));
+                items.extend(chars.iter_mut().map(|x| PaletteItem {
+                    local: &x.local,
+                    palette: &mut x.$pal,
+                }));
+                engine.$batch(sk, &mut items)?;
+                lists.$list = recycle(items);
+            }};
+        }
         if sc.lbs {
-            let mut items = recycle(std::mem::take(&mut lists.lbs_pal));
-            items.extend(chars.iter_mut().map(|x| PaletteItem {
-                local: &x.local,
-                palette: &mut x.lbs,
-            }));
-            engine.matrix_palettes_batch(sk, &mut items)?;
-            lists.lbs_pal = recycle(items);
+            palettes!(lbs_pal, lbs, matrix_palettes_batch);
         } else {
-            let mut items = recycle(std::mem::take(&mut lists.dqs_pal));
-            items.extend(chars.iter_mut().map(|x| PaletteItem {
-                local: &x.local,
-                palette: &mut x.dqs,
-            }));
-            engine.dq_palettes_batch(sk, &mut items)?;
-            lists.dqs_pal = recycle(items);
+            palettes!(dqs_pal, dqs, dq_palettes_batch);
         }
         ms[1] += since(c1);
         let c2 = Instant::now();
         let outs = outs.iter_mut().enumerate();
+        macro_rules! skinning {
+            ($list:ident, $pal:ident, $batch:ident) => {{
+                let mut items = recycle(std::mem::take(&mut lists.$list));
+                items.extend(outs.map(|(i, o)| BatchItem {
+                    palette: &chars[i / ni].$pal,
+                    skin: &skins[i % ni],
+                    out: o,
+                }));
+                engine.$batch(&mut items, &sc.layout)?;
+                lists.$list = recycle(items);
+            }};
+        }
         if sc.lbs {
-            let mut items = recycle(std::mem::take(&mut lists.lbs));
-            items.extend(outs.map(|(i, o)| BatchItem {
-                palette: &chars[i / ni].lbs,
-                skin: &skins[i % ni],
-                out: o,
-            }));
-            engine.skin_lbs_batch(&mut items, &sc.layout)?;
-            lists.lbs = recycle(items);
+            skinning!(lbs, lbs, skin_lbs_batch);
         } else {
-            let mut items = recycle(std::mem::take(&mut lists.dqs));
-            items.extend(outs.map(|(i, o)| BatchItem {
-                palette: &chars[i / ni].dqs,
-                skin: &skins[i % ni],
-                out: o,
-            }));
-            engine.skin_dqs_batch(&mut items, &sc.layout)?;
-            lists.dqs = recycle(items);
+            skinning!(dqs, dqs, skin_dqs_batch);
         }
         ms[2] += since(c2);
     }

@@ -297,12 +297,12 @@ pub(crate) fn run<S: Split, F: Fn(S) + Sync>(
 /// [`run`] with block boundaries at multiples of `grain` elements (1 for a batch of items,
 /// each a whole call of its own).
 ///
-/// Blocks shrink as the call goes (guided self-scheduling): each claim takes the unclaimed
-/// elements divided by twice the team's size, rounded up to the grain, but not fewer than
-/// the least block (about [`BLOCK_NS`] of estimated work, at most
-/// [`BLOCKS_PER_THREAD`] a member for element calls; one grain for a batch of items). The
-/// first blocks are long (few claims), the last ones short, so the members finish within
-/// about one short block of each other.
+/// Blocks are about [`BLOCK_NS`] of estimated work: at most [`BLOCKS_PER_THREAD`] a thread
+/// for element calls; for a batch of items (`grain` 1) as many as that gives, down to one
+/// item a block, so the members finish within about one item of each other (with blocks of
+/// 7 of 100 Fox, one core waited up to a block at the end). Blocks of equal length, not
+/// long ones first (guided scheduling): a helper preempted while it holds a block (the
+/// other cores busy) keeps the caller waiting for that block, so none may be long.
 pub(crate) fn run_grain<S: Split, F: Fn(S) + Sync>(
     parts: S,
     len: usize,
@@ -323,13 +323,8 @@ pub(crate) fn run_grain<S: Split, F: Fn(S) + Sync>(
                 threads * BLOCKS_PER_THREAD
             };
             let blocks = ((est / BLOCK_NS) as usize).clamp(2, most.max(2));
-            let least = len.div_ceil(blocks).div_ceil(grain) * grain;
-            let split = team::Blocks {
-                least,
-                grain,
-                members: threads,
-            };
-            team::run(parts, len, split, policy.spin_ns(), f);
+            let block = len.div_ceil(blocks).div_ceil(grain) * grain;
+            team::run(parts, len, block, threads - 1, policy.spin_ns(), f);
             return;
         }
     }
@@ -371,28 +366,6 @@ mod team {
         }
     }
 
-    /// How a call is cut into blocks (see [`run_grain`](super::run_grain)).
-    #[derive(Clone, Copy, Debug)]
-    pub(super) struct Blocks {
-        /// The least block, in elements (a multiple of `grain`, except that the last block
-        /// takes what is left).
-        pub least: usize,
-        /// Block boundaries are multiples of this many elements.
-        pub grain: usize,
-        /// Threads of the team, the caller included.
-        pub members: usize,
-    }
-
-    impl Blocks {
-        /// The length of the next block when `left` elements are unclaimed.
-        #[inline]
-        fn next(self, left: usize) -> usize {
-            let guided = left.div_ceil(2 * self.members.max(1));
-            let g = self.grain.max(1);
-            (guided.div_ceil(g) * g).max(self.least).min(left)
-        }
-    }
-
     /// The blocks not yet claimed: the rest of the parts, cut one block off at each claim
     /// (so no list of parts is made).
     struct Claim<S> {
@@ -420,7 +393,8 @@ mod team {
     struct Call<'a, S, F> {
         head: Head,
         claim: Mutex<Claim<S>>,
-        blocks: Blocks,
+        /// Elements a block (the last one takes what is left).
+        block: usize,
         f: &'a F,
     }
 
@@ -433,7 +407,7 @@ mod team {
             loop {
                 let part = {
                     let mut c = self.claim.lock().unwrap_or_else(PoisonError::into_inner);
-                    let take = self.blocks.next(c.left);
+                    let take = self.block.min(c.left);
                     if leave_last && take >= c.left {
                         return;
                     }
@@ -584,19 +558,20 @@ mod team {
         }
     }
 
-    /// Runs `f` on blocks of `parts` (`len` elements, cut as `blocks` says) with the calling
-    /// thread and up to `blocks.members - 1` other threads; the crate's helpers then spin
-    /// `spin_ns` for the next call before they park.
+    /// Runs `f` on blocks of `block` elements of `parts` (`len` elements) with the calling
+    /// thread and up to `helpers` other threads; the crate's helpers then spin `spin_ns`
+    /// for the next call before they park.
     pub(super) fn run<S: Split, F: Fn(S) + Sync>(
         parts: S,
         len: usize,
-        blocks: Blocks,
+        block: usize,
+        helpers: usize,
         spin_ns: u64,
         f: &F,
     ) {
-        let helpers = blocks.members.saturating_sub(1);
-        // Helpers worth waking: at most one fewer than the least blocks the call has.
-        let wake = len.div_ceil(blocks.least.max(1)).max(1) - 1;
+        let block = block.max(1);
+        // Helpers worth waking: at most one fewer than the blocks.
+        let wake = len.div_ceil(block).max(1) - 1;
         let call = Call {
             head: Head {
                 work: Call::<S, F>::work_erased,
@@ -607,7 +582,7 @@ mod team {
                 left: len,
                 rest: Some(parts),
             }),
-            blocks,
+            block,
             f,
         };
         let plain = rayon::current_thread_index().is_none();
@@ -689,8 +664,7 @@ mod team {
                 c[0] = b as f32;
             }
             let (running, done) = (AtomicUsize::new(0), AtomicUsize::new(0));
-            // A part may hold several 16-float chunks (the first blocks of a guided split
-            // are the longest): each chunk counts once.
+            // Each 16-float chunk counts once, whatever the parts hold.
             let f = |part: &mut [f32]| {
                 running.fetch_add(1, SeqCst);
                 std::thread::sleep(Duration::from_millis(20));
@@ -703,12 +677,7 @@ mod team {
                 panic_any(Bomb(b));
             };
             let r = catch_unwind(AssertUnwindSafe(|| {
-                let cut = super::Blocks {
-                    least: 16,
-                    grain: 16,
-                    members: 2,
-                };
-                run(&mut data[..], 16 * blocks, cut, 0, &f)
+                run(&mut data[..], 16 * blocks, 16, 1, 0, &f)
             }));
             // Read at once: had the caller unwound early, a worker's block would still sleep.
             let (running, done) = (running.load(SeqCst), done.load(SeqCst));

@@ -37,19 +37,25 @@ fn extras(name: &str) -> serde_json::Value {
     v["extras"].clone()
 }
 
-fn vec3s(v: &serde_json::Value) -> Vec<Vec3> {
+/// A JSON array of number arrays, as `f32` rows.
+fn rows(v: &serde_json::Value) -> Vec<Vec<f32>> {
     v.as_array()
         .unwrap()
         .iter()
         .map(|p| {
-            let a: Vec<f32> = p
-                .as_array()
+            p.as_array()
                 .unwrap()
                 .iter()
                 .map(|x| x.as_f64().unwrap() as f32)
-                .collect();
-            Vec3::new(a[0], a[1], a[2])
+                .collect()
         })
+        .collect()
+}
+
+fn vec3s(v: &serde_json::Value) -> Vec<Vec3> {
+    rows(v)
+        .iter()
+        .map(|a| Vec3::new(a[0], a[1], a[2]))
         .collect()
 }
 
@@ -249,19 +255,9 @@ fn morph_targets_apply_at_the_default_weights() {
     let want_n = vec3s(&x["expected_normals"]);
     assert!(max_dist(&s.normals().unwrap().to_vec3s(), &want_n) < 1e-6);
     let (t, w) = s.tangents().unwrap();
-    let want_t: Vec<Vec4> = x["expected_tangents"]
-        .as_array()
-        .unwrap()
+    let want_t: Vec<Vec4> = rows(&x["expected_tangents"])
         .iter()
-        .map(|p| {
-            let a: Vec<f32> = p
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|x| x.as_f64().unwrap() as f32)
-                .collect();
-            Vec4::new(a[0], a[1], a[2], a[3])
-        })
+        .map(|a| Vec4::new(a[0], a[1], a[2], a[3]))
         .collect();
     let got_t = t.to_vec3s();
     for i in 0..want_t.len() {

@@ -806,42 +806,31 @@ fn frame_batch_equals_the_step_by_step_calls_and_checks_first() {
             }
         }
         m.sample_batch(&e, &mut items).unwrap();
+        macro_rules! palettes_and_skinning {
+            ($pal:ident, $palettes:ident, $skinning:ident) => {{
+                let mut items: Vec<_> = chars
+                    .iter_mut()
+                    .map(|c| PaletteItem {
+                        local: &c.local,
+                        palette: &mut c.$pal,
+                    })
+                    .collect();
+                e.$palettes(sk, &mut items).unwrap();
+                let mut items: Vec<_> = chars
+                    .iter_mut()
+                    .flat_map(|c| {
+                        let (p, [o0, o1]) = (&c.$pal, &mut c.outs);
+                        [(p, skins[0], o0), (p, skins[1], o1)]
+                    })
+                    .map(|(palette, skin, out)| BatchItem { palette, skin, out })
+                    .collect();
+                e.$skinning(&mut items, &layout).unwrap();
+            }};
+        }
         if lbs {
-            let mut items: Vec<_> = chars
-                .iter_mut()
-                .map(|c| PaletteItem {
-                    local: &c.local,
-                    palette: &mut c.mp,
-                })
-                .collect();
-            e.matrix_palettes_batch(sk, &mut items).unwrap();
-            let mut items: Vec<_> = chars
-                .iter_mut()
-                .flat_map(|c| {
-                    let (p, [o0, o1]) = (&c.mp, &mut c.outs);
-                    [(p, skins[0], o0), (p, skins[1], o1)]
-                })
-                .map(|(palette, skin, out)| BatchItem { palette, skin, out })
-                .collect();
-            e.skin_lbs_batch(&mut items, &layout).unwrap();
+            palettes_and_skinning!(mp, matrix_palettes_batch, skin_lbs_batch);
         } else {
-            let mut items: Vec<_> = chars
-                .iter_mut()
-                .map(|c| PaletteItem {
-                    local: &c.local,
-                    palette: &mut c.dq,
-                })
-                .collect();
-            e.dq_palettes_batch(sk, &mut items).unwrap();
-            let mut items: Vec<_> = chars
-                .iter_mut()
-                .flat_map(|c| {
-                    let (p, [o0, o1]) = (&c.dq, &mut c.outs);
-                    [(p, skins[0], o0), (p, skins[1], o1)]
-                })
-                .map(|(palette, skin, out)| BatchItem { palette, skin, out })
-                .collect();
-            e.skin_dqs_batch(&mut items, &layout).unwrap();
+            palettes_and_skinning!(dq, dq_palettes_batch, skin_dqs_batch);
         }
     };
     let same = |a: &[Char], b: &[Char]| {

@@ -567,37 +567,28 @@ pub(crate) trait FromLocal: Send + Sync {
     ) -> Result<(), Error>;
 }
 
-impl FromLocal for DqPalette {
-    const VERTEX_COST: crate::par::Cost = super::engine::DQS_COST;
-    fn update(&mut self, skeleton: &Skeleton, local: &[Trs]) -> Result<(), Error> {
-        self.update_from_local(skeleton, local)
-    }
-    fn skin_into(
-        &self,
-        engine: &crate::Engine,
-        skin: &crate::skinning::Skin,
-        out: &mut [f32],
-        layout: &crate::skinning::OutputLayout,
-    ) -> Result<(), Error> {
-        engine.skin_dqs_into(skin, self, out, layout)
-    }
+macro_rules! from_local {
+    ($palette:ty, $cost:ident, $skin_into:ident) => {
+        impl FromLocal for $palette {
+            const VERTEX_COST: crate::par::Cost = super::engine::$cost;
+            fn update(&mut self, skeleton: &Skeleton, local: &[Trs]) -> Result<(), Error> {
+                self.update_from_local(skeleton, local)
+            }
+            fn skin_into(
+                &self,
+                engine: &crate::Engine,
+                skin: &crate::skinning::Skin,
+                out: &mut [f32],
+                layout: &crate::skinning::OutputLayout,
+            ) -> Result<(), Error> {
+                engine.$skin_into(skin, self, out, layout)
+            }
+        }
+    };
 }
 
-impl FromLocal for MatrixPalette {
-    const VERTEX_COST: crate::par::Cost = super::engine::LBS_COST;
-    fn update(&mut self, skeleton: &Skeleton, local: &[Trs]) -> Result<(), Error> {
-        self.update_from_local(skeleton, local)
-    }
-    fn skin_into(
-        &self,
-        engine: &crate::Engine,
-        skin: &crate::skinning::Skin,
-        out: &mut [f32],
-        layout: &crate::skinning::OutputLayout,
-    ) -> Result<(), Error> {
-        engine.skin_lbs_into(skin, self, out, layout)
-    }
-}
+from_local!(DqPalette, DQS_COST, skin_dqs_into);
+from_local!(MatrixPalette, LBS_COST, skin_lbs_into);
 
 /// What one palette update costs the parallel decision, per skeleton joint (measured on the
 /// AMD EPYC: about 40 ns a joint for the DQ fast path, sampling not included).
