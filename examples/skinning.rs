@@ -5,7 +5,7 @@
 //!     --time SECONDS --method lbs|dqs --obj OUT.obj [--png OUT.png] [--node NAME_OR_INDEX]
 //! cargo run --release --example skinning [-- --png OUT.png]   # the built-in cylinder
 //! cargo run --release --example skinning -- MODEL --instances N [--method lbs|dqs] \
-//!     [--animation NAME_OR_INDEX] [--frames F]                # a game's frame loop
+//!     [--animation NAME_OR_INDEX] [--frames F] [--spin-us US]  # a game's frame loop
 //! ```
 //!
 //! `--renormalize` divides each vertex's weights by their sum when loading (off: as stored);
@@ -27,7 +27,9 @@
 //! step by step (`sample_batch`, `*_palettes_batch`, `skin_*_batch`: three splits a model)
 //! and in one call a model (`Model::frame_{lbs,dqs}_batch`: one split), each serial and
 //! parallel. It prints the median ms a frame (and of each step), the allocations a frame,
-//! and whether the four outputs agree bit for bit.
+//! and whether the four outputs agree bit for bit. `--spin-us US`: the parallel engines'
+//! helper threads spin US µs after each call (`Engine::with_helper_spin`; default 200, or
+//! `DUALQUAT_HELPER_SPIN_US`); the loop sleeps 500 µs between frames.
 
 use dualquat::skinning::gltf::{Cursor, FrameItem, FrameMesh, LoadOptions, Model, SampleItem};
 use dualquat::skinning::{
@@ -40,7 +42,7 @@ use std::time::Instant;
 use tiny_skia::{Color, FillRule, Paint, PathBuilder, Pixmap, Transform};
 
 const USAGE: &str = "usage: skinning MODEL.{gltf,glb} --animation NAME_OR_INDEX --time SECONDS \
-                     --method lbs|dqs --obj OUT.obj [--png OUT.png] [--node NAME_OR_INDEX]\n       skinning MODEL --instances N [--method lbs|dqs] [--animation NAME_OR_INDEX] [--frames F]   (frame loop)\n       skinning [--png OUT.png]   (built-in twisted cylinder, LBS and DQS side by side)";
+                     --method lbs|dqs --obj OUT.obj [--png OUT.png] [--node NAME_OR_INDEX]\n       skinning MODEL --instances N [--method lbs|dqs] [--animation NAME_OR_INDEX] [--frames F] [--spin-us US]   (frame loop)\n       skinning [--png OUT.png]   (built-in twisted cylinder, LBS and DQS side by side)";
 
 #[path = "../tests/alloc_count/mod.rs"]
 mod alloc_count;
@@ -56,6 +58,7 @@ struct Args {
     png: Option<String>,
     instances: Option<usize>,
     frames: Option<usize>,
+    spin_us: Option<u64>,
     renormalize: bool,
     keep_largest_four: bool,
     node: Option<String>,
@@ -92,6 +95,13 @@ fn parse() -> Result<Args, String> {
                         .ok()
                         .filter(|&n: &usize| n > 0)
                         .ok_or(format!("--frames: `{v}` is not a positive integer"))?,
+                );
+            }
+            "--spin-us" => {
+                let v = val("--spin-us")?;
+                a.spin_us = Some(
+                    v.parse()
+                        .map_err(|_| format!("--spin-us: `{v}` is not a whole number"))?,
                 );
             }
             "--method" => a.method = Some(val("--method")?),
@@ -513,11 +523,15 @@ fn run_instances(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
     };
     // Four sets of characters, their frames interleaved at the same animation time, so every
     // way sees the same machine: step by step and in one call, each serial and parallel.
+    let par = match a.spin_us {
+        Some(us) => Engine::new().with_helper_spin(std::time::Duration::from_micros(us)),
+        None => Engine::new(),
+    };
     let ways = [
         ("steps, serial", Engine::new().serial(), false),
-        ("steps, parallel", Engine::new(), false),
+        ("steps, parallel", par, false),
         ("one call, serial", Engine::new().serial(), true),
-        ("one call, parallel", Engine::new(), true),
+        ("one call, parallel", par, true),
     ];
     let mut sets = Vec::new();
     for _ in &ways {
@@ -527,11 +541,12 @@ fn run_instances(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let vertices: usize = sc.skins.iter().flatten().map(Skin::len).sum();
     println!(
         "{path}: {n} characters x {} skin(s), {meshes} mesh(es), {vertices} vertices and {} joints a character, {method} with normals into a stride-{} \
-         float buffer, {frames} frames, four ways interleaved ({} backend)",
+         float buffer, {frames} frames, four ways interleaved ({} backend, helper spin {:?})",
         sc.models.len(),
         sc.models.iter().map(|m| m.skeleton().palette_len()).sum::<usize>(),
         sc.layout.stride,
-        Engine::new().backend()
+        Engine::new().backend(),
+        par.helper_spin()
     );
     let mut ts: Vec<[Vec<f64>; 4]> = (0..ways.len()).map(|_| Default::default()).collect();
     let mut allocs = [0usize; 4];

@@ -4,9 +4,10 @@
 //! engine's helper threads included). Serial frames one instance at a time, then batch frames
 //! (`sample_batch`, `dq_palettes_batch` / `matrix_palettes_batch`, `skin_*_batch`, and the
 //! one-call `frame_dqs_batch` / `frame_lbs_batch`) serial and on an engine that splits every
-//! call (threshold 0), so the parallel team runs in every step. Also here (the tests of this
-//! binary run one at a time, as the counter is process-wide): the helpers' spin after a call
-//! is the engine's.
+//! call (threshold 0), so the parallel team runs in every step. Also here: the helpers' spin
+//! after a call is the engine's. The tests of this binary run one at a time (the counter is
+//! process-wide), each well under a minute even in a debug build on a busy machine (the
+//! harness allocates on its main thread when a test passes 60 s).
 #![cfg(feature = "gltf")]
 
 use dualquat::skinning::gltf::{Cursor, FrameItem, FrameMesh, Model, SampleItem};
@@ -239,12 +240,38 @@ fn steady_state_frames_allocate_nothing_serial_and_parallel() {
         "{during} allocations in 196 parallel batch frames"
     );
 
-    // The one-call frame, serial and split (threshold 0).
+    // The counter sees allocations (so the zeros above mean something), on any thread.
+    let before = allocations();
+    let v = std::hint::black_box(vec![1u8; 3]);
+    assert_eq!(allocations() - before, 1);
+    drop(v);
+    let before = allocations();
+    std::thread::spawn(|| drop(std::hint::black_box(vec![1u8; 3])))
+        .join()
+        .unwrap();
+    assert!(allocations() - before >= 1);
+}
+
+// A test of its own (each test of this binary stays well under the harness's 60-s warning,
+// which allocates on its main thread while a test runs).
+#[test]
+fn steady_state_one_call_frames_allocate_nothing_serial_and_parallel() {
+    let _one = ONE_AT_A_TIME
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    let m = Model::load("tests/data/Fox.glb").unwrap();
+    let layout = OutputLayout {
+        stride: 3,
+        position: Some(0),
+        normal: None,
+        tangent: None,
+    };
+    // Serial and split (threshold 0).
     for e in [
         Engine::new().serial(),
         Engine::new().with_parallel_threshold(Duration::ZERO),
     ] {
-        let mut inst = instances(&m, 12);
+        let mut inst = instances(&m, 6);
         let mut outs = vec![vec![0.0f32; 3 * m.skin().len()]; inst.len()];
         let mut meshes = Vec::with_capacity(inst.len());
         let mut dq = Vec::with_capacity(inst.len());
@@ -274,17 +301,6 @@ fn steady_state_frames_allocate_nothing_serial_and_parallel() {
             seen()
         );
     }
-
-    // The counter sees allocations (so the zeros above mean something), on any thread.
-    let before = allocations();
-    let v = std::hint::black_box(vec![1u8; 3]);
-    assert_eq!(allocations() - before, 1);
-    drop(v);
-    let before = allocations();
-    std::thread::spawn(|| drop(std::hint::black_box(vec![1u8; 3])))
-        .join()
-        .unwrap();
-    assert!(allocations() - before >= 1);
 }
 
 /// The scheduler states (`R` running or runnable, `S` sleeping, ...) of the crate's helper
