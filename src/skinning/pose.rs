@@ -554,10 +554,12 @@ pub struct PaletteItem<'a, P> {
 /// palette batches here, the frame batches of `gltf::Model`).
 pub(crate) trait FromLocal: Send + Sync {
     /// What a skinned vertex costs the parallel decision (see `engine.rs`).
+    #[cfg_attr(not(feature = "gltf"), allow(dead_code))]
     const VERTEX_COST: crate::par::Cost;
     /// `update_from_local`.
     fn update(&mut self, skeleton: &Skeleton, local: &[Trs]) -> Result<(), Error>;
     /// `skin_lbs_into` / `skin_dqs_into` by this palette, on `engine`.
+    #[cfg_attr(not(feature = "gltf"), allow(dead_code))]
     fn skin_into(
         &self,
         engine: &crate::Engine,
