@@ -189,7 +189,8 @@ impl Cost {
     }
 }
 
-/// How a call may split: whether at all, and the estimated serial time from which it pays.
+/// How a call may split: whether at all, the estimated serial time from which it pays, and
+/// how long the helper threads wait spinning for the next call after it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub(crate) struct Policy {
     /// `false`: always one serial call.
@@ -198,7 +199,27 @@ pub(crate) struct Policy {
     /// automatic, [`AUTO_MIN_NS`] or twice the measured time workers take to join a team,
     /// whichever is larger.
     pub threshold_ns: Option<u64>,
+    /// How long, in nanoseconds, the team's helper threads keep spinning for the next call
+    /// after a split call before they park; `None`: [`default_spin_ns`].
+    pub spin_ns: Option<u64>,
 }
+
+/// The helpers' spin after a call when the engine sets none: `DUALQUAT_HELPER_SPIN_US`
+/// (microseconds, read once per process) when it is set to a non-negative integer, else
+/// [`DEFAULT_SPIN_NS`].
+pub(crate) fn default_spin_ns() -> u64 {
+    static ENV: std::sync::OnceLock<u64> = std::sync::OnceLock::new();
+    *ENV.get_or_init(|| {
+        std::env::var("DUALQUAT_HELPER_SPIN_US")
+            .ok()
+            .and_then(|v| v.trim().parse::<u64>().ok())
+            .map_or(DEFAULT_SPIN_NS, |us| us.saturating_mul(1000))
+    })
+}
+
+/// 200 µs: the calls of one frame come back to back, and a parked helper takes 50-100 µs
+/// to wake here; a frame loop's gap between frames is longer, so the helpers park there.
+pub(crate) const DEFAULT_SPIN_NS: u64 = 200_000;
 
 /// The least estimated serial time at which the automatic policy splits a call: twice what
 /// waking rayon's sleeping workers from a plain thread costs on the development machine
@@ -207,6 +228,11 @@ pub(crate) struct Policy {
 pub(crate) const AUTO_MIN_NS: u64 = 200_000;
 
 impl Policy {
+    /// The helpers' spin after a split call, in nanoseconds.
+    pub(crate) fn spin_ns(self) -> u64 {
+        self.spin_ns.unwrap_or_else(default_spin_ns)
+    }
+
     /// The threshold in force now, in nanoseconds.
     pub(crate) fn threshold_ns(self) -> u64 {
         self.threshold_ns
@@ -270,6 +296,13 @@ pub(crate) fn run<S: Split, F: Fn(S) + Sync>(
 
 /// [`run`] with block boundaries at multiples of `grain` elements (1 for a batch of items,
 /// each a whole call of its own).
+///
+/// Blocks are about [`BLOCK_NS`] of estimated work: at most [`BLOCKS_PER_THREAD`] a thread
+/// for element calls; for a batch of items (`grain` 1) as many as that gives, down to one
+/// item a block, so the members finish within about one item of each other (with blocks of
+/// 7 of 100 Fox, one core waited up to a block at the end). Blocks of equal length, not
+/// long ones first (guided scheduling): a helper preempted while it holds a block (the
+/// other cores busy) keeps the caller waiting for that block, so none may be long.
 pub(crate) fn run_grain<S: Split, F: Fn(S) + Sync>(
     parts: S,
     len: usize,
@@ -284,9 +317,14 @@ pub(crate) fn run_grain<S: Split, F: Fn(S) + Sync>(
         let est = cost.serial_ns(len);
         let threads = rayon::current_num_threads();
         if threads > 1 && len >= 2 * grain && policy.splits(est) {
-            let blocks = ((est / BLOCK_NS) as usize).clamp(2, threads * BLOCKS_PER_THREAD);
+            let most = if grain == 1 {
+                len
+            } else {
+                threads * BLOCKS_PER_THREAD
+            };
+            let blocks = ((est / BLOCK_NS) as usize).clamp(2, most.max(2));
             let block = len.div_ceil(blocks).div_ceil(grain) * grain;
-            team::run(parts, len, block, threads - 1, f);
+            team::run(parts, len, block, threads - 1, policy.spin_ns(), f);
             return;
         }
     }
@@ -331,8 +369,6 @@ mod team {
     /// The blocks not yet claimed: the rest of the parts, cut one block off at each claim
     /// (so no list of parts is made).
     struct Claim<S> {
-        /// The next block's number.
-        next: usize,
         /// Elements in `rest`.
         left: usize,
         /// The unclaimed elements (`None` once every block is claimed).
@@ -343,7 +379,7 @@ mod team {
     /// the call's `work`) through a thin pointer.
     struct Head {
         /// `work` of the [`Call`] this head starts.
-        work: unsafe fn(*const Head, usize),
+        work: unsafe fn(*const Head, bool),
         /// When the caller started the team (helpers measure how late they join).
         start: Instant,
         /// The first block's panic payload. Later ones are forgotten, not dropped: a
@@ -357,31 +393,31 @@ mod team {
     struct Call<'a, S, F> {
         head: Head,
         claim: Mutex<Claim<S>>,
-        blocks: usize,
+        /// Elements a block (the last one takes what is left).
         block: usize,
         f: &'a F,
     }
 
     impl<S: Split, F: Fn(S) + Sync> Call<'_, S, F> {
-        /// Claims and runs blocks until fewer than `keep + 1` are left unclaimed: the caller
-        /// passes 0 and takes everything; a helper passes 1 and leaves the last block to the
-        /// caller, so a helper that joins late (its caches cold, or its core shared) never
-        /// holds the caller up by more than a block of its own.
-        fn work(&self, keep: usize) {
+        /// Claims and runs blocks until none is left; a helper (`leave_last`) stops before
+        /// the last block and leaves it to the caller, so a helper that joins late (its
+        /// caches cold, or its core shared) never holds the caller up by more than a block
+        /// of its own.
+        fn work(&self, leave_last: bool) {
             loop {
                 let part = {
                     let mut c = self.claim.lock().unwrap_or_else(PoisonError::into_inner);
-                    if c.next + keep >= self.blocks {
+                    let take = self.block.min(c.left);
+                    if leave_last && take >= c.left {
                         return;
                     }
                     let Some(rest) = c.rest.take() else {
                         return;
                     };
-                    c.next += 1;
-                    if c.left > self.block {
-                        let (a, b) = rest.split_at(self.block);
+                    if take < c.left {
+                        let (a, b) = rest.split_at(take);
                         c.rest = Some(b);
-                        c.left -= self.block;
+                        c.left -= take;
                         a
                     } else {
                         c.left = 0;
@@ -398,11 +434,11 @@ mod team {
         ///
         /// # Safety
         /// `head` points to the `head` of a live `Call<S, F>` of these types.
-        unsafe fn work_erased(head: *const Head, keep: usize) {
+        unsafe fn work_erased(head: *const Head, leave_last: bool) {
             // SAFETY: `Call` is `repr(C)` with `head` first, so the pointer to the head is
             // a pointer to the call; the caller guarantees it is live and of these types.
             let call = unsafe { &*head.cast::<Self>() };
-            call.work(keep);
+            call.work(leave_last);
         }
     }
 
@@ -444,9 +480,10 @@ mod team {
     static EPOCH: AtomicU64 = AtomicU64::new(0);
     static ACTIVE: AtomicUsize = AtomicUsize::new(0);
 
-    /// How long a helper keeps spinning for the next call after one (calls of one frame
-    /// come back to back) before it parks.
-    const SPIN: Duration = Duration::from_micros(200);
+    /// How long, in nanoseconds, a helper keeps spinning for the next call after one before
+    /// it parks: the spin of the last call published (its engine's
+    /// [`Policy::spin_ns`](super::Policy::spin_ns)).
+    static SPIN_NS: AtomicU64 = AtomicU64::new(super::DEFAULT_SPIN_NS);
 
     /// Helpers that have started (their thread's own set-up, allocations included, done).
     static STARTED: AtomicUsize = AtomicUsize::new(0);
@@ -486,6 +523,7 @@ mod team {
         let mut seen = EPOCH.load(SeqCst);
         loop {
             let idle = Instant::now();
+            let spin = Duration::from_nanos(SPIN_NS.load(SeqCst));
             let mut spins = 0u32;
             loop {
                 let e = EPOCH.load(SeqCst);
@@ -494,7 +532,7 @@ mod team {
                     break;
                 }
                 spins += 1;
-                if !spins.is_multiple_of(64) || idle.elapsed() < SPIN {
+                if !spins.is_multiple_of(64) || idle.elapsed() < spin {
                     core::hint::spin_loop();
                     continue;
                 }
@@ -513,23 +551,27 @@ mod team {
                 unsafe {
                     let late = (*head).start.elapsed().as_nanos();
                     record_join(u64::try_from(late).unwrap_or(u64::MAX));
-                    ((*head).work)(head, 1);
+                    ((*head).work)(head, true);
                 }
             }
             ACTIVE.fetch_sub(1, SeqCst);
         }
     }
 
-    /// Runs `f` on blocks of `block` elements of `parts` with the calling thread and up to
-    /// `helpers` other threads.
+    /// Runs `f` on blocks of `block` elements of `parts` (`len` elements) with the calling
+    /// thread and up to `helpers` other threads; the crate's helpers then spin `spin_ns`
+    /// for the next call before they park.
     pub(super) fn run<S: Split, F: Fn(S) + Sync>(
         parts: S,
         len: usize,
         block: usize,
         helpers: usize,
+        spin_ns: u64,
         f: &F,
     ) {
         let block = block.max(1);
+        // Helpers worth waking: at most one fewer than the blocks.
+        let wake = len.div_ceil(block).max(1) - 1;
         let call = Call {
             head: Head {
                 work: Call::<S, F>::work_erased,
@@ -537,11 +579,9 @@ mod team {
                 panic: Mutex::new(None),
             },
             claim: Mutex::new(Claim {
-                next: 0,
                 left: len,
                 rest: Some(parts),
             }),
-            blocks: len.div_ceil(block).max(1),
             block,
             f,
         };
@@ -552,13 +592,14 @@ mod team {
             // could still be running a block of `parts` or reading the call.
             let guard = AbortIfPanic;
             JOB.store(ptr::from_ref(&call.head).cast_mut(), SeqCst);
+            SPIN_NS.store(spin_ns, SeqCst);
             EPOCH.fetch_add(1, SeqCst);
-            for h in pool.helpers.iter().take(call.blocks - 1) {
+            for h in pool.helpers.iter().take(wake) {
                 if h.sleeping.load(SeqCst) {
                     h.thread.unpark();
                 }
             }
-            call.work(0);
+            call.work(false);
             JOB.store(ptr::null_mut(), SeqCst);
             let mut spins = 0u32;
             while ACTIVE.load(SeqCst) != 0 {
@@ -572,17 +613,17 @@ mod team {
             core::mem::forget(guard);
             BUSY.store(false, SeqCst);
         } else {
-            let n = helpers.min(call.blocks - 1);
+            let n = helpers.min(wake);
             let call = &call;
             rayon::scope(|s| {
                 for _ in 0..n {
                     s.spawn(move |_| {
                         let late = call.head.start.elapsed().as_nanos();
                         record_join(u64::try_from(late).unwrap_or(u64::MAX));
-                        call.work(1);
+                        call.work(true);
                     });
                 }
-                call.work(0);
+                call.work(false);
             });
         }
         let p = call
@@ -623,17 +664,20 @@ mod team {
                 c[0] = b as f32;
             }
             let (running, done) = (AtomicUsize::new(0), AtomicUsize::new(0));
+            // Each 16-float chunk counts once, whatever the parts hold.
             let f = |part: &mut [f32]| {
                 running.fetch_add(1, SeqCst);
                 std::thread::sleep(Duration::from_millis(20));
-                part[1] = 1.0;
+                for c in part.chunks_mut(16) {
+                    c[1] = 1.0;
+                }
                 let b = part[0] as usize;
                 running.fetch_sub(1, SeqCst);
-                done.fetch_add(1, SeqCst);
+                done.fetch_add(part.len() / 16, SeqCst);
                 panic_any(Bomb(b));
             };
             let r = catch_unwind(AssertUnwindSafe(|| {
-                run(&mut data[..], 16 * blocks, 16, 1, &f)
+                run(&mut data[..], 16 * blocks, 16, 1, 0, &f)
             }));
             // Read at once: had the caller unwound early, a worker's block would still sleep.
             let (running, done) = (running.load(SeqCst), done.load(SeqCst));
