@@ -1,6 +1,6 @@
 //! `Engine::skin_lbs` / `Engine::skin_dqs`: checks up front, then one dispatch per chunk.
 
-use super::kernel::{Chunk, JointIndex, Pal, Soa, WeightElem, Work};
+use super::kernel::{with_dq_table, Chunk, JointIndex, Pal, Soa, WeightElem, Work};
 use super::palette::{DqPalette, MatrixPalette};
 use super::skin::{JointIndices, Skin, Weights};
 use crate::batch::Points;
@@ -60,7 +60,12 @@ impl Engine {
     /// (1 for a palette of rigid motions), the normal `real(c) n` (unit when `n` is).
     ///
     /// On a palette whose joints all lie in one hemisphere ([`DqPalette::is_coherent`]) the
-    /// sign test negates nothing, so the kernels skip it; the results are the same.
+    /// sign test negates nothing, so the kernels skip it; the results are the same. Otherwise
+    /// the call looks only at the joint pairs that share a vertex of this skin (recorded when
+    /// it was built): where each joint can be given a sign that puts every such pair in one
+    /// hemisphere, those joints are negated in a copy of the table on the stack (palettes of
+    /// up to 256 joints) and the kernels again skip the alignment, with the same results
+    /// bit for bit. O(pairs + joints) a call, no allocation.
     ///
     /// Errors: as [`skin_lbs`](Self::skin_lbs).
     pub fn skin_dqs(
@@ -70,7 +75,24 @@ impl Engine {
         positions: &mut Points,
         normals: Option<&mut Points>,
     ) -> Result<(), Error> {
-        self.skin(skin, Pal::Dqs(palette), palette.len(), positions, normals)
+        let cols = self.backend() == crate::Backend::Avx512;
+        with_dq_table(palette, skin, cols, |pal| {
+            self.skin(skin, pal, palette.len(), positions, normals)
+        })
+    }
+
+    /// [`skin_dqs`](Self::skin_dqs) on the palette's own table, ignoring the skin's joint
+    /// pairs: per-vertex sign alignment wherever the palette is not coherent (the path the
+    /// skin-aware table is tested against).
+    #[cfg(test)]
+    pub(crate) fn skin_dqs_aligned(
+        &self,
+        skin: &Skin,
+        palette: &DqPalette,
+        positions: &mut Points,
+        normals: Option<&mut Points>,
+    ) -> Result<(), Error> {
+        self.skin(skin, Pal::dqs(palette), palette.len(), positions, normals)
     }
 
     fn skin(
@@ -150,7 +172,7 @@ impl Engine {
         };
         let cost = match pal {
             Pal::Lbs(_) => LBS_COST,
-            Pal::Dqs(_) => DQS_COST,
+            Pal::Dqs(..) => DQS_COST,
         };
         self.run(chunk, n, cost, |c| Work { pal, k, chunk: c });
     }

@@ -396,7 +396,7 @@ impl Engine {
         count: usize,
         palette: &DqPalette,
     ) -> Result<(), Error> {
-        self.skin_interleaved(buf, layout, count, Pal::Dqs(palette), palette.len())
+        self.skin_interleaved(buf, layout, count, Pal::dqs(palette), palette.len())
     }
 
     fn skin_interleaved(

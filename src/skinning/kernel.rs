@@ -10,9 +10,10 @@
 //! Every vertex goes through the same operations wherever it lands (full vector, tail, any
 //! chunk), so parallel output is bit-identical to serial output.
 
+use super::palette::COHERENT_MIN_DOT;
 use super::palette::{DqPalette, MatrixPalette};
 use super::reference::{self, Influences};
-use crate::kernel::lanes::{Columns, Lanes, Row, MAX_LANES, ROW, SLOTS};
+use crate::kernel::lanes::{Columns, Lanes, Row, COLUMN_JOINTS, MAX_LANES, ROW, SLOTS};
 use crate::kernel::Workload;
 use crate::par::Split;
 use glam::Vec3;
@@ -189,7 +190,179 @@ impl<'a, I: Sync, W: Sync, O: Out> Split for Chunk<'a, I, W, O> {
 #[derive(Clone, Copy)]
 pub(crate) enum Pal<'a> {
     Lbs(&'a MatrixPalette),
-    Dqs(&'a DqPalette),
+    /// A DQ palette (its joints for the oracle) and the table the SIMD kernels read.
+    Dqs(&'a DqPalette, DqTable<'a>),
+}
+
+/// The table a DQS kernel reads: the palette's own rows (and columns), or a copy with some
+/// joints negated ([`with_dq_table`]), and whether the kernel aligns signs per vertex.
+#[derive(Clone, Copy)]
+pub(crate) struct DqTable<'a> {
+    pub rows: &'a [Row],
+    pub cols: Option<&'a Columns>,
+    pub signed: bool,
+}
+
+impl<'a> Pal<'a> {
+    /// The palette's own table; signs aligned per vertex unless the palette is coherent.
+    pub(crate) fn dqs(p: &'a DqPalette) -> Self {
+        Pal::Dqs(
+            p,
+            DqTable {
+                rows: &p.table,
+                cols: p.cols.as_deref(),
+                signed: !p.coherent,
+            },
+        )
+    }
+}
+
+/// Palettes of up to this many joints may be negated joint by joint into a stack copy for a
+/// skin ([`with_dq_table`]); larger ones only skip the alignment when no joint needs it.
+pub(crate) const FLIP_JOINTS: usize = 256;
+
+/// Calls `f` with the DQ palette `p` as the kernels should read it for `skin`.
+///
+/// Kavan's alignment negates an influence of a vertex where its real part has a negative dot
+/// with the pivot's. Only joints that share a vertex (non-zero weights) ever meet, so what
+/// matters is the graph of the skin's joint pairs ([`JointPairs`](super::skin::JointPairs)):
+/// when each joint can be given a sign `σⱼ` such that every pair's `σₐ σᵦ real(qₐ)·real(qᵦ)`
+/// is above [`COHERENT_MIN_DOT`] (signs propagated along the pairs'
+/// spanning forest, then every pair checked), the alignment would negate exactly the
+/// influences whose `σ` differs from the pivot's. Blending the table with those joints
+/// negated (`σⱼ qⱼ`) then gives `σ_pivot` times the aligned blend, bit for bit (negation is
+/// exact), and the DQS output is even in the blend (a rotation matrix and a translation of
+/// quadratic terms over `|b|²`): the same results without the alignment. The negated copy
+/// lives on the stack (palettes of up to [`FLIP_JOINTS`] joints; larger palettes run without
+/// alignment only when no joint needs negating); the by-field columns are copied too when
+/// `cols` (the backend reads them). O(pairs + joints) a call, no allocation.
+pub(crate) fn with_dq_table<R>(
+    p: &DqPalette,
+    skin: &super::Skin,
+    cols: bool,
+    f: impl FnOnce(Pal<'_>) -> R,
+) -> R {
+    let own = Pal::dqs(p);
+    if p.coherent || skin.pairs.pairs.is_empty() {
+        // Coherent, or no vertex with two influences: nothing to align either way.
+        return f(Pal::Dqs(
+            p,
+            DqTable {
+                rows: &p.table,
+                cols: p.cols.as_deref(),
+                signed: false,
+            },
+        ));
+    }
+    let n = p.len();
+    if n <= 32 {
+        flipped::<32, R>(p, skin, cols, f)
+    } else if n <= COLUMN_JOINTS {
+        flipped::<COLUMN_JOINTS, R>(p, skin, cols, f)
+    } else if n <= FLIP_JOINTS {
+        flipped::<FLIP_JOINTS, R>(p, skin, cols, f)
+    } else if pairs_agree(&p.table, &skin.pairs.pairs, |_| false) {
+        f(Pal::Dqs(
+            p,
+            DqTable {
+                rows: &p.table,
+                cols: p.cols.as_deref(),
+                signed: false,
+            },
+        ))
+    } else {
+        f(own)
+    }
+}
+
+/// The dot of two rows' real parts (the palette's coherence test's sum order).
+#[inline]
+fn real_dot(a: &Row, b: &Row) -> f32 {
+    let (a, b) = (&a.0, &b.0);
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]
+}
+
+/// Whether every pair, each joint negated where `neg(j)`, has a real-part dot above
+/// [`COHERENT_MIN_DOT`].
+#[inline]
+fn pairs_agree(t: &[Row], pairs: &[(u32, u32)], neg: impl Fn(usize) -> bool) -> bool {
+    pairs.iter().all(|&(a, b)| {
+        let (a, b) = (a as usize, b as usize);
+        let d = real_dot(&t[a], &t[b]);
+        let d = if neg(a) != neg(b) { -d } else { d };
+        d > COHERENT_MIN_DOT
+    })
+}
+
+/// [`with_dq_table`] for palettes of up to `J` joints.
+fn flipped<const J: usize, R>(
+    p: &DqPalette,
+    skin: &super::Skin,
+    want_cols: bool,
+    f: impl FnOnce(Pal<'_>) -> R,
+) -> R {
+    let t = &p.table[..];
+    let mut neg = [false; J];
+    let mut any = false;
+    for &(j, parent) in &skin.pairs.tree {
+        let (j, parent) = (j as usize, parent as usize);
+        if j != parent {
+            neg[j] = neg[parent] != (real_dot(&t[j], &t[parent]) < 0.0);
+            any |= neg[j];
+        }
+    }
+    if !pairs_agree(t, &skin.pairs.pairs, |j| neg[j]) {
+        return f(Pal::dqs(p));
+    }
+    let own_cols = p.cols.as_deref();
+    if !any {
+        return f(Pal::Dqs(
+            p,
+            DqTable {
+                rows: t,
+                cols: own_cols,
+                signed: false,
+            },
+        ));
+    }
+    let mut rows = [Row([0.0; ROW]); J];
+    for ((r, s), &ng) in rows.iter_mut().zip(t).zip(&neg) {
+        *r = *s;
+        if ng {
+            for x in &mut r.0[..8] {
+                *x = -*x;
+            }
+        }
+    }
+    let rows = &rows[..t.len()];
+    match own_cols.filter(|_| want_cols && J <= COLUMN_JOINTS) {
+        Some(c) => {
+            let mut c = c.clone();
+            for (j, &ng) in neg.iter().enumerate().take(t.len()) {
+                if ng {
+                    for field in &mut c.0[..8] {
+                        field[j] = -field[j];
+                    }
+                }
+            }
+            f(Pal::Dqs(
+                p,
+                DqTable {
+                    rows,
+                    cols: Some(&c),
+                    signed: false,
+                },
+            ))
+        }
+        None => f(Pal::Dqs(
+            p,
+            DqTable {
+                rows,
+                cols: None,
+                signed: false,
+            },
+        )),
+    }
 }
 
 /// One chunk of work for one backend.
@@ -237,7 +410,7 @@ impl<I: JointIndex, W: WeightElem, O: Out> Work<'_, I, W, O> {
             let tv = t.map(|t| Vec3::new(t[0], t[1], t[2]));
             let (p, n, tv) = match self.pal {
                 Pal::Lbs(pal) => reference::lbs_vertex(pal, &inf, p, n, tv),
-                Pal::Dqs(pal) => reference::dqs_vertex(pal, &inf, p, n, tv),
+                Pal::Dqs(pal, _) => reference::dqs_vertex(pal, &inf, p, n, tv),
             };
             let t = match (t, tv) {
                 (Some(t), Some(v)) => Some([v.x, v.y, v.z, t[3]]),
@@ -267,7 +440,7 @@ fn drive<L: Lanes, I: JointIndex, W: WeightElem, O: Out>(
     let tan = c.out.tangents() && c.tan.is_some();
     let (table, joints, cols) = match pal {
         Pal::Lbs(p) => (&p.table[..], p.len(), p.cols.as_deref()),
-        Pal::Dqs(p) => (&p.table[..], p.len(), p.cols.as_deref()),
+        Pal::Dqs(p, t) => (t.rows, p.len(), t.cols),
     };
     // Palettes small enough for the backend's register lookup are read by field, without
     // rows or transposes (the same operations in the same order: the same results).
@@ -292,7 +465,7 @@ fn drive<L: Lanes, I: JointIndex, W: WeightElem, O: Out>(
     // DQS needs Kavan's sign alignment only where the palette is not coherent (some pair of
     // its canonical joints is not in one hemisphere, see `DqPalette`); a coherent palette
     // blends with the weights as stored, which gives the same motion (module docs).
-    let signed = matches!(pal, Pal::Dqs(p) if !p.coherent);
+    let signed = matches!(pal, Pal::Dqs(_, t) if t.signed);
     // One kernel per slot count up to 4; 5 to 7 slots run the 8-slot kernel with the
     // slots past `k` on joint 0 at weight 0 (a few FMAs of zero, no extra code to compile).
     let a = (pal, table, cols, last, (nrm, tan), k);
@@ -373,8 +546,8 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const SI
     let joints = last as usize + 1;
     let fields = match pal {
         Pal::Lbs(_) => 12,
-        Pal::Dqs(p) if p.unit_scale => 8,
-        Pal::Dqs(_) => 10,
+        Pal::Dqs(p, _) if p.unit_scale => 8,
+        Pal::Dqs(..) => 10,
     };
     // Fields 8.. (LBS's third row, DQS's scale and weight sum) blended and transposed only
     // where they are read.
@@ -473,7 +646,9 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const SI
         };
         let (p, nv, t3) = match pal {
             Pal::Lbs(pl) => lbs_vector(&f, pl.rigid, p, nv, [tv[0], tv[1], tv[2]], nrm, tan),
-            Pal::Dqs(pl) => dqs_vector(&f, pl.unit_scale, p, nv, [tv[0], tv[1], tv[2]], nrm, tan),
+            Pal::Dqs(pl, _) => {
+                dqs_vector(&f, pl.unit_scale, p, nv, [tv[0], tv[1], tv[2]], nrm, tan)
+            }
         };
         c.out.put::<L>(i, end, p, nv, [t3[0], t3[1], t3[2], tv[3]]);
         i = end;
@@ -795,5 +970,189 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// What [`super::with_dq_table`] picks for `skin`: (aligned per vertex, a negated copy).
+    fn picked(dp: &DqPalette, skin: &Skin) -> (bool, bool) {
+        super::with_dq_table(dp, skin, true, |p| match p {
+            super::Pal::Dqs(_, t) => (t.signed, !core::ptr::eq(t.rows.as_ptr(), dp.table.as_ptr())),
+            super::Pal::Lbs(_) => unreachable!(),
+        })
+    }
+
+    /// The engine's DQS (skin-aware table) and the per-vertex alignment on the palette's own
+    /// table, positions and normals, by `skin_dqs` and by `skin_dqs_into`.
+    fn dqs_both(e: &Engine, skin: &Skin, dp: &DqPalette) -> (Vec<Vec3>, Vec<Vec3>) {
+        let n = skin.len();
+        let (mut p, mut q) = (Points::zeros(n), Points::zeros(n));
+        let (mut pn, mut qn) = (Points::zeros(n), Points::zeros(n));
+        e.skin_dqs(skin, dp, &mut p, Some(&mut pn)).unwrap();
+        e.skin_dqs_aligned(skin, dp, &mut q, Some(&mut qn)).unwrap();
+        let mut vb = vec![0.0f32; 8 * n];
+        e.skin_dqs_into(
+            skin,
+            dp,
+            &mut vb,
+            &crate::skinning::OutputLayout::POSITION_NORMAL_8,
+        )
+        .unwrap();
+        for i in 0..n {
+            assert_eq!(&vb[8 * i..8 * i + 3], &p.get(i).unwrap().to_array());
+            assert_eq!(&vb[8 * i + 4..8 * i + 7], &pn.get(i).unwrap().to_array());
+        }
+        let mut a = p.to_vec3s();
+        a.extend(pn.to_vec3s());
+        let mut b = q.to_vec3s();
+        b.extend(qn.to_vec3s());
+        (a, b)
+    }
+
+    /// A chain of `joints` joints, each 0.5 to 0.9 rad from the one before (so the palette as
+    /// a whole spans every rotation and is not coherent), stored with random signs; vertices
+    /// on 1 to 4 consecutive joints of the chain (some weights zero).
+    fn chain(joints: usize, n: usize, seed: u64) -> (Skin, DqPalette) {
+        let mut s = seed;
+        let mut r = Quat::IDENTITY;
+        let dqs: Vec<DualQuat> = (0..joints)
+            .map(|_| {
+                let axis = Vec3::new(lcg(&mut s), lcg(&mut s), lcg(&mut s)).normalize_or(Vec3::X);
+                r = (r * Quat::from_axis_angle(axis, 0.5 + 0.4 * lcg(&mut s).abs())).normalize();
+                let t = Vec3::new(lcg(&mut s), lcg(&mut s), lcg(&mut s));
+                let d = DualQuat::from_rotation_translation(r, t);
+                if lcg(&mut s) < 0.0 {
+                    -d
+                } else {
+                    d
+                }
+            })
+            .collect();
+        let pos: Vec<Vec3> = (0..n)
+            .map(|_| Vec3::new(lcg(&mut s), lcg(&mut s), lcg(&mut s)))
+            .collect();
+        let nrm: Vec<Vec3> = pos.iter().map(|p| p.normalize_or(Vec3::Z)).collect();
+        let mut jj = Vec::new();
+        let mut ww = Vec::new();
+        for i in 0..n {
+            let c = ((lcg(&mut s) + 1.0) * 0.5 * (joints - 3) as f32) as usize % (joints - 3);
+            let mut w = [0; 4].map(|_| lcg(&mut s).abs() + 0.01);
+            if i % 5 == 0 {
+                w[0] = 0.0;
+            }
+            if i % 7 == 0 {
+                w[3] = 0.0;
+            }
+            let t: f32 = w.iter().sum();
+            jj.push([c as u8, c as u8 + 1, c as u8 + 2, c as u8 + 3]);
+            ww.push(w.map(|x| x / t));
+        }
+        let skin = Skin::builder(&pos)
+            .normals(&nrm)
+            .joints_u8(&jj)
+            .weights_f32(&ww)
+            .build(joints)
+            .unwrap();
+        (skin, DqPalette::from_dual_quats(&dqs).unwrap())
+    }
+
+    #[test]
+    fn skin_aware_signs_equal_per_vertex_alignment_bit_for_bit() {
+        let mut copies = 0;
+        for b in Backend::available() {
+            let e = Engine::new().serial().with_backend(b).unwrap();
+            for (joints, seed) in [(16, 1), (24, 2), (40, 3), (64, 4), (100, 5), (200, 6)] {
+                let (skin, dp) = chain(joints, 1000 + 13, seed);
+                assert!(!dp.is_coherent(), "{joints}");
+                let (signed, copied) = picked(&dp, &skin);
+                assert!(!signed, "{joints} joints");
+                copies += usize::from(copied);
+                let (a, c) = dqs_both(&e, &skin, &dp);
+                assert_eq!(a, c, "{b:?} {joints}");
+                // And the reference (Kavan's DLB per vertex through the algebra types).
+                let r = crate::skinning::validate::skin_dqs(b, &skin, &dp).unwrap();
+                assert!(r.max_scaled <= 32.0 * f32::EPSILON, "{b:?} {joints}: {r}");
+            }
+            // A random spread palette on random vertices: the pairs cannot all agree, so the
+            // kernel aligns per vertex.
+            let (skin, mats) = setup(64, 3.0);
+            let dp = DqPalette::from_affines(&mats).unwrap();
+            assert_eq!(picked(&dp, &skin), (true, false));
+            let (a, c) = dqs_both(&e, &skin, &dp);
+            assert_eq!(a, c);
+        }
+        assert!(copies > 0);
+    }
+
+    /// Random spread palettes on skins of few vertices (few pairs): whatever the table the
+    /// call picks, the same results as the per-vertex alignment.
+    #[test]
+    fn skin_aware_signs_on_random_spread_palettes() {
+        let mut s = 99u64;
+        let mut copies = 0;
+        for round in 0..60 {
+            let joints = [6, 12, 30, 64][round % 4];
+            let (full, mats) = setup(joints, 3.0);
+            let dp = DqPalette::from_affines(&mats).unwrap();
+            let mut dqs = dp.dual_quats().to_vec();
+            for d in &mut dqs {
+                if lcg(&mut s) < 0.0 {
+                    *d = -*d;
+                }
+            }
+            let dp = DqPalette::from_dual_quats(&dqs).unwrap();
+            let m = 1 + round % 9;
+            let skin = Skin::builder(&full.positions().to_vec3s()[..m])
+                .normals(&full.normals().unwrap().to_vec3s()[..m])
+                .joints_u8(
+                    &(0..m)
+                        .map(|i| [0, 1, 2, 3].map(|x| full.influence(i, x).0 as u8))
+                        .collect::<Vec<_>>(),
+                )
+                .weights_f32(
+                    &(0..m)
+                        .map(|i| [0, 1, 2, 3].map(|x| full.influence(i, x).1))
+                        .collect::<Vec<_>>(),
+                )
+                .build(joints)
+                .unwrap();
+            copies += usize::from(picked(&dp, &skin).1);
+            for b in Backend::available() {
+                let e = Engine::new().serial().with_backend(b).unwrap();
+                let (a, c) = dqs_both(&e, &skin, &dp);
+                assert_eq!(a, c, "{b:?} round {round}");
+            }
+        }
+        assert!(copies > 0, "{copies}");
+    }
+
+    /// Fox in its animations: every palette runs without per-vertex alignment on this skin
+    /// (negating joints where needed), with the aligned results bit for bit.
+    #[cfg(feature = "gltf")]
+    #[test]
+    fn fox_palettes_need_no_per_vertex_alignment() {
+        let m = crate::skinning::gltf::Model::load("tests/data/Fox.glb").unwrap();
+        let skin = m.skin().clone();
+        let nrm: Vec<Vec3> = skin
+            .positions()
+            .to_vec3s()
+            .iter()
+            .map(|p| p.normalize_or(Vec3::Z))
+            .collect();
+        let skin = skin.with_normals(&nrm).unwrap();
+        let mut spread = 0;
+        for b in Backend::available() {
+            let e = Engine::new().serial().with_backend(b).unwrap();
+            for a in 0..m.animations().len() {
+                for f in 0..40 {
+                    let mats = m.joint_matrices(Some(a), f as f32 * 0.05);
+                    let dp = DqPalette::from_affines(&mats).unwrap();
+                    let (signed, _) = picked(&dp, &skin);
+                    assert!(!signed, "animation {a} frame {f}");
+                    spread += usize::from(!dp.is_coherent());
+                    let (x, y) = dqs_both(&e, &skin, &dp);
+                    assert_eq!(x, y, "{b:?} animation {a} frame {f}");
+                }
+            }
+        }
+        assert!(spread > 0, "{spread}");
     }
 }

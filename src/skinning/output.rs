@@ -14,7 +14,7 @@
 //! ones; only their last step differs (a strided store instead of a column store), so the
 //! results are the SoA call's, bit for bit.
 
-use super::kernel::{Chunk, Out, Pal, Work};
+use super::kernel::{with_dq_table, Chunk, Out, Pal, Work};
 use super::palette::{DqPalette, MatrixPalette};
 use super::skin::{JointIndices, Skin, Weights};
 use crate::error::Error;
@@ -245,7 +245,7 @@ impl<S: Sink> Out for Strided<S> {
 fn cost(pal: Pal<'_>, stride_bytes: usize) -> Cost {
     let base = match pal {
         Pal::Lbs(_) => super::engine::LBS_COST,
-        Pal::Dqs(_) => super::engine::DQS_COST,
+        Pal::Dqs(..) => super::engine::DQS_COST,
     };
     Cost {
         bytes: (44 + stride_bytes).min(u32::MAX as usize) as u32,
@@ -349,7 +349,7 @@ impl Engine {
         out: &mut [f32],
         layout: &OutputLayout,
     ) -> Result<(), Error> {
-        self.skin_into(skin, Pal::Dqs(palette), palette.len(), out, layout)
+        self.skin_dqs_into_any(skin, palette, out, layout)
     }
 
     /// [`skin_lbs_into`](Self::skin_lbs_into) into a byte buffer (a mapped GPU vertex
@@ -373,7 +373,7 @@ impl Engine {
         out: &mut [u8],
         layout: &OutputLayout,
     ) -> Result<(), Error> {
-        self.skin_into(skin, Pal::Dqs(palette), palette.len(), out, layout)
+        self.skin_dqs_into_any(skin, palette, out, layout)
     }
 
     fn skin_into<S: Sink>(
@@ -387,6 +387,34 @@ impl Engine {
         check(skin, palette_len, l, out.units(), S::UNIT)?;
         self.skin_into_checked(skin, pal, out, l);
         Ok(())
+    }
+
+    /// DQS's [`skin_into`](Self::skin_into): the palette's table as the skin needs it
+    /// ([`with_dq_table`]).
+    fn skin_dqs_into_any<S: Sink>(
+        &self,
+        skin: &Skin,
+        palette: &DqPalette,
+        out: S,
+        l: &OutputLayout,
+    ) -> Result<(), Error> {
+        check(skin, palette.len(), l, out.units(), S::UNIT)?;
+        self.skin_dqs_into_checked(skin, palette, out, l);
+        Ok(())
+    }
+
+    /// [`skin_dqs_into_any`](Self::skin_dqs_into_any) once the checks have passed.
+    fn skin_dqs_into_checked<S: Sink>(
+        &self,
+        skin: &Skin,
+        palette: &DqPalette,
+        out: S,
+        l: &OutputLayout,
+    ) {
+        let cols = self.backend() == crate::Backend::Avx512;
+        with_dq_table(palette, skin, cols, |pal| {
+            self.skin_into_checked(skin, pal, out, l);
+        });
     }
 
     /// [`skin_into`](Self::skin_into) once the checks have passed.
@@ -427,27 +455,34 @@ impl<P: Sync> Split for Items<'_, '_, P> {
     }
 }
 
-/// The palette of an item as the kernels read it.
+/// A palette of a batch item: its joints, its per-vertex cost, and one checked call.
 trait AsPal: Sync {
-    fn pal(&self) -> Pal<'_>;
     fn len(&self) -> usize;
+    fn cost(&self, stride_bytes: usize) -> Cost;
+    fn skin_checked(&self, e: &Engine, skin: &Skin, out: &mut [f32], l: &OutputLayout);
 }
 
 impl AsPal for MatrixPalette {
-    fn pal(&self) -> Pal<'_> {
-        Pal::Lbs(self)
-    }
     fn len(&self) -> usize {
         MatrixPalette::len(self)
+    }
+    fn cost(&self, stride_bytes: usize) -> Cost {
+        cost(Pal::Lbs(self), stride_bytes)
+    }
+    fn skin_checked(&self, e: &Engine, skin: &Skin, out: &mut [f32], l: &OutputLayout) {
+        e.skin_into_checked(skin, Pal::Lbs(self), out, l);
     }
 }
 
 impl AsPal for DqPalette {
-    fn pal(&self) -> Pal<'_> {
-        Pal::Dqs(self)
-    }
     fn len(&self) -> usize {
         DqPalette::len(self)
+    }
+    fn cost(&self, stride_bytes: usize) -> Cost {
+        cost(Pal::dqs(self), stride_bytes)
+    }
+    fn skin_checked(&self, e: &Engine, skin: &Skin, out: &mut [f32], l: &OutputLayout) {
+        e.skin_dqs_into_checked(skin, self, out, l);
     }
 }
 
@@ -497,8 +532,7 @@ impl Engine {
         // One item's cost for the parallel decision: the mean item's vertices at the
         // per-vertex cost.
         let per = vertices as f64 / items.len() as f64;
-        let pal = items[0].palette.pal();
-        let v = cost(pal, l.stride * 4);
+        let v = items[0].palette.cost(l.stride * 4);
         let c = Cost {
             bytes: (per * f64::from(v.bytes)).min(f64::from(u32::MAX)) as u32,
             ns: (per * f64::from(v.ns)) as f32,
@@ -513,7 +547,7 @@ impl Engine {
             P,
         >| {
             for it in part.0.iter_mut() {
-                one.skin_into_checked(it.skin, it.palette.pal(), &mut *it.out, l);
+                it.palette.skin_checked(&one, it.skin, &mut *it.out, l);
             }
         });
         Ok(())

@@ -85,6 +85,110 @@ pub struct Skin {
     pub(crate) joints: JointIndices,
     pub(crate) weights: Weights,
     pub(crate) joint_bound: usize,
+    /// Which joints share a vertex (for DQS's sign decision, see [`JointPairs`]).
+    pub(crate) pairs: JointPairs,
+}
+
+/// The joints that share a vertex of a skin, recorded when it is built: a DQS call decides
+/// from these pairs alone whether Kavan's per-vertex sign alignment can negate anything,
+/// and which joints to negate up front so that it cannot (`kernel::with_dq_table`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(crate) struct JointPairs {
+    /// Every pair `(a, b)`, `a < b`, of joints that both have a non-zero weight in some
+    /// vertex, sorted.
+    pub pairs: Vec<(u32, u32)>,
+    /// A spanning forest of the graph whose edges are `pairs`, breadth first: `(joint,
+    /// parent)`, a root its own parent, each parent listed before its children. Joints in no
+    /// pair are not listed.
+    pub tree: Vec<(u32, u32)>,
+}
+
+impl JointPairs {
+    /// The pairs of `joints` / `weights` (`k` slots of `n` vertices, slot-major).
+    fn of(joints: &JointIndices, weights: &Weights, n: usize, k: usize, bound: usize) -> Self {
+        let mut pairs: Vec<(u32, u32)> = Vec::new();
+        // A bitset of seen pairs for palettes up to 4096 joints (2 MiB at most), else a set.
+        let dense = bound <= 4096;
+        let mut seen = vec![
+            0u64;
+            if dense {
+                (bound * bound).div_ceil(64)
+            } else {
+                0
+            }
+        ];
+        let mut sparse = std::collections::HashSet::new();
+        let mut used = [0u32; MAX_INFLUENCES];
+        for i in 0..n {
+            let mut m = 0;
+            for s in 0..k {
+                if weights.get(s * n + i) > 0.0 {
+                    used[m] = joints.get(s * n + i) as u32;
+                    m += 1;
+                }
+            }
+            for x in 0..m {
+                for y in x + 1..m {
+                    let (a, b) = (used[x].min(used[y]), used[x].max(used[y]));
+                    if a == b {
+                        continue;
+                    }
+                    let new = if dense {
+                        let bit = a as usize * bound + b as usize;
+                        let (word, mask) = (&mut seen[bit / 64], 1u64 << (bit % 64));
+                        let new = *word & mask == 0;
+                        *word |= mask;
+                        new
+                    } else {
+                        sparse.insert((a, b))
+                    };
+                    if new {
+                        pairs.push((a, b));
+                    }
+                }
+            }
+        }
+        pairs.sort_unstable();
+        // Adjacency (CSR), then breadth first from each joint not yet reached.
+        let mut start = vec![0usize; bound + 1];
+        for &(a, b) in &pairs {
+            start[a as usize + 1] += 1;
+            start[b as usize + 1] += 1;
+        }
+        for j in 0..bound {
+            start[j + 1] += start[j];
+        }
+        let mut fill = start.clone();
+        let mut adj = vec![0u32; 2 * pairs.len()];
+        for &(a, b) in &pairs {
+            adj[fill[a as usize]] = b;
+            fill[a as usize] += 1;
+            adj[fill[b as usize]] = a;
+            fill[b as usize] += 1;
+        }
+        let mut reached = vec![false; bound];
+        let mut tree = Vec::new();
+        for root in 0..bound {
+            if reached[root] || start[root] == start[root + 1] {
+                continue;
+            }
+            reached[root] = true;
+            let first = tree.len();
+            tree.push((root as u32, root as u32));
+            let mut next = first;
+            while next < tree.len() {
+                let j = tree[next].0 as usize;
+                next += 1;
+                for &c in &adj[start[j]..start[j + 1]] {
+                    if !reached[c as usize] {
+                        reached[c as usize] = true;
+                        tree.push((c, j as u32));
+                    }
+                }
+            }
+        }
+        Self { pairs, tree }
+    }
 }
 
 impl Skin {
@@ -537,6 +641,7 @@ impl SkinBuilder {
                 }
             }
         };
+        let pairs = JointPairs::of(&joints, &weights, n, k, bound);
         Ok(Skin {
             positions: Points::from_vec3s(&self.positions),
             normals: self.normals.as_deref().map(Points::from_vec3s),
@@ -548,6 +653,7 @@ impl SkinBuilder {
             joints,
             weights,
             joint_bound: bound,
+            pairs,
         })
     }
 }
