@@ -424,7 +424,7 @@ impl<I: JointIndex, W: WeightElem, O: Out> Work<'_, I, W, O> {
 /// Walks the chunk a vector at a time (the last one partial, its padding lanes joint 0 with
 /// weight 1): the blended fields of every lane by the backend's register lookup
 /// ([`blend_columns`], palettes of up to [`Lanes::LOOKUP_JOINTS`] joints) or by rows
-/// ([`Lanes::blend_rows`], then [`Lanes::transpose_rows`]), then
+/// ([`Lanes::blend_fields`]: rows blended, then transposed), then
 /// the SoA math. DQS aligns signs per vertex only on a palette that is not coherent.
 #[inline(always)]
 fn drive<L: Lanes, I: JointIndex, W: WeightElem, O: Out>(
@@ -620,11 +620,10 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const SI
                     );
                     L::select(d.lt(zero), w[s].neg(), w[s]).store(&mut sws[s]);
                 }
-                L::blend_rows::<K>(table, offs, sws, ws, &mut rows, hi);
+                L::blend_fields::<K>(table, offs, sws, ws, &mut rows, hi)
             } else {
-                L::blend_rows::<K>(table, offs, ws, ws, &mut rows, hi);
+                L::blend_fields::<K>(table, offs, ws, ws, &mut rows, hi)
             }
-            L::transpose_rows(&rows, hi)
         };
         let p = [
             ld(c.pos[0], i, end),

@@ -71,6 +71,26 @@ pub(crate) trait SkinLanes: Copy {
             }
         }
     }
+    /// [`blend_rows`](Self::blend_rows) into `rows`, then [`transpose_rows`](Self::transpose_rows):
+    /// the blended fields of every lane, one vector a field (fields 8.. not meaningful
+    /// without `hi`). The AVX2 version keeps the blended rows in registers (`rows` unused):
+    /// a 128-bit half of each lane pair's rows, then 4x4 transposes within halves, with the
+    /// same `mul_add`s in the same order (the same results).
+    #[inline(always)]
+    fn blend_fields<const K: usize>(
+        table: &[Row],
+        offs: &[[u32; MAX_LANES]; SLOTS],
+        sws: &[[f32; MAX_LANES]; SLOTS],
+        ws: &[[f32; MAX_LANES]; SLOTS],
+        rows: &mut [Row; MAX_LANES],
+        hi: bool,
+    ) -> [Self; ROW]
+    where
+        Self: Lanes,
+    {
+        Self::blend_rows::<K>(table, offs, sws, ws, rows, hi);
+        Self::transpose_rows(rows, hi)
+    }
     /// Fields 0..4 (a dual quaternion's real part) of the rows at element offsets `offs[l]`
     /// (`joint * ROW`, clamped here to the last row) for each lane, one vector a field.
     #[inline(always)]

@@ -60,6 +60,18 @@ impl SkinLanes for F32x8 {
         // overflow since `7 * stride` fits a slice length of floats.
         unsafe { Self::store_words3_raw(v, s.as_mut_ptr().cast(), 4 * stride) }
     }
+    #[inline(always)]
+    fn blend_fields<const K: usize>(
+        table: &[lanes::Row],
+        offs: &[[u32; 16]; SLOTS],
+        sws: &[[f32; 16]; SLOTS],
+        ws: &[[f32; 16]; SLOTS],
+        rows: &mut [lanes::Row; 16],
+        hi: bool,
+    ) -> [Self; 16] {
+        let _ = rows;
+        blend_fields8::<K>(table, offs, sws, ws, hi)
+    }
     const LOOKUP_JOINTS: usize = AVX2_LOOKUP_JOINTS;
     /// A field's `16 T` joints are `2 T` vectors of 8; each slot's value is `vpermps` of each
     /// vector by the index lanes (bits 0-2), then a tree of `vblendvps` on index bits 3, 4
@@ -172,6 +184,68 @@ impl SkinLanes for F32x8 {
             }
         }
     }
+}
+
+/// [`SkinLanes::blend_fields`] for AVX2, 8 lanes: per lane, fields 0..8 blended in one
+/// 256-bit accumulator and (with `hi`) fields 8..12 in a 128-bit one (the FMAs of the row
+/// path, in its order); lanes `q` and `q + 4` then share a register per group of four fields
+/// (one 128-bit half each) and a 4x4 transpose within halves gives four fields of all eight
+/// lanes. No row goes through memory; 3 (LBS) or 2 (DQS, unit scales) transposes of four.
+#[inline(always)]
+fn blend_fields8<const K: usize>(
+    table: &[lanes::Row],
+    offs: &[[u32; 16]; SLOTS],
+    sws: &[[f32; 16]; SLOTS],
+    ws: &[[f32; 16]; SLOTS],
+    hi: bool,
+) -> [F32x8; 16] {
+    let (o, base) = (
+        clamp_offsets::<K>(table, offs),
+        table.as_ptr().cast::<f32>(),
+    );
+    let same = core::ptr::eq(sws, ws);
+    let mut out = [F32x8::splat(0.0); 16];
+    // SAFETY: AVX + FMA present (module docs); every `o[s][l]` is at most `(len - 1) * 16`
+    // (`clamp_offsets`), so the 12 floats from it are in the table, 64-byte aligned (rows
+    // are); the rest are register operations.
+    unsafe {
+        let mut lo = [_mm256_setzero_ps(); 4];
+        let mut mid = [_mm256_setzero_ps(); 4];
+        let mut top = [_mm256_setzero_ps(); 4];
+        for q in 0..4 {
+            let (mut a0, mut a1) = (_mm256_setzero_ps(), _mm256_setzero_ps());
+            let (mut b0, mut b1) = (_mm_setzero_ps(), _mm_setzero_ps());
+            for s in 0..K {
+                let (r0, r1) = (base.add(o.0[s][q] as usize), base.add(o.0[s][q + 4] as usize));
+                let (w0, w1) = (_mm256_set1_ps(sws[s][q]), _mm256_set1_ps(sws[s][q + 4]));
+                a0 = _mm256_fmadd_ps(_mm256_load_ps(r0), w0, a0);
+                a1 = _mm256_fmadd_ps(_mm256_load_ps(r1), w1, a1);
+                if hi {
+                    let (u0, u1) = if same {
+                        (_mm256_castps256_ps128(w0), _mm256_castps256_ps128(w1))
+                    } else {
+                        (_mm_set1_ps(ws[s][q]), _mm_set1_ps(ws[s][q + 4]))
+                    };
+                    b0 = _mm_fmadd_ps(_mm_load_ps(r0.add(8)), u0, b0);
+                    b1 = _mm_fmadd_ps(_mm_load_ps(r1.add(8)), u1, b1);
+                }
+            }
+            lo[q] = _mm256_permute2f128_ps::<0x20>(a0, a1);
+            mid[q] = _mm256_permute2f128_ps::<0x31>(a0, a1);
+            if hi {
+                top[q] = _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(b0), b1);
+            }
+        }
+        let f = transpose4_in_halves(lo);
+        out[..4].copy_from_slice(&f);
+        let f = transpose4_in_halves(mid);
+        out[4..8].copy_from_slice(&f);
+        if hi {
+            let f = transpose4_in_halves(top);
+            out[8..12].copy_from_slice(&f);
+        }
+    }
+    out
 }
 
 impl SkinLanes for F32x16 {
