@@ -542,6 +542,9 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const SI
         Aligned([[0.0f32; MAX_LANES]; SLOTS]),
     );
     let (offs, ws) = (&mut offs.0, &mut ws.0);
+    // DQS's sign-aligned weights (the signed kernel only), likewise once a call.
+    let mut sws = Aligned([[0.0f32; MAX_LANES]; SLOTS]);
+    let sws = &mut sws.0;
     let mul = if cols.is_some() { 1 } else { ROW as u32 };
     let joints = last as usize + 1;
     let fields = match pal {
@@ -595,8 +598,7 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const SI
                 // Kavan's sign alignment for the whole vector: the real parts of every slot's
                 // joint, the pivot (the first slot with w > 0) by selects, then each weight
                 // negated where its real part has a negative dot with the pivot's (a select).
-                let mut sws = Aligned(*ws);
-                let sws = &mut sws.0;
+                // (Slots 0..K of `sws` are all stored below; the blend reads no others.)
                 // Explicit loops (no `array::from_fn` closures): everything here must inline
                 // into the backend's `#[target_feature]` function.
                 let mut q = [[L::zero(); 4]; SLOTS];
