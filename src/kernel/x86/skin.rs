@@ -710,7 +710,7 @@ impl F32x8 {
 mod tests {
     //! Every backend's register lookup against the palette's own floats, lane by lane, for
     //! each palette size class (`T` = 1, 2, 4: up to 16, 32 and 64 joints) and slot count.
-    use crate::kernel::lanes::{Columns, Lanes, COLUMN_JOINTS, MAX_LANES, ROW, SLOTS};
+    use crate::kernel::lanes::{self, Columns, Lanes, COLUMN_JOINTS, MAX_LANES, ROW, SLOTS};
     use crate::kernel::{Isa, Workload};
     use crate::Backend;
 
@@ -807,6 +807,104 @@ mod tests {
                 check::<2, 1>(b, &cols, seed);
                 check::<8, 4>(b, &cols, seed);
                 check::<8, 1>(b, &cols, seed);
+            }
+        }
+    }
+
+    /// `blend_fields` against `blend_rows` then `transpose_rows` of the same backend.
+    struct Fields<'a, const K: usize> {
+        table: &'a [lanes::Row],
+        offs: &'a [[u32; MAX_LANES]; SLOTS],
+        sws: &'a [[f32; MAX_LANES]; SLOTS],
+        ws: &'a [[f32; MAX_LANES]; SLOTS],
+        same: bool,
+        hi: bool,
+        out: &'a mut Vec<(u32, u32)>,
+    }
+
+    impl<const K: usize> Fields<'_, K> {
+        fn go<L: Lanes>(self) {
+            let sws = if self.same { self.ws } else { self.sws };
+            let mut rows = [lanes::Row([0.0; ROW]); MAX_LANES];
+            let a = L::blend_fields::<K>(self.table, self.offs, sws, self.ws, &mut rows, self.hi);
+            let mut rows = [lanes::Row([0.0; ROW]); MAX_LANES];
+            L::blend_rows::<K>(self.table, self.offs, sws, self.ws, &mut rows, self.hi);
+            let b = L::transpose_rows(&rows, self.hi);
+            for f in 0..if self.hi { 12 } else { 8 } {
+                let (mut x, mut y) = ([0.0f32; MAX_LANES], [0.0f32; MAX_LANES]);
+                a[f].store(&mut x);
+                b[f].store(&mut y);
+                for l in 0..L::N {
+                    self.out.push((x[l].to_bits(), y[l].to_bits()));
+                }
+            }
+        }
+    }
+
+    impl<const K: usize> Workload for Fields<'_, K> {
+        fn reference(self) {
+            self.go::<glam::Vec4>();
+        }
+        #[inline(always)]
+        fn simd<L: Lanes>(self) {
+            self.go::<L>();
+        }
+    }
+
+    #[test]
+    fn blend_fields_equals_rows_then_transpose() {
+        let mut s = 3u32;
+        let mut next = || {
+            s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            s >> 8
+        };
+        let table: Vec<lanes::Row> = (0..40)
+            .map(|_| {
+                let mut r = [0.0f32; ROW];
+                for x in &mut r {
+                    *x = next() as f32 / (1 << 23) as f32 - 1.0;
+                }
+                lanes::Row(r)
+            })
+            .collect();
+        let (mut offs, mut sws, mut ws) = (
+            [[0u32; MAX_LANES]; SLOTS],
+            [[0.0f32; MAX_LANES]; SLOTS],
+            [[0.0f32; MAX_LANES]; SLOTS],
+        );
+        for sl in 0..SLOTS {
+            for l in 0..MAX_LANES {
+                // Some offsets past the table: both clamp them to the last row.
+                offs[sl][l] = (next() % 44) * ROW as u32;
+                ws[sl][l] = next() as f32 / (1 << 24) as f32;
+                sws[sl][l] = if next() % 2 == 0 { ws[sl][l] } else { -ws[sl][l] };
+            }
+        }
+        for b in Backend::available() {
+            for (same, hi) in [(true, true), (true, false), (false, true), (false, false)] {
+                let mut out = Vec::new();
+                macro_rules! k {
+                    ($k:literal) => {
+                        Isa::new(b).unwrap().run(Fields::<$k> {
+                            table: &table,
+                            offs: &offs,
+                            sws: &sws,
+                            ws: &ws,
+                            same,
+                            hi,
+                            out: &mut out,
+                        })
+                    };
+                }
+                k!(1);
+                k!(2);
+                k!(3);
+                k!(4);
+                k!(8);
+                assert!(!out.is_empty());
+                for (i, (x, y)) in out.iter().enumerate() {
+                    assert_eq!(x, y, "{b}: same {same} hi {hi} value {i}");
+                }
             }
         }
     }
