@@ -199,84 +199,56 @@ fn blend_fields8<const K: usize>(
     ws: &[[f32; 16]; SLOTS],
     hi: bool,
 ) -> [F32x8; 16] {
-    assert!(!table.is_empty() && table.len() <= u32::MAX as usize / 16);
-    let last = ((table.len() - 1) * 16) as u32;
-    // Each slot's 8 offsets clamped to the last row (every element of `o` is written, so
-    // LLVM keeps no zeroing of it).
-    let mut o = [[0u32; 8]; K];
-    for (d, x) in o.iter_mut().zip(offs) {
-        for (a, &b) in d.iter_mut().zip(x) {
-            *a = b.min(last);
-        }
-    }
-    let base = table.as_ptr().cast::<f32>();
+    let (o, base) = (
+        clamp_offsets::<K>(table, offs),
+        table.as_ptr().cast::<f32>(),
+    );
     let same = core::ptr::eq(sws, ws);
     let mut out = [F32x8::splat(0.0); 16];
     // SAFETY: AVX + FMA present (module docs); every `o[s][l]` is at most `(len - 1) * 16`
-    // (clamped above), so the 12 floats from it are in the table, 64-byte aligned (rows
+    // (`clamp_offsets`), so the 12 floats from it are in the table, 64-byte aligned (rows
     // are); the rest are register operations.
     unsafe {
-        let p0 = blend_pair::<K>(base, &o, sws, ws, 0, same, hi);
-        let p1 = blend_pair::<K>(base, &o, sws, ws, 1, same, hi);
-        let p2 = blend_pair::<K>(base, &o, sws, ws, 2, same, hi);
-        let p3 = blend_pair::<K>(base, &o, sws, ws, 3, same, hi);
-        let f = transpose4_in_halves([p0[0], p1[0], p2[0], p3[0]]);
+        let mut lo = [_mm256_setzero_ps(); 4];
+        let mut mid = [_mm256_setzero_ps(); 4];
+        let mut top = [_mm256_setzero_ps(); 4];
+        for q in 0..4 {
+            let (mut a0, mut a1) = (_mm256_setzero_ps(), _mm256_setzero_ps());
+            let (mut b0, mut b1) = (_mm_setzero_ps(), _mm_setzero_ps());
+            for s in 0..K {
+                let (r0, r1) = (
+                    base.add(o.0[s][q] as usize),
+                    base.add(o.0[s][q + 4] as usize),
+                );
+                let (w0, w1) = (_mm256_set1_ps(sws[s][q]), _mm256_set1_ps(sws[s][q + 4]));
+                a0 = _mm256_fmadd_ps(_mm256_load_ps(r0), w0, a0);
+                a1 = _mm256_fmadd_ps(_mm256_load_ps(r1), w1, a1);
+                if hi {
+                    let (u0, u1) = if same {
+                        (_mm256_castps256_ps128(w0), _mm256_castps256_ps128(w1))
+                    } else {
+                        (_mm_set1_ps(ws[s][q]), _mm_set1_ps(ws[s][q + 4]))
+                    };
+                    b0 = _mm_fmadd_ps(_mm_load_ps(r0.add(8)), u0, b0);
+                    b1 = _mm_fmadd_ps(_mm_load_ps(r1.add(8)), u1, b1);
+                }
+            }
+            lo[q] = _mm256_permute2f128_ps::<0x20>(a0, a1);
+            mid[q] = _mm256_permute2f128_ps::<0x31>(a0, a1);
+            if hi {
+                top[q] = _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(b0), b1);
+            }
+        }
+        let f = transpose4_in_halves(lo);
         out[..4].copy_from_slice(&f);
-        let f = transpose4_in_halves([p0[1], p1[1], p2[1], p3[1]]);
+        let f = transpose4_in_halves(mid);
         out[4..8].copy_from_slice(&f);
         if hi {
-            let f = transpose4_in_halves([p0[2], p1[2], p2[2], p3[2]]);
+            let f = transpose4_in_halves(top);
             out[8..12].copy_from_slice(&f);
         }
     }
     out
-}
-
-/// Lanes `q` and `q + 4` of [`blend_fields8`]: fields 0..4, 4..8 and (with `hi`) 8..12 of
-/// the two lanes' blended rows, lane `q` in the low 128-bit half.
-///
-/// # Safety
-/// AVX + FMA present; every `o[s][l]` (s < K, l in q, q + 4) at most `(len - 1) * 16` of a
-/// table of 64-byte aligned rows at `base`.
-#[inline(always)]
-unsafe fn blend_pair<const K: usize>(
-    base: *const f32,
-    o: &[[u32; 8]; K],
-    sws: &[[f32; 16]; SLOTS],
-    ws: &[[f32; 16]; SLOTS],
-    q: usize,
-    same: bool,
-    hi: bool,
-) -> [__m256; 3] {
-    // SAFETY: the caller's contract.
-    unsafe {
-        let (mut a0, mut a1) = (_mm256_setzero_ps(), _mm256_setzero_ps());
-        let (mut b0, mut b1) = (_mm_setzero_ps(), _mm_setzero_ps());
-        for s in 0..K {
-            let (r0, r1) = (base.add(o[s][q] as usize), base.add(o[s][q + 4] as usize));
-            let (w0, w1) = (_mm256_set1_ps(sws[s][q]), _mm256_set1_ps(sws[s][q + 4]));
-            a0 = _mm256_fmadd_ps(_mm256_load_ps(r0), w0, a0);
-            a1 = _mm256_fmadd_ps(_mm256_load_ps(r1), w1, a1);
-            if hi {
-                let (u0, u1) = if same {
-                    (_mm256_castps256_ps128(w0), _mm256_castps256_ps128(w1))
-                } else {
-                    (_mm_set1_ps(ws[s][q]), _mm_set1_ps(ws[s][q + 4]))
-                };
-                b0 = _mm_fmadd_ps(_mm_load_ps(r0.add(8)), u0, b0);
-                b1 = _mm_fmadd_ps(_mm_load_ps(r1.add(8)), u1, b1);
-            }
-        }
-        [
-            _mm256_permute2f128_ps::<0x20>(a0, a1),
-            _mm256_permute2f128_ps::<0x31>(a0, a1),
-            if hi {
-                _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(b0), b1)
-            } else {
-                _mm256_setzero_ps()
-            },
-        ]
-    }
 }
 
 impl SkinLanes for F32x16 {
@@ -877,7 +849,11 @@ mod tests {
                 // Some offsets past the table: both clamp them to the last row.
                 offs[sl][l] = (next() % 44) * ROW as u32;
                 ws[sl][l] = next() as f32 / (1 << 24) as f32;
-                sws[sl][l] = if next() % 2 == 0 { ws[sl][l] } else { -ws[sl][l] };
+                sws[sl][l] = if next() % 2 == 0 {
+                    ws[sl][l]
+                } else {
+                    -ws[sl][l]
+                };
             }
         }
         for b in Backend::available() {
