@@ -976,7 +976,17 @@ mod tests {
     /// What [`super::with_dq_table`] picks for `skin`: (aligned per vertex, a negated copy).
     fn picked(dp: &DqPalette, skin: &Skin) -> (bool, bool) {
         super::with_dq_table(dp, skin, true, |p| match p {
-            super::Pal::Dqs(_, t) => (t.signed, !core::ptr::eq(t.rows.as_ptr(), dp.table.as_ptr())),
+            super::Pal::Dqs(_, t) => {
+                // The by-field columns (AVX-512's lookup) hold the table the kernel reads.
+                if let Some(c) = t.cols {
+                    for (j, r) in t.rows.iter().enumerate() {
+                        for (f, x) in r.0.iter().enumerate() {
+                            assert_eq!(c.0[f][j].to_bits(), x.to_bits(), "joint {j} field {f}");
+                        }
+                    }
+                }
+                (t.signed, !core::ptr::eq(t.rows.as_ptr(), dp.table.as_ptr()))
+            }
             super::Pal::Lbs(_) => unreachable!(),
         })
     }
