@@ -60,6 +60,18 @@ impl SkinLanes for F32x8 {
         // overflow since `7 * stride` fits a slice length of floats.
         unsafe { Self::store_words3_raw(v, s.as_mut_ptr().cast(), 4 * stride) }
     }
+    #[inline(always)]
+    fn blend_fields<const K: usize>(
+        table: &[lanes::Row],
+        offs: &[[u32; 16]; SLOTS],
+        sws: &[[f32; 16]; SLOTS],
+        ws: &[[f32; 16]; SLOTS],
+        rows: &mut [lanes::Row; 16],
+        hi: bool,
+    ) -> [Self; 16] {
+        let _ = rows;
+        blend_fields8::<K>(table, offs, sws, ws, hi)
+    }
     const LOOKUP_JOINTS: usize = AVX2_LOOKUP_JOINTS;
     /// A field's `16 T` joints are `2 T` vectors of 8; each slot's value is `vpermps` of each
     /// vector by the index lanes (bits 0-2), then a tree of `vblendvps` on index bits 3, 4
@@ -172,6 +184,71 @@ impl SkinLanes for F32x8 {
             }
         }
     }
+}
+
+/// [`SkinLanes::blend_fields`] for AVX2, 8 lanes: per lane, fields 0..8 blended in one
+/// 256-bit accumulator and (with `hi`) fields 8..12 in a 128-bit one (the FMAs of the row
+/// path, in its order); lanes `q` and `q + 4` then share a register per group of four fields
+/// (one 128-bit half each) and a 4x4 transpose within halves gives four fields of all eight
+/// lanes. No row goes through memory; 3 (LBS) or 2 (DQS, unit scales) transposes of four.
+#[inline(always)]
+fn blend_fields8<const K: usize>(
+    table: &[lanes::Row],
+    offs: &[[u32; 16]; SLOTS],
+    sws: &[[f32; 16]; SLOTS],
+    ws: &[[f32; 16]; SLOTS],
+    hi: bool,
+) -> [F32x8; 16] {
+    let (o, base) = (
+        clamp_offsets::<K>(table, offs),
+        table.as_ptr().cast::<f32>(),
+    );
+    let same = core::ptr::eq(sws, ws);
+    let mut out = [F32x8::splat(0.0); 16];
+    // SAFETY: AVX + FMA present (module docs); every `o[s][l]` is at most `(len - 1) * 16`
+    // (`clamp_offsets`), so the 12 floats from it are in the table, 64-byte aligned (rows
+    // are); the rest are register operations.
+    unsafe {
+        let mut lo = [_mm256_setzero_ps(); 4];
+        let mut mid = [_mm256_setzero_ps(); 4];
+        let mut top = [_mm256_setzero_ps(); 4];
+        for q in 0..4 {
+            let (mut a0, mut a1) = (_mm256_setzero_ps(), _mm256_setzero_ps());
+            let (mut b0, mut b1) = (_mm_setzero_ps(), _mm_setzero_ps());
+            for s in 0..K {
+                let (r0, r1) = (
+                    base.add(o.0[s][q] as usize),
+                    base.add(o.0[s][q + 4] as usize),
+                );
+                let (w0, w1) = (_mm256_set1_ps(sws[s][q]), _mm256_set1_ps(sws[s][q + 4]));
+                a0 = _mm256_fmadd_ps(_mm256_load_ps(r0), w0, a0);
+                a1 = _mm256_fmadd_ps(_mm256_load_ps(r1), w1, a1);
+                if hi {
+                    let (u0, u1) = if same {
+                        (_mm256_castps256_ps128(w0), _mm256_castps256_ps128(w1))
+                    } else {
+                        (_mm_set1_ps(ws[s][q]), _mm_set1_ps(ws[s][q + 4]))
+                    };
+                    b0 = _mm_fmadd_ps(_mm_load_ps(r0.add(8)), u0, b0);
+                    b1 = _mm_fmadd_ps(_mm_load_ps(r1.add(8)), u1, b1);
+                }
+            }
+            lo[q] = _mm256_permute2f128_ps::<0x20>(a0, a1);
+            mid[q] = _mm256_permute2f128_ps::<0x31>(a0, a1);
+            if hi {
+                top[q] = _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(b0), b1);
+            }
+        }
+        let f = transpose4_in_halves(lo);
+        out[..4].copy_from_slice(&f);
+        let f = transpose4_in_halves(mid);
+        out[4..8].copy_from_slice(&f);
+        if hi {
+            let f = transpose4_in_halves(top);
+            out[8..12].copy_from_slice(&f);
+        }
+    }
+    out
 }
 
 impl SkinLanes for F32x16 {
@@ -605,7 +682,7 @@ impl F32x8 {
 mod tests {
     //! Every backend's register lookup against the palette's own floats, lane by lane, for
     //! each palette size class (`T` = 1, 2, 4: up to 16, 32 and 64 joints) and slot count.
-    use crate::kernel::lanes::{Columns, Lanes, COLUMN_JOINTS, MAX_LANES, ROW, SLOTS};
+    use crate::kernel::lanes::{self, Columns, Lanes, COLUMN_JOINTS, MAX_LANES, ROW, SLOTS};
     use crate::kernel::{Isa, Workload};
     use crate::Backend;
 
@@ -702,6 +779,108 @@ mod tests {
                 check::<2, 1>(b, &cols, seed);
                 check::<8, 4>(b, &cols, seed);
                 check::<8, 1>(b, &cols, seed);
+            }
+        }
+    }
+
+    /// `blend_fields` against `blend_rows` then `transpose_rows` of the same backend.
+    struct Fields<'a, const K: usize> {
+        table: &'a [lanes::Row],
+        offs: &'a [[u32; MAX_LANES]; SLOTS],
+        sws: &'a [[f32; MAX_LANES]; SLOTS],
+        ws: &'a [[f32; MAX_LANES]; SLOTS],
+        same: bool,
+        hi: bool,
+        out: &'a mut Vec<(u32, u32)>,
+    }
+
+    impl<const K: usize> Fields<'_, K> {
+        fn go<L: Lanes>(self) {
+            let sws = if self.same { self.ws } else { self.sws };
+            let mut rows = [lanes::Row([0.0; ROW]); MAX_LANES];
+            let a = L::blend_fields::<K>(self.table, self.offs, sws, self.ws, &mut rows, self.hi);
+            let mut rows = [lanes::Row([0.0; ROW]); MAX_LANES];
+            L::blend_rows::<K>(self.table, self.offs, sws, self.ws, &mut rows, self.hi);
+            let b = L::transpose_rows(&rows, self.hi);
+            for f in 0..if self.hi { 12 } else { 8 } {
+                let (mut x, mut y) = ([0.0f32; MAX_LANES], [0.0f32; MAX_LANES]);
+                a[f].store(&mut x);
+                b[f].store(&mut y);
+                for l in 0..L::N {
+                    self.out.push((x[l].to_bits(), y[l].to_bits()));
+                }
+            }
+        }
+    }
+
+    impl<const K: usize> Workload for Fields<'_, K> {
+        fn reference(self) {
+            self.go::<glam::Vec4>();
+        }
+        #[inline(always)]
+        fn simd<L: Lanes>(self) {
+            self.go::<L>();
+        }
+    }
+
+    #[test]
+    fn blend_fields_equals_rows_then_transpose() {
+        let mut s = 3u32;
+        let mut next = || {
+            s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            s >> 8
+        };
+        let table: Vec<lanes::Row> = (0..40)
+            .map(|_| {
+                let mut r = [0.0f32; ROW];
+                for x in &mut r {
+                    *x = next() as f32 / (1 << 23) as f32 - 1.0;
+                }
+                lanes::Row(r)
+            })
+            .collect();
+        let (mut offs, mut sws, mut ws) = (
+            [[0u32; MAX_LANES]; SLOTS],
+            [[0.0f32; MAX_LANES]; SLOTS],
+            [[0.0f32; MAX_LANES]; SLOTS],
+        );
+        for sl in 0..SLOTS {
+            for l in 0..MAX_LANES {
+                // Some offsets past the table: both clamp them to the last row.
+                offs[sl][l] = (next() % 44) * ROW as u32;
+                ws[sl][l] = next() as f32 / (1 << 24) as f32;
+                sws[sl][l] = if next() % 2 == 0 {
+                    ws[sl][l]
+                } else {
+                    -ws[sl][l]
+                };
+            }
+        }
+        for b in Backend::available() {
+            for (same, hi) in [(true, true), (true, false), (false, true), (false, false)] {
+                let mut out = Vec::new();
+                macro_rules! k {
+                    ($k:literal) => {
+                        Isa::new(b).unwrap().run(Fields::<$k> {
+                            table: &table,
+                            offs: &offs,
+                            sws: &sws,
+                            ws: &ws,
+                            same,
+                            hi,
+                            out: &mut out,
+                        })
+                    };
+                }
+                k!(1);
+                k!(2);
+                k!(3);
+                k!(4);
+                k!(8);
+                assert!(!out.is_empty());
+                for (i, (x, y)) in out.iter().enumerate() {
+                    assert_eq!(x, y, "{b}: same {same} hi {hi} value {i}");
+                }
             }
         }
     }
