@@ -315,8 +315,10 @@ pub(crate) fn run_grain<S: Split, F: Fn(S) + Sync>(
     if policy.parallel {
         let grain = grain.max(1);
         let est = cost.serial_ns(len);
-        let threads = rayon::current_num_threads();
-        if threads > 1 && len >= 2 * grain && policy.splits(est) {
+        // The thread count last: `rayon::current_num_threads` reads a thread-local and the
+        // global registry, ~18 ns that a call under the threshold should not pay.
+        if len >= 2 * grain && policy.splits(est) && rayon::current_num_threads() > 1 {
+            let threads = rayon::current_num_threads();
             let most = if grain == 1 {
                 len
             } else {
