@@ -59,6 +59,19 @@ fn recycle<T, U>(mut v: Vec<T>) -> Vec<U> {
     v.into_iter().map(|_| unreachable!("emptied")).collect()
 }
 
+/// Fills the kept allocation `store` with `items`, hands them to `call`, and keeps the
+/// allocation again: one batch call of a frame without allocating.
+fn reuse<T, U>(
+    store: &mut Vec<U>,
+    items: impl IntoIterator<Item = T>,
+    call: impl FnOnce(&mut [T]),
+) {
+    let mut v: Vec<T> = recycle(std::mem::take(store));
+    v.extend(items);
+    call(&mut v);
+    *store = recycle(v);
+}
+
 /// Runs `frame` 4 times to warm up (with a pause, so threads started in the first frames,
 /// rayon's included, have finished starting), then 196 times counting allocations.
 fn count(mut frame: impl FnMut(usize)) -> usize {
@@ -193,46 +206,38 @@ fn steady_state_frames_allocate_nothing_serial_and_parallel() {
     let mut m_items: Vec<BatchItem<'static, MatrixPalette>> = Vec::with_capacity(inst.len());
     let during = count(|f| {
         let t = 0.016 * f as f32;
-        let mut s: Vec<SampleItem<'_>> = recycle(std::mem::take(&mut samples));
-        s.extend(inst.iter_mut().enumerate().map(|(i, x)| SampleItem {
+        let samples_in = inst.iter_mut().enumerate().map(|(i, x)| SampleItem {
             time: t + 0.3 * i as f32,
             cursor: &mut x.cursor,
             local: &mut x.local,
-        }));
-        m.sample_batch(&e, &mut s).unwrap();
-        samples = recycle(s);
-        let mut p = recycle(std::mem::take(&mut dq_pal));
-        p.extend(inst.iter_mut().map(|x| PaletteItem {
+        });
+        reuse(&mut samples, samples_in, |s| m.sample_batch(&e, s).unwrap());
+        let dq_in = inst.iter_mut().map(|x| PaletteItem {
             local: &x.local,
             palette: &mut x.dqs,
-        }));
-        e.dq_palettes_batch(sk, &mut p).unwrap();
-        dq_pal = recycle(p);
-        let mut p = recycle(std::mem::take(&mut m_pal));
-        p.extend(inst.iter_mut().map(|x| PaletteItem {
+        });
+        reuse(&mut dq_pal, dq_in, |p| e.dq_palettes_batch(sk, p).unwrap());
+        let m_in = inst.iter_mut().map(|x| PaletteItem {
             local: &x.local,
             palette: &mut x.lbs,
-        }));
-        e.matrix_palettes_batch(sk, &mut p).unwrap();
-        m_pal = recycle(p);
+        });
+        reuse(&mut m_pal, m_in, |p| {
+            e.matrix_palettes_batch(sk, p).unwrap()
+        });
         if f.is_multiple_of(2) {
-            let mut b = recycle(std::mem::take(&mut dq_items));
-            b.extend(inst.iter_mut().map(|x| BatchItem {
+            let b = inst.iter_mut().map(|x| BatchItem {
                 palette: &x.dqs,
                 skin: m.skin(),
                 out: &mut x.out,
-            }));
-            e.skin_dqs_batch(&mut b, &layout).unwrap();
-            dq_items = recycle(b);
+            });
+            reuse(&mut dq_items, b, |b| e.skin_dqs_batch(b, &layout).unwrap());
         } else {
-            let mut b = recycle(std::mem::take(&mut m_items));
-            b.extend(inst.iter_mut().map(|x| BatchItem {
+            let b = inst.iter_mut().map(|x| BatchItem {
                 palette: &x.lbs,
                 skin: m.skin(),
                 out: &mut x.out,
-            }));
-            e.skin_lbs_batch(&mut b, &layout).unwrap();
-            m_items = recycle(b);
+            });
+            reuse(&mut m_items, b, |b| e.skin_lbs_batch(b, &layout).unwrap());
         }
     });
     assert_eq!(
