@@ -13,7 +13,7 @@
 use super::palette::COHERENT_MIN_DOT;
 use super::palette::{DqPalette, MatrixPalette};
 use super::reference::{self, Influences};
-use crate::kernel::lanes::{Columns, Lanes, Row, COLUMN_JOINTS, MAX_LANES, ROW, SLOTS};
+use crate::kernel::lanes::{Columns, Lanes, Row, Staged, COLUMN_JOINTS, MAX_LANES, ROW, SLOTS};
 use crate::kernel::Workload;
 use crate::par::Split;
 use glam::Vec3;
@@ -465,23 +465,42 @@ fn drive<L: Lanes, I: JointIndex, W: WeightElem, O: Out>(
     // DQS needs Kavan's sign alignment only where the palette is not coherent (some pair of
     // its canonical joints is not in one hemisphere, see `DqPalette`); a coherent palette
     // blends with the weights as stored, which gives the same motion (module docs).
-    let signed = matches!(pal, Pal::Dqs(_, t) if t.signed);
+    // The kernel's mode is a constant of its loop: LBS (12 fields), DQS of unit scales (8
+    // fields) as stored or sign-aligned, and DQS with scales (10 fields), which always aligns
+    // signs (on a coherent palette the alignment negates nothing: the same motion; such
+    // palettes are rare, and one kernel fewer to compile).
+    let mode = match pal {
+        Pal::Lbs(_) => LBS,
+        Pal::Dqs(p, _) if !p.unit_scale => DQS_SCALED,
+        Pal::Dqs(_, t) if t.signed && k > 1 => DQS_SIGNED,
+        Pal::Dqs(..) => DQS,
+    };
     // One kernel per slot count up to 4; 5 to 7 slots run the 8-slot kernel with the
     // slots past `k` on joint 0 at weight 0 (a few FMAs of zero, no extra code to compile).
     let a = (pal, table, cols, last, (nrm, tan), k);
-    match (k, signed) {
-        (1, false) => walk::<L, I, W, O, 1, false>(a, &mut c, n),
-        (2, false) => walk::<L, I, W, O, 2, false>(a, &mut c, n),
-        (3, false) => walk::<L, I, W, O, 3, false>(a, &mut c, n),
-        (4, false) => walk::<L, I, W, O, 4, false>(a, &mut c, n),
-        (_, false) => walk::<L, I, W, O, SLOTS, false>(a, &mut c, n),
-        (1, true) => walk::<L, I, W, O, 1, true>(a, &mut c, n),
-        (2, true) => walk::<L, I, W, O, 2, true>(a, &mut c, n),
-        (3, true) => walk::<L, I, W, O, 3, true>(a, &mut c, n),
-        (4, true) => walk::<L, I, W, O, 4, true>(a, &mut c, n),
-        (_, true) => walk::<L, I, W, O, SLOTS, true>(a, &mut c, n),
+    macro_rules! walks {
+        ($($k:pat => $kk:expr),*) => {
+            match (k, mode) {
+                $(
+                    ($k, LBS) => walk::<L, I, W, O, $kk, LBS>(a, &mut c, n),
+                    ($k, DQS) => walk::<L, I, W, O, $kk, DQS>(a, &mut c, n),
+                    ($k, DQS_SIGNED) => walk::<L, I, W, O, $kk, DQS_SIGNED>(a, &mut c, n),
+                    ($k, _) => walk::<L, I, W, O, $kk, DQS_SCALED>(a, &mut c, n),
+                )*
+            }
+        };
     }
+    walks!(1 => 1, 2 => 2, 3 => 3, 4 => 4, _ => SLOTS);
 }
+
+/// [`walk`]'s modes: LBS (fields 0..12, weights as stored).
+const LBS: u8 = 0;
+/// DQS of unit scales, weights as stored (fields 0..8).
+const DQS: u8 = 1;
+/// DQS of unit scales with Kavan's sign alignment per vertex (fields 0..8).
+const DQS_SIGNED: u8 = 2;
+/// DQS with scales (fields 0..10), sign-aligned.
+const DQS_SCALED: u8 = 3;
 
 #[inline(always)]
 fn ld<L: Lanes>(s: &[f32], i: usize, end: usize) -> L {
@@ -491,31 +510,6 @@ fn ld<L: Lanes>(s: &[f32], i: usize, end: usize) -> L {
         L::load_partial(&s[i..end])
     }
 }
-
-/// One slot of a whole vector: the joints clamped to `last` times `mul` (`ROW` for row
-/// offsets, 1 for joint indices) and the weights as `f32`.
-/// `ix` and `wx` are exactly `L::N` long, so these are fixed-length loops LLVM turns into a
-/// few vector instructions (widen, clamp, convert) with no per-lane bounds checks.
-#[inline(always)]
-fn stage<L: Lanes, I: JointIndex, W: WeightElem>(
-    ix: &[I],
-    wx: &[W],
-    last: u32,
-    mul: u32,
-    offs: &mut [u32; MAX_LANES],
-    ws: &mut [f32; MAX_LANES],
-) {
-    let (ix, wx) = (&ix[..L::N], &wx[..L::N]);
-    for l in 0..L::N {
-        let j: u32 = ix[l].into();
-        offs[l] = j.min(last) * mul;
-        ws[l] = wx[l].to_f32();
-    }
-}
-
-/// One vector's per-slot values (row offsets or joint indices, weights), on a cache line.
-#[repr(C, align(64))]
-struct Aligned<T>(T);
 
 /// What [`walk`] reads besides the chunk: the palette, its table and columns, the last
 /// joint, whether normals and tangents are written, and the slots used.
@@ -528,33 +522,35 @@ type WalkArgs<'a> = (
     usize,
 );
 
+#[allow(
+    clippy::needless_range_loop,
+    reason = "slot- and lane-indexed parallel arrays"
+)]
 #[inline(always)]
-fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const SIGNED: bool>(
+fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MODE: u8>(
     (pal, table, cols, last, (nrm, tan), k): WalkArgs<'_>,
     c: &mut Chunk<'_, I, W, O>,
     n: usize,
 ) {
-    let mut rows = [Row([0.0f32; ROW]); MAX_LANES];
-    // Cache-line aligned, so a vector store of a slot's lanes is never split across lines
-    // and the per-lane loads that follow are forwarded from it.
-    let (mut offs, mut ws) = (
-        Aligned([[0u32; MAX_LANES]; SLOTS]),
-        Aligned([[0.0f32; MAX_LANES]; SLOTS]),
-    );
-    let (offs, ws) = (&mut offs.0, &mut ws.0);
-    // DQS's sign-aligned weights (the signed kernel only), likewise once a call.
-    let mut sws = Aligned([[0.0f32; MAX_LANES]; SLOTS]);
-    let sws = &mut sws.0;
-    let mul = if cols.is_some() { 1 } else { ROW as u32 };
-    let joints = last as usize + 1;
-    let fields = match pal {
-        Pal::Lbs(_) => 12,
-        Pal::Dqs(p, _) if p.unit_scale => 8,
-        Pal::Dqs(..) => 10,
-    };
     // Fields 8.. (LBS's third row, DQS's scale and weight sum) blended and transposed only
     // where they are read.
-    let hi = fields > 8;
+    let hi = MODE == LBS || MODE == DQS_SCALED;
+    let signed = MODE == DQS_SIGNED || MODE == DQS_SCALED;
+    let fields = match MODE {
+        LBS => 12,
+        DQS_SCALED => 10,
+        _ => 8,
+    };
+    let mut rows = [Row([0.0f32; ROW]); MAX_LANES];
+    // Row offsets (`joint * ROW`), or joint indices for the register lookup (only on a
+    // backend that has one).
+    let mul = if L::LOOKUP_JOINTS > 0 && cols.is_some() {
+        1
+    } else {
+        ROW as u32
+    };
+    let mut st = Staged::new(last, mul);
+    let joints = last as usize + 1;
     // Slots `k..K` (only when 5 to 7 slots run the 8-slot kernel) stay joint 0, weight 0.
     let used = k.min(K);
     let mut i = 0;
@@ -563,69 +559,69 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const SI
         let m = end - i;
         if m == L::N {
             for s in 0..used {
-                stage::<L, I, W>(
-                    &c.idx[s][i..end],
-                    &c.w[s][i..end],
-                    last,
-                    mul,
-                    &mut offs[s],
-                    &mut ws[s],
-                );
+                st.stage_offsets(s, L::N, &c.idx[s][i..end]);
+                let (wx, ws) = (&c.w[s][i..end], &mut st.ws[s][..L::N]);
+                for l in 0..L::N {
+                    ws[l] = wx[l].to_f32();
+                }
             }
         } else {
             // The last, partial vector: padding lanes are joint 0 with weight 1 (a valid
             // vertex: no lane computes on garbage or divides by zero).
-            *offs = [[0u32; MAX_LANES]; SLOTS];
-            *ws = [[0.0f32; MAX_LANES]; SLOTS];
-            ws[0] = [1.0; MAX_LANES];
+            st.clear();
             for s in 0..used {
                 let (ix, wx) = (&c.idx[s][i..end], &c.w[s][i..end]);
                 for l in 0..m {
-                    let j: u32 = ix[l].into();
-                    offs[s][l] = j.min(last) * mul;
-                    ws[s][l] = wx[l].to_f32();
+                    st.set_offset(s, l, ix[l].into());
+                    st.ws[s][l] = wx[l].to_f32();
                 }
             }
         }
-        let f = if let Some(cols) = cols {
-            match joints {
-                0..=16 => blend_columns::<L, K, SIGNED, 1>(cols, joints, fields, offs, ws),
-                17..=32 => blend_columns::<L, K, SIGNED, 2>(cols, joints, fields, offs, ws),
-                _ => blend_columns::<L, K, SIGNED, 4>(cols, joints, fields, offs, ws),
-            }
-        } else {
-            if SIGNED {
-                // Kavan's sign alignment for the whole vector: the real parts of every slot's
-                // joint, the pivot (the first slot with w > 0) by selects, then each weight
-                // negated where its real part has a negative dot with the pivot's (a select).
-                // (Slots 0..K of `sws` are all stored below; the blend reads no others.)
-                // Explicit loops (no `array::from_fn` closures): everything here must inline
-                // into the backend's `#[target_feature]` function.
-                let mut q = [[L::zero(); 4]; SLOTS];
-                let mut w = [L::zero(); SLOTS];
-                for s in 0..K {
-                    q[s] = L::gather_real(table, &offs[s]);
-                    w[s] = L::load(&ws[s]);
-                }
-                let zero = L::zero();
-                let mut pivot = q[K - 1];
-                for s in (0..K - 1).rev() {
-                    let m = zero.lt(w[s]);
-                    for (p, &e) in pivot.iter_mut().zip(&q[s]) {
-                        *p = L::select(m, e, *p);
+        if signed {
+            // Kavan's sign alignment for the whole vector, in one pass over the slots (no
+            // slot's real parts kept past its own step): the pivot is the first slot with
+            // w > 0; each later slot's weight is negated where its real part has a negative
+            // dot with the pivot's (a select). A slot before the pivot has weight 0 and
+            // keeps it (its sign changes nothing: `+0 ± 0 = +0` in the first FMA, `x ± 0 = x`
+            // after), and the pivot's own dot is `|q|² > 0`: the results of aligning every
+            // slot against the pivot, bit for bit.
+            // Explicit loops (no `array::from_fn` closures): everything here must inline
+            // into the backend's `#[target_feature]` function.
+            let zero = L::zero();
+            let mut pivot = L::gather_real(table, &st, 0);
+            // The pivot's weight so far (0 in lanes where no slot had w > 0 yet).
+            let mut pw = L::load(&st.ws[0]);
+            pw.store(&mut st.sws[0]);
+            for s in 1..K {
+                let q = L::gather_real(table, &st, s);
+                let w = L::load(&st.ws[s]);
+                let d = q[3].mul_add(
+                    pivot[3],
+                    q[2].mul_add(pivot[2], q[1].mul_add(pivot[1], q[0].mul(pivot[0]))),
+                );
+                // Lanes whose pivot is not found yet keep the weight (it is 0, or this
+                // slot is the pivot) and take this slot's real part as the pivot so far.
+                let found = zero.lt(pw);
+                let flip = L::select(found, d, zero).lt(zero);
+                L::select(flip, w.neg(), w).store(&mut st.sws[s]);
+                if s + 1 < K {
+                    for f in 0..4 {
+                        pivot[f] = L::select(found, pivot[f], q[f]);
                     }
+                    pw = L::select(found, pw, w);
                 }
-                for s in 0..K {
-                    let d = q[s][3].mul_add(
-                        pivot[3],
-                        q[s][2].mul_add(pivot[2], q[s][1].mul_add(pivot[1], q[s][0].mul(pivot[0]))),
-                    );
-                    L::select(d.lt(zero), w[s].neg(), w[s]).store(&mut sws[s]);
-                }
-                L::blend_fields::<K>(table, offs, sws, ws, &mut rows, hi)
-            } else {
-                L::blend_fields::<K>(table, offs, ws, ws, &mut rows, hi)
             }
+        }
+        let f = match (cols, signed, hi) {
+            (Some(cols), _, _) if L::LOOKUP_JOINTS > 0 => match joints {
+                0..=16 => blend_columns::<L, K, 1>(cols, joints, fields, signed, &st),
+                17..=32 => blend_columns::<L, K, 2>(cols, joints, fields, signed, &st),
+                _ => blend_columns::<L, K, 4>(cols, joints, fields, signed, &st),
+            },
+            (_, false, true) => L::blend_fields::<K, true, false>(table, &st, &mut rows),
+            (_, false, false) => L::blend_fields::<K, false, false>(table, &st, &mut rows),
+            (_, true, true) => L::blend_fields::<K, true, true>(table, &st, &mut rows),
+            (_, true, false) => L::blend_fields::<K, false, true>(table, &st, &mut rows),
         };
         let p = [
             ld(c.pos[0], i, end),
@@ -646,10 +642,18 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const SI
             _ => [L::zero(); 4],
         };
         let (p, nv, t3) = match pal {
-            Pal::Lbs(pl) => lbs_vector(&f, pl.rigid, p, nv, [tv[0], tv[1], tv[2]], nrm, tan),
-            Pal::Dqs(pl, _) => {
-                dqs_vector(&f, pl.unit_scale, p, nv, [tv[0], tv[1], tv[2]], nrm, tan)
+            Pal::Lbs(pl) if MODE == LBS => {
+                lbs_vector(&f, pl.rigid, p, nv, [tv[0], tv[1], tv[2]], nrm, tan)
             }
+            _ => dqs_vector(
+                &f,
+                MODE != DQS_SCALED,
+                p,
+                nv,
+                [tv[0], tv[1], tv[2]],
+                nrm,
+                tan,
+            ),
         };
         c.out.put::<L>(i, end, p, nv, [t3[0], t3[1], t3[2], tv[3]]);
         i = end;
@@ -657,71 +661,36 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const SI
 }
 
 /// The blended fields `0..fields` of one vector from a palette by field: per slot, each
-/// field of every lane's joint by [`Lanes::lookup`], weighted in SoA. With `SIGNED`, Kavan's
-/// sign alignment as in the row path (pivot = first slot with `w > 0`, a slot negated where
-/// its real part has a negative dot with the pivot's; fields 8.. keep the stored weight).
-/// The same operations in the same order as the row path, so the same results.
+/// field of every lane's joint by [`Lanes::lookup`], weighted in SoA (`st` staged with joint
+/// indices). With `signed`, the weights of fields 0..8 are `st.sws` (the sign-aligned ones
+/// [`walk`] computed from the rows; the columns hold the same floats), fields 8.. keep the
+/// stored weight. The same operations in the same order as the row path, so the same
+/// results.
 #[allow(
     clippy::needless_range_loop,
     reason = "slot- and lane-indexed parallel arrays"
 )]
 #[inline(always)]
-fn blend_columns<L: Lanes, const K: usize, const SIGNED: bool, const T: usize>(
+fn blend_columns<L: Lanes, const K: usize, const T: usize>(
     cols: &Columns,
     joints: usize,
     fields: usize,
-    idx: &[[u32; MAX_LANES]; SLOTS],
-    ws: &[[f32; MAX_LANES]; SLOTS],
+    signed: bool,
+    st: &Staged,
 ) -> [L; ROW] {
     // Explicit loops (no `array::from_fn` closures): everything here must inline into the
     // backend's `#[target_feature]` function.
     let mut f = [L::zero(); ROW];
-    let mut w = [L::zero(); SLOTS];
+    let (mut w, mut sw) = ([L::zero(); SLOTS], [L::zero(); SLOTS]);
     for s in 0..K {
-        w[s] = L::load(&ws[s]);
+        w[s] = L::load(&st.ws[s]);
+        sw[s] = if signed { L::load(&st.sws[s]) } else { w[s] };
     }
-    if SIGNED {
-        let mut q = [[L::zero(); 4]; SLOTS];
-        for c in 0..4 {
-            let v = L::lookup::<K, T>(cols, joints, c, idx);
-            for s in 0..K {
-                q[s][c] = v[s];
-            }
-        }
-        let zero = L::zero();
-        let mut pivot = q[K - 1];
-        for s in (0..K - 1).rev() {
-            let m = zero.lt(w[s]);
-            for c in 0..4 {
-                pivot[c] = L::select(m, q[s][c], pivot[c]);
-            }
-        }
-        let mut sw = w;
+    for c in 0..fields {
+        let v = L::lookup::<K, T>(cols, joints, c, st);
+        let ww = if c < 8 { &sw } else { &w };
         for s in 0..K {
-            let d = q[s][3].mul_add(
-                pivot[3],
-                q[s][2].mul_add(pivot[2], q[s][1].mul_add(pivot[1], q[s][0].mul(pivot[0]))),
-            );
-            sw[s] = L::select(d.lt(zero), w[s].neg(), w[s]);
-        }
-        for c in 0..4 {
-            for s in 0..K {
-                f[c] = q[s][c].mul_add(sw[s], f[c]);
-            }
-        }
-        for c in 4..fields {
-            let v = L::lookup::<K, T>(cols, joints, c, idx);
-            let ww = if c < 8 { &sw } else { &w };
-            for s in 0..K {
-                f[c] = v[s].mul_add(ww[s], f[c]);
-            }
-        }
-    } else {
-        for c in 0..fields {
-            let v = L::lookup::<K, T>(cols, joints, c, idx);
-            for s in 0..K {
-                f[c] = v[s].mul_add(w[s], f[c]);
-            }
+            f[c] = v[s].mul_add(ww[s], f[c]);
         }
     }
     f

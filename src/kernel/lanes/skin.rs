@@ -12,29 +12,98 @@ use super::{Lanes, MAX_LANES};
 /// Influence slots a kernel call stages (glTF's `JOINTS_0`/`JOINTS_1`: up to 8).
 pub(crate) const SLOTS: usize = 8;
 
+/// One vector's influences as the kernels stage them: per slot, each lane's row offset
+/// (`joint * ROW`, or the joint itself for [`SkinLanes::lookup`]), its weight as stored
+/// (`ws`) and, for DQS with sign alignment, its sign-aligned weight (`sws`). Every offset is
+/// at most [`max`](Self::max): the offsets are private and written only by methods that clamp
+/// (so a backend that reads rows unchecked needs one comparison of `max` with its table a
+/// vector, not one a lane). Cache-line aligned, so a vector store of a slot's lanes is never
+/// split across lines and the per-lane loads that follow are forwarded from it.
+#[repr(C, align(64))]
+pub(crate) struct Staged {
+    offs: [[u32; MAX_LANES]; SLOTS],
+    /// The weights as stored, as `f32`.
+    pub ws: [[f32; MAX_LANES]; SLOTS],
+    /// DQS's sign-aligned weights (the signed kernels only).
+    pub sws: [[f32; MAX_LANES]; SLOTS],
+    last: u32,
+    mul: u32,
+}
+
+impl Staged {
+    /// Offsets `min(joint, last) * mul` (`mul` = [`ROW`] for row offsets, 1 for joints);
+    /// everything zero. Panics if `last * mul` overflows a `u32`.
+    #[inline(always)]
+    pub(crate) fn new(last: u32, mul: u32) -> Self {
+        assert!(last.checked_mul(mul).is_some());
+        Self {
+            offs: [[0; MAX_LANES]; SLOTS],
+            ws: [[0.0; MAX_LANES]; SLOTS],
+            sws: [[0.0; MAX_LANES]; SLOTS],
+            last,
+            mul,
+        }
+    }
+    /// The largest offset any lane may hold: `last * mul`.
+    #[inline(always)]
+    pub(crate) fn max(&self) -> u32 {
+        self.last * self.mul
+    }
+    /// The offsets, `[slot][lane]`, each at most [`max`](Self::max).
+    #[inline(always)]
+    pub(crate) fn offs(&self) -> &[[u32; MAX_LANES]; SLOTS] {
+        &self.offs
+    }
+    /// Lanes `0..n` of slot `s`'s offsets from joints `ix[..n]` (clamped to `last`, times
+    /// `mul`). With `n` a constant (`L::N`) and `ix` exactly `n` long, a fixed-length loop
+    /// LLVM turns into a few vector instructions (widen, clamp, shift) with no per-lane
+    /// bounds checks.
+    #[inline(always)]
+    pub(crate) fn stage_offsets<I: Copy + Into<u32>>(&mut self, s: usize, n: usize, ix: &[I]) {
+        let ix = &ix[..n];
+        let (last, mul) = (self.last, self.mul);
+        let o = &mut self.offs[s][..n];
+        for l in 0..n {
+            let j: u32 = ix[l].into();
+            o[l] = j.min(last) * mul;
+        }
+    }
+    /// Lane `l` of slot `s`'s offset from joint `j` (clamped to `last`, times `mul`).
+    #[inline(always)]
+    pub(crate) fn set_offset(&mut self, s: usize, l: usize, j: u32) {
+        self.offs[s][l] = j.min(self.last) * self.mul;
+    }
+    /// Every lane of every slot joint 0 with weight 0, except slot 0 at weight 1 (the padding
+    /// of a partial vector: a valid vertex, so no lane computes on garbage or divides by 0).
+    #[inline(always)]
+    pub(crate) fn clear(&mut self) {
+        self.offs = [[0; MAX_LANES]; SLOTS];
+        self.ws = [[0.0; MAX_LANES]; SLOTS];
+        self.ws[0] = [1.0; MAX_LANES];
+    }
+}
+
 /// The skinning kernels' lane operations (see the module docs).
 pub(crate) trait SkinLanes: Copy {
     /// The blended palette row of each of the `N` lanes: `rows[l] = Σ_{s<K} w · row(offs[s][l])`
-    /// with `w = sws[s][l]` for fields 0..8 and `ws[s][l]` for fields 8.. (`mul_add` in slot
-    /// order, the weights broadcast). With `hi` false only fields 0..8 are blended (a DQ
-    /// palette of unit scales needs no more); fields 8.. of `rows` are then left as they are. `offs` are element offsets `joint * ROW` into the table,
-    /// clamped here to the last row, so any offset is safe. DQS passes its sign-aligned
-    /// weights as `sws` (the dual quaternion's 8 fields) and the stored ones as `ws` (scale and
-    /// 1, so `rows[l][8] = Σ w s`, `rows[l][9] = Σ w`); a plain blend passes `ws` twice. This
-    /// version indexes (with its bounds checks); the x86 backends clamp a slot's offsets with
-    /// one vector minimum and load rows unchecked.
+    /// with `w = sws[s][l]` for fields 0..8 when `SIGNED` (else `ws[s][l]`) and `ws[s][l]` for
+    /// fields 8.. (`mul_add` in slot order, the weights broadcast). Without `HI` only fields
+    /// 0..8 are blended (a DQ palette of unit scales needs no more); fields 8.. of `rows` are
+    /// then left as they are. `st` holds row offsets (`joint * ROW`) at most `st.max()`; the
+    /// table must have a row at `st.max()` (checked: a panic otherwise). DQS passes its
+    /// sign-aligned weights as `sws` (the dual quaternion's 8 fields) and uses the stored
+    /// ones, `ws`, for the scale and 1 (so `rows[l][8] = Σ w s`, `rows[l][9] = Σ w`). This
+    /// version indexes (with its bounds checks); the x86 backends load rows unchecked after
+    /// the one check of `st.max()`.
     #[allow(
         clippy::needless_range_loop,
         reason = "slot- and lane-indexed parallel arrays"
     )]
     #[inline(always)]
-    fn blend_rows<const K: usize>(
+    fn blend_rows<const K: usize, const HI: bool, const SIGNED: bool>(
         table: &[Row],
-        offs: &[[u32; MAX_LANES]; SLOTS],
-        sws: &[[f32; MAX_LANES]; SLOTS],
-        ws: &[[f32; MAX_LANES]; SLOTS],
+        st: &Staged,
         rows: &mut [Row; MAX_LANES],
-        hi: bool,
     ) where
         Self: Lanes,
     {
@@ -45,11 +114,13 @@ pub(crate) trait SkinLanes: Copy {
         }
         let low = Self::load(&first).lt(Self::splat(8.0));
         let last = table.len().saturating_sub(1);
-        let v = if hi {
+        let v = if HI {
             ROW / Self::N
         } else {
             8usize.div_ceil(Self::N)
         };
+        let (offs, ws) = (st.offs(), &st.ws);
+        let sws = if SIGNED { &st.sws } else { &st.ws };
         for (l, out) in rows.iter_mut().enumerate().take(Self::N) {
             let mut acc = [Self::zero(); ROW];
             for s in 0..K {
@@ -73,32 +144,32 @@ pub(crate) trait SkinLanes: Copy {
     }
     /// [`blend_rows`](Self::blend_rows) into `rows`, then [`transpose_rows`](Self::transpose_rows):
     /// the blended fields of every lane, one vector a field (fields 8.. not meaningful
-    /// without `hi`). The AVX2 version keeps the blended rows in registers (`rows` unused):
-    /// a 128-bit half of each lane pair's rows, then 4x4 transposes within halves, with the
-    /// same `mul_add`s in the same order (the same results).
+    /// without `HI`, nor fields 12.. with it). The AVX2 version keeps the blended rows in
+    /// registers (`rows` unused): a 128-bit half of each lane pair's rows, then 4x4
+    /// transposes within halves, with the same `mul_add`s in the same order (the same
+    /// results).
     #[inline(always)]
-    fn blend_fields<const K: usize>(
+    fn blend_fields<const K: usize, const HI: bool, const SIGNED: bool>(
         table: &[Row],
-        offs: &[[u32; MAX_LANES]; SLOTS],
-        sws: &[[f32; MAX_LANES]; SLOTS],
-        ws: &[[f32; MAX_LANES]; SLOTS],
+        st: &Staged,
         rows: &mut [Row; MAX_LANES],
-        hi: bool,
     ) -> [Self; ROW]
     where
         Self: Lanes,
     {
-        Self::blend_rows::<K>(table, offs, sws, ws, rows, hi);
-        Self::transpose_rows(rows, hi)
+        Self::blend_rows::<K, HI, SIGNED>(table, st, rows);
+        Self::transpose_rows(rows, HI)
     }
-    /// Fields 0..4 (a dual quaternion's real part) of the rows at element offsets `offs[l]`
-    /// (`joint * ROW`, clamped here to the last row) for each lane, one vector a field.
+    /// Fields 0..4 (a dual quaternion's real part) of the rows at slot `s`'s offsets in `st`
+    /// for each lane, one vector a field (the same check of `st.max()` as
+    /// [`blend_rows`](Self::blend_rows)).
     #[inline(always)]
-    fn gather_real(table: &[Row], offs: &[u32; MAX_LANES]) -> [Self; 4]
+    fn gather_real(table: &[Row], st: &Staged, s: usize) -> [Self; 4]
     where
         Self: Lanes,
     {
         let last = table.len().saturating_sub(1);
+        let offs = &st.offs()[s];
         let mut out = [Self::zero(); 4];
         for (f, v) in out.iter_mut().enumerate() {
             let mut b = [0.0f32; MAX_LANES];
@@ -112,9 +183,10 @@ pub(crate) trait SkinLanes: Copy {
     /// Joints up to which this backend's [`lookup`](Self::lookup) runs from registers (by
     /// permutes); 0 when it has no such lookup and the kernels blend rows instead.
     const LOOKUP_JOINTS: usize = 0;
-    /// Field `f` of joint `idx[s][l]` for each lane and slot `s < K` (slots past `K` zero),
-    /// from a palette of `joints` joints by field. Indices must be below `joints` (the
-    /// kernels clamp them when they stage them); this version clamps again, the x86 ones
+    /// Field `f` of joint `st.offs()[s][l]` for each lane and slot `s < K` (slots past `K`
+    /// zero), from a palette of `joints` joints by field (`st` staged with `mul` 1). Indices
+    /// must be below `joints` (the kernels clamp them when they stage them); this version
+    /// clamps again, the x86 ones
     /// permute registers, so no index reads outside the palette either way.
     /// This version reads one float a lane; AVX-512 and AVX2 load the field's vectors once
     /// and permute them by each slot's index lanes (AVX-512 `vpermt2ps` over pairs of
@@ -127,11 +199,12 @@ pub(crate) trait SkinLanes: Copy {
         cols: &Columns,
         joints: usize,
         f: usize,
-        idx: &[[u32; MAX_LANES]; SLOTS],
+        st: &Staged,
     ) -> [Self; SLOTS]
     where
         Self: Lanes,
     {
+        let idx = st.offs();
         let last = joints.clamp(1, COLUMN_JOINTS) - 1;
         let mut out = [Self::zero(); SLOTS];
         for (s, o) in out.iter_mut().enumerate().take(K) {

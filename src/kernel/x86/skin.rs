@@ -9,7 +9,7 @@ use core::arch::x86::*;
 use core::arch::x86_64::*;
 
 use super::{F32x16, F32x8};
-use crate::kernel::lanes::{self, Lanes, SkinLanes, SLOTS};
+use crate::kernel::lanes::{self, Lanes, SkinLanes, Staged, ROW, SLOTS};
 
 /// Joints up to which the AVX2 skinning kernels read the palette by field from registers
 /// ([`SkinLanes::lookup`]) rather than blending rows: 0, rows always. The lookup costs `2 T`
@@ -31,8 +31,8 @@ impl SkinLanes for F32x8 {
     /// much as the whole rest of the DQS kernel (measured: the spread palette ran at 0.43x
     /// the coherent one with gathers).
     #[inline(always)]
-    fn gather_real(table: &[lanes::Row], offs: &[u32; lanes::MAX_LANES]) -> [Self; 4] {
-        Self::gather_real_rows(table, offs)
+    fn gather_real(table: &[lanes::Row], st: &Staged, s: usize) -> [Self; 4] {
+        Self::gather_real_rows(table, st, s)
     }
     #[inline(always)]
     fn load_words4(bytes: &[u8], stride: usize) -> [Self; 4] {
@@ -61,16 +61,13 @@ impl SkinLanes for F32x8 {
         unsafe { Self::store_words3_raw(v, s.as_mut_ptr().cast(), 4 * stride) }
     }
     #[inline(always)]
-    fn blend_fields<const K: usize>(
+    fn blend_fields<const K: usize, const HI: bool, const SIGNED: bool>(
         table: &[lanes::Row],
-        offs: &[[u32; 16]; SLOTS],
-        sws: &[[f32; 16]; SLOTS],
-        ws: &[[f32; 16]; SLOTS],
+        st: &Staged,
         rows: &mut [lanes::Row; 16],
-        hi: bool,
     ) -> [Self; 16] {
         let _ = rows;
-        blend_fields8::<K>(table, offs, sws, ws, hi)
+        blend_fields8::<K, HI, SIGNED>(table, st)
     }
     const LOOKUP_JOINTS: usize = AVX2_LOOKUP_JOINTS;
     /// A field's `16 T` joints are `2 T` vectors of 8; each slot's value is `vpermps` of each
@@ -82,12 +79,13 @@ impl SkinLanes for F32x8 {
         cols: &lanes::Columns,
         joints: usize,
         f: usize,
-        idx: &[[u32; 16]; SLOTS],
+        st: &Staged,
     ) -> [Self; SLOTS] {
         // The kernels stage indices clamped to the last joint; a permute reads registers
         // only and uses the low bits, so even an index past the palette reads nothing outside
         // it (bits above 5 are ignored).
         let _ = joints;
+        let idx = st.offs();
         let c = &cols.0[f];
         let mut out = [Self::splat(0.0); SLOTS];
         // SAFETY: AVX2 present (module docs); `c` is 64 floats, 64-byte aligned (`Columns`),
@@ -139,46 +137,32 @@ impl SkinLanes for F32x8 {
         }
         out
     }
-    #[allow(
-        clippy::needless_range_loop,
-        reason = "slot- and lane-indexed parallel arrays"
-    )]
     #[inline(always)]
-    fn blend_rows<const K: usize>(
+    fn blend_rows<const K: usize, const HI: bool, const SIGNED: bool>(
         table: &[lanes::Row],
-        offs: &[[u32; 16]; SLOTS],
-        sws: &[[f32; 16]; SLOTS],
-        ws: &[[f32; 16]; SLOTS],
+        st: &Staged,
         rows: &mut [lanes::Row; 16],
-        hi: bool,
     ) {
-        let (o, base) = (
-            clamp_offsets::<K>(table, offs),
-            table.as_ptr().cast::<f32>(),
-        );
-        // LBS passes the same weights twice: one broadcast a slot then.
-        let same = core::ptr::eq(sws, ws);
+        let base = checked_base(table, st);
+        let (o, ws) = (st.offs(), &st.ws);
+        let sws = if SIGNED { &st.sws } else { &st.ws };
         for (l, out) in rows.iter_mut().enumerate().take(8) {
-            // SAFETY: AVX + FMA present (module docs); every `o[s][l]` is at most
-            // `(len - 1) * 16` (`clamp_offsets`), so the 16 floats from it are in the table;
-            // `out` is a 64-byte aligned row.
+            // SAFETY: AVX + FMA present (module docs); every offset is at most `st.max()`,
+            // whose row is in the table (`checked_base`), so the 16 floats from it are in the
+            // table (unaligned loads); `out` is a 64-byte aligned row.
             unsafe {
                 let (mut a, mut b) = (_mm256_setzero_ps(), _mm256_setzero_ps());
-                if !hi {
-                    for s in 0..K {
-                        let r = base.add(o.0[s][l] as usize);
-                        a = _mm256_fmadd_ps(_mm256_load_ps(r), _mm256_set1_ps(sws[s][l]), a);
+                for s in 0..K {
+                    let r = base.add(o[s][l] as usize);
+                    let sw = _mm256_set1_ps(sws[s][l]);
+                    a = _mm256_fmadd_ps(_mm256_loadu_ps(r), sw, a);
+                    if HI {
+                        let w = if SIGNED { _mm256_set1_ps(ws[s][l]) } else { sw };
+                        b = _mm256_fmadd_ps(_mm256_loadu_ps(r.add(8)), w, b);
                     }
-                    _mm256_store_ps(out.0.as_mut_ptr(), a);
-                } else {
-                    for s in 0..K {
-                        let r = base.add(o.0[s][l] as usize);
-                        let sw = _mm256_set1_ps(sws[s][l]);
-                        let w = if same { sw } else { _mm256_set1_ps(ws[s][l]) };
-                        a = _mm256_fmadd_ps(_mm256_load_ps(r), sw, a);
-                        b = _mm256_fmadd_ps(_mm256_load_ps(r.add(8)), w, b);
-                    }
-                    _mm256_store_ps(out.0.as_mut_ptr(), a);
+                }
+                _mm256_store_ps(out.0.as_mut_ptr(), a);
+                if HI {
                     _mm256_store_ps(out.0.as_mut_ptr().add(8), b);
                 }
             }
@@ -186,69 +170,88 @@ impl SkinLanes for F32x8 {
     }
 }
 
-/// [`SkinLanes::blend_fields`] for AVX2, 8 lanes: per lane, fields 0..8 blended in one
-/// 256-bit accumulator and (with `hi`) fields 8..12 in a 128-bit one (the FMAs of the row
-/// path, in its order); lanes `q` and `q + 4` then share a register per group of four fields
-/// (one 128-bit half each) and a 4x4 transpose within halves gives four fields of all eight
-/// lanes. No row goes through memory; 3 (LBS) or 2 (DQS, unit scales) transposes of four.
+/// The table's first float once `st`'s largest offset is checked to be a row of it (every
+/// offset in `st` then reads 16 floats inside the table). Panics otherwise, or on an empty
+/// table.
 #[inline(always)]
-fn blend_fields8<const K: usize>(
+fn checked_base(table: &[lanes::Row], st: &Staged) -> *const f32 {
+    assert!(!table.is_empty() && st.max() as usize <= (table.len() - 1) * ROW);
+    table.as_ptr().cast::<f32>()
+}
+
+/// [`SkinLanes::blend_fields`] for AVX2, 8 lanes: per lane, fields 0..8 blended in one
+/// 256-bit accumulator and (with `HI`) fields 8..16 in another (the FMAs of the row path, in
+/// its order); lanes `q` and `q + 4` then share a register per group of four fields (one
+/// 128-bit half each) and a 4x4 transpose within halves gives four fields of all eight
+/// lanes. No row goes through memory; 3 (LBS) or 2 (DQS, unit scales) transposes of four.
+/// The four lane pairs are written out (not a loop), so every accumulator stays a register.
+#[inline(always)]
+fn blend_fields8<const K: usize, const HI: bool, const SIGNED: bool>(
     table: &[lanes::Row],
-    offs: &[[u32; 16]; SLOTS],
-    sws: &[[f32; 16]; SLOTS],
-    ws: &[[f32; 16]; SLOTS],
-    hi: bool,
+    st: &Staged,
 ) -> [F32x8; 16] {
-    let (o, base) = (
-        clamp_offsets::<K>(table, offs),
-        table.as_ptr().cast::<f32>(),
-    );
-    let same = core::ptr::eq(sws, ws);
-    let mut out = [F32x8::splat(0.0); 16];
-    // SAFETY: AVX + FMA present (module docs); every `o[s][l]` is at most `(len - 1) * 16`
-    // (`clamp_offsets`), so the 12 floats from it are in the table, 64-byte aligned (rows
-    // are); the rest are register operations.
+    let base = checked_base(table, st);
+    // SAFETY: AVX + FMA present (module docs); every offset in `st` reads 16 floats inside
+    // the table (`checked_base`); the rest are register operations.
     unsafe {
-        let mut lo = [_mm256_setzero_ps(); 4];
-        let mut mid = [_mm256_setzero_ps(); 4];
-        let mut top = [_mm256_setzero_ps(); 4];
-        for q in 0..4 {
-            let (mut a0, mut a1) = (_mm256_setzero_ps(), _mm256_setzero_ps());
-            let (mut b0, mut b1) = (_mm_setzero_ps(), _mm_setzero_ps());
-            for s in 0..K {
-                let (r0, r1) = (
-                    base.add(o.0[s][q] as usize),
-                    base.add(o.0[s][q + 4] as usize),
-                );
-                let (w0, w1) = (_mm256_set1_ps(sws[s][q]), _mm256_set1_ps(sws[s][q + 4]));
-                a0 = _mm256_fmadd_ps(_mm256_load_ps(r0), w0, a0);
-                a1 = _mm256_fmadd_ps(_mm256_load_ps(r1), w1, a1);
-                if hi {
-                    let (u0, u1) = if same {
-                        (_mm256_castps256_ps128(w0), _mm256_castps256_ps128(w1))
-                    } else {
-                        (_mm_set1_ps(ws[s][q]), _mm_set1_ps(ws[s][q + 4]))
-                    };
-                    b0 = _mm_fmadd_ps(_mm_load_ps(r0.add(8)), u0, b0);
-                    b1 = _mm_fmadd_ps(_mm_load_ps(r1.add(8)), u1, b1);
-                }
-            }
-            lo[q] = _mm256_permute2f128_ps::<0x20>(a0, a1);
-            mid[q] = _mm256_permute2f128_ps::<0x31>(a0, a1);
-            if hi {
-                top[q] = _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(b0), b1);
-            }
-        }
-        let f = transpose4_in_halves(lo);
-        out[..4].copy_from_slice(&f);
-        let f = transpose4_in_halves(mid);
-        out[4..8].copy_from_slice(&f);
-        if hi {
-            let f = transpose4_in_halves(top);
-            out[8..12].copy_from_slice(&f);
+        let p0 = pair8::<K, HI, SIGNED>(base, st, 0);
+        let p1 = pair8::<K, HI, SIGNED>(base, st, 1);
+        let p2 = pair8::<K, HI, SIGNED>(base, st, 2);
+        let p3 = pair8::<K, HI, SIGNED>(base, st, 3);
+        let [f0, f1, f2, f3] = transpose4_in_halves([p0.0, p1.0, p2.0, p3.0]);
+        let [f4, f5, f6, f7] = transpose4_in_halves([p0.1, p1.1, p2.1, p3.1]);
+        let z = F32x8(_mm256_setzero_ps());
+        if HI {
+            let [f8, f9, f10, f11] = transpose4_in_halves([p0.2, p1.2, p2.2, p3.2]);
+            [f0, f1, f2, f3, f4, f5, f6, f7, f8, f9, f10, f11, z, z, z, z]
+        } else {
+            [f0, f1, f2, f3, f4, f5, f6, f7, z, z, z, z, z, z, z, z]
         }
     }
-    out
+}
+
+/// Lanes `q` and `q + 4` of [`blend_fields8`]: fields 0..4 of both (one 128-bit half each),
+/// fields 4..8, and (with `HI`) fields 8..12.
+///
+/// # Safety
+/// AVX + FMA present; every offset of `st` reads 16 floats from `base`.
+#[inline(always)]
+unsafe fn pair8<const K: usize, const HI: bool, const SIGNED: bool>(
+    base: *const f32,
+    st: &Staged,
+    q: usize,
+) -> (__m256, __m256, __m256) {
+    let (o, ws) = (st.offs(), &st.ws);
+    let sws = if SIGNED { &st.sws } else { &st.ws };
+    // SAFETY: the caller's contract.
+    unsafe {
+        let (mut a0, mut a1) = (_mm256_setzero_ps(), _mm256_setzero_ps());
+        let (mut b0, mut b1) = (_mm256_setzero_ps(), _mm256_setzero_ps());
+        for s in 0..K {
+            let (r0, r1) = (base.add(o[s][q] as usize), base.add(o[s][q + 4] as usize));
+            let (w0, w1) = (_mm256_set1_ps(sws[s][q]), _mm256_set1_ps(sws[s][q + 4]));
+            a0 = _mm256_fmadd_ps(_mm256_loadu_ps(r0), w0, a0);
+            a1 = _mm256_fmadd_ps(_mm256_loadu_ps(r1), w1, a1);
+            if HI {
+                let (u0, u1) = if SIGNED {
+                    (_mm256_set1_ps(ws[s][q]), _mm256_set1_ps(ws[s][q + 4]))
+                } else {
+                    (w0, w1)
+                };
+                b0 = _mm256_fmadd_ps(_mm256_loadu_ps(r0.add(8)), u0, b0);
+                b1 = _mm256_fmadd_ps(_mm256_loadu_ps(r1.add(8)), u1, b1);
+            }
+        }
+        (
+            _mm256_permute2f128_ps::<0x20>(a0, a1),
+            _mm256_permute2f128_ps::<0x31>(a0, a1),
+            if HI {
+                _mm256_permute2f128_ps::<0x20>(b0, b1)
+            } else {
+                _mm256_setzero_ps()
+            },
+        )
+    }
 }
 
 impl SkinLanes for F32x16 {
@@ -280,8 +283,8 @@ impl SkinLanes for F32x16 {
         Self::store_strided(v, s, stride, m);
     }
     #[inline(always)]
-    fn gather_real(table: &[lanes::Row], offs: &[u32; lanes::MAX_LANES]) -> [Self; 4] {
-        Self::gather_real_hw(table, offs)
+    fn gather_real(table: &[lanes::Row], st: &Staged, s: usize) -> [Self; 4] {
+        Self::gather_real_hw(table, st, s)
     }
     const LOOKUP_JOINTS: usize = lanes::COLUMN_JOINTS;
     #[inline(always)]
@@ -289,8 +292,9 @@ impl SkinLanes for F32x16 {
         cols: &lanes::Columns,
         joints: usize,
         f: usize,
-        idx: &[[u32; 16]; SLOTS],
+        st: &Staged,
     ) -> [Self; SLOTS] {
+        let idx = st.offs();
         let c = &cols.0[f];
         let mut out = [Self::splat(0.0); SLOTS];
         // SAFETY: AVX-512F present (module docs); `c` is 64 floats, 64-byte aligned
@@ -324,39 +328,32 @@ impl SkinLanes for F32x16 {
         reason = "slot- and lane-indexed parallel arrays"
     )]
     #[inline(always)]
-    fn blend_rows<const K: usize>(
+    fn blend_rows<const K: usize, const HI: bool, const SIGNED: bool>(
         table: &[lanes::Row],
-        offs: &[[u32; 16]; SLOTS],
-        sws: &[[f32; 16]; SLOTS],
-        ws: &[[f32; 16]; SLOTS],
+        st: &Staged,
         rows: &mut [lanes::Row; 16],
-        hi: bool,
     ) {
         // One vector a row: blending fields 8.. too costs nothing more.
-        let _ = hi;
-        let (o, base) = (
-            clamp_offsets::<K>(table, offs),
-            table.as_ptr().cast::<f32>(),
-        );
-        let same = core::ptr::eq(sws, ws);
+        let base = checked_base(table, st);
+        let (o, ws, sws) = (st.offs(), &st.ws, &st.sws);
         for (l, out) in rows.iter_mut().enumerate() {
-            // SAFETY: AVX-512F present (module docs); every `o[s][l]` is at most
-            // `(len - 1) * 16` (`clamp_offsets`), so the 16 floats from it are in the table;
-            // `out` is a 64-byte aligned row.
+            // SAFETY: AVX-512F present (module docs); every offset is at most `st.max()`,
+            // whose row is in the table (`checked_base`), so the 16 floats from it are in the
+            // table; `out` is a 64-byte aligned row.
             unsafe {
                 let mut a = _mm512_setzero_ps();
                 for s in 0..K {
-                    let r = _mm512_loadu_ps(base.add(o.0[s][l] as usize));
+                    let r = _mm512_loadu_ps(base.add(o[s][l] as usize));
                     // Fields 0..8 (the dual quaternion) by the signed weight, 8.. as stored
                     // (one broadcast when both are the same weights).
-                    let w = if same {
-                        _mm512_set1_ps(ws[s][l])
-                    } else {
+                    let w = if SIGNED {
                         _mm512_mask_blend_ps(
                             0xFF00,
                             _mm512_set1_ps(sws[s][l]),
                             _mm512_set1_ps(ws[s][l]),
                         )
+                    } else {
+                        _mm512_set1_ps(ws[s][l])
                     };
                     a = _mm512_fmadd_ps(r, w, a);
                 }
@@ -366,53 +363,17 @@ impl SkinLanes for F32x16 {
     }
 }
 
-/// A slot's element offsets, aligned to a cache line.
-#[repr(C, align(64))]
-struct Offsets([[u32; 16]; SLOTS]);
-
-/// `offs` (element offsets `row * 16`) of slots `0..K`, each clamped to the table's last row
-/// with a vector minimum: every clamped offset + 16 is inside `table`. Panics on an empty
-/// table.
-#[allow(
-    clippy::needless_range_loop,
-    reason = "slot- and lane-indexed parallel arrays"
-)]
-#[inline(always)]
-fn clamp_offsets<const K: usize>(table: &[lanes::Row], offs: &[[u32; 16]; SLOTS]) -> Offsets {
-    assert!(!table.is_empty() && table.len() <= u32::MAX as usize / 16);
-    let last = ((table.len() - 1) * 16) as u32;
-    let mut o = Offsets([[0; 16]; SLOTS]);
-    for s in 0..K {
-        for (d, &x) in o.0[s].iter_mut().zip(&offs[s]) {
-            *d = x.min(last);
-        }
-    }
-    o
-}
-
-/// The element offsets `offs` (`row * 16`), each clamped to the table's last row: every
-/// offset + field (< 16) is inside `table`.
-#[inline(always)]
-fn row_offsets(table: &[lanes::Row], offs: &[u32; lanes::MAX_LANES]) -> [i32; 16] {
-    assert!(!table.is_empty() && table.len() <= i32::MAX as usize / 16);
-    let last = ((table.len() - 1) * 16) as u32;
-    let mut idx = [0i32; 16];
-    for (d, &o) in idx.iter_mut().zip(offs) {
-        *d = (o.min(last) & !15) as i32;
-    }
-    idx
-}
-
 impl F32x16 {
     /// Fields 0..4 of 16 rows: four hardware gathers.
     #[inline(always)]
-    fn gather_real_hw(table: &[lanes::Row], offs: &[u32; lanes::MAX_LANES]) -> [Self; 4] {
-        let idx = row_offsets(table, offs);
-        let base = table.as_ptr().cast::<f32>();
-        // SAFETY: AVX-512F present (module docs); every offset is at most `(len - 1) * 16`
-        // (`row_offsets`) and the field below 4, so every lane reads inside `table`.
+    fn gather_real_hw(table: &[lanes::Row], st: &Staged, s: usize) -> [Self; 4] {
+        let base = checked_base(table, st);
+        // SAFETY: AVX-512F present (module docs); every offset is at most `st.max()`, a row
+        // of the table (`checked_base`), and the field below 4, so every lane reads inside
+        // `table` (offsets are below 2^31: `Staged::new` keeps `last * 16` in a `u32` and
+        // the table is a slice of 64-byte rows).
         unsafe {
-            let v = _mm512_loadu_si512(idx.as_ptr().cast());
+            let v = _mm512_load_si512(st.offs()[s].as_ptr().cast());
             [
                 Self(_mm512_i32gather_ps::<4>(v, base)),
                 Self(_mm512_i32gather_ps::<4>(v, base.add(1))),
@@ -426,20 +387,19 @@ impl F32x16 {
 impl F32x8 {
     /// Fields 0..4 of 8 rows: a 128-bit load a row, then a 4x4 transpose in each half.
     #[inline(always)]
-    fn gather_real_rows(table: &[lanes::Row], offs: &[u32; lanes::MAX_LANES]) -> [Self; 4] {
-        let idx = row_offsets(table, offs);
-        let base = table.as_ptr().cast::<f32>();
-        // SAFETY: AVX present (module docs); every offset is at most `(len - 1) * 16` and a
-        // multiple of 16 (`row_offsets`), so each 4-float load is inside `table` and 16-byte
-        // aligned (rows are 64-byte aligned).
+    fn gather_real_rows(table: &[lanes::Row], st: &Staged, s: usize) -> [Self; 4] {
+        let base = checked_base(table, st);
+        let o = &st.offs()[s];
+        // SAFETY: AVX present (module docs); every offset is at most `st.max()`, a row of the
+        // table (`checked_base`), so each 4-float load is inside `table` (unaligned loads: an
+        // offset need not be a multiple of the row).
         unsafe {
-            let mut r = [_mm256_setzero_ps(); 4];
-            for (q, rq) in r.iter_mut().enumerate() {
-                let lo = _mm_load_ps(base.add(idx[q] as usize));
-                let hi = _mm_load_ps(base.add(idx[4 + q] as usize));
-                *rq = _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(lo), hi);
-            }
-            transpose4_in_halves(r)
+            transpose4_in_halves([
+                halves(base, o[0], o[4]),
+                halves(base, o[1], o[5]),
+                halves(base, o[2], o[6]),
+                halves(base, o[3], o[7]),
+            ])
         }
     }
 
@@ -475,6 +435,20 @@ impl F32x8 {
                 put3(p.add((4 + q) * stride), _mm256_extractf128_ps::<1>(*rq));
             }
         }
+    }
+}
+
+/// Floats `a..a + 4` of `base` in the low half, `b..b + 4` in the high half.
+///
+/// # Safety
+/// AVX present; both ranges readable.
+#[inline(always)]
+unsafe fn halves(base: *const f32, a: u32, b: u32) -> __m256 {
+    // SAFETY: the caller's contract.
+    unsafe {
+        let lo = _mm_loadu_ps(base.add(a as usize));
+        let hi = _mm_loadu_ps(base.add(b as usize));
+        _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(lo), hi)
     }
 }
 
@@ -682,7 +656,9 @@ impl F32x8 {
 mod tests {
     //! Every backend's register lookup against the palette's own floats, lane by lane, for
     //! each palette size class (`T` = 1, 2, 4: up to 16, 32 and 64 joints) and slot count.
-    use crate::kernel::lanes::{self, Columns, Lanes, COLUMN_JOINTS, MAX_LANES, ROW, SLOTS};
+    use crate::kernel::lanes::{
+        self, Columns, Lanes, Staged, COLUMN_JOINTS, MAX_LANES, ROW, SLOTS,
+    };
     use crate::kernel::{Isa, Workload};
     use crate::Backend;
 
@@ -691,14 +667,14 @@ mod tests {
 
     struct Lookup<'a, const K: usize, const T: usize> {
         cols: &'a Columns,
-        idx: &'a [[u32; MAX_LANES]; SLOTS],
+        st: &'a Staged,
         out: &'a mut Got,
     }
 
     impl<const K: usize, const T: usize> Lookup<'_, K, T> {
         fn go<L: Lanes>(self) {
             for f in 0..ROW {
-                let v = L::lookup::<K, T>(self.cols, 16 * T, f, self.idx);
+                let v = L::lookup::<K, T>(self.cols, 16 * T, f, self.st);
                 let mut r = [[0.0f32; MAX_LANES]; SLOTS];
                 for (d, x) in r.iter_mut().zip(v) {
                     x.store(d);
@@ -728,10 +704,16 @@ mod tests {
                 *j = (s >> 8) % joints as u32;
             }
         }
+        let mut st = Staged::new(joints as u32 - 1, 1);
+        for (sl, lanes) in idx.iter().enumerate() {
+            for (l, &j) in lanes.iter().enumerate() {
+                st.set_offset(sl, l, j);
+            }
+        }
         let mut got = Got::new();
         Isa::new(b).unwrap().run(Lookup::<K, T> {
             cols,
-            idx: &idx,
+            st: &st,
             out: &mut got,
         });
         let n = match b {
@@ -784,25 +766,20 @@ mod tests {
     }
 
     /// `blend_fields` against `blend_rows` then `transpose_rows` of the same backend.
-    struct Fields<'a, const K: usize> {
+    struct Fields<'a, const K: usize, const HI: bool, const SIGNED: bool> {
         table: &'a [lanes::Row],
-        offs: &'a [[u32; MAX_LANES]; SLOTS],
-        sws: &'a [[f32; MAX_LANES]; SLOTS],
-        ws: &'a [[f32; MAX_LANES]; SLOTS],
-        same: bool,
-        hi: bool,
+        st: &'a Staged,
         out: &'a mut Vec<(u32, u32)>,
     }
 
-    impl<const K: usize> Fields<'_, K> {
+    impl<const K: usize, const HI: bool, const SIGNED: bool> Fields<'_, K, HI, SIGNED> {
         fn go<L: Lanes>(self) {
-            let sws = if self.same { self.ws } else { self.sws };
             let mut rows = [lanes::Row([0.0; ROW]); MAX_LANES];
-            let a = L::blend_fields::<K>(self.table, self.offs, sws, self.ws, &mut rows, self.hi);
+            let a = L::blend_fields::<K, HI, SIGNED>(self.table, self.st, &mut rows);
             let mut rows = [lanes::Row([0.0; ROW]); MAX_LANES];
-            L::blend_rows::<K>(self.table, self.offs, sws, self.ws, &mut rows, self.hi);
-            let b = L::transpose_rows(&rows, self.hi);
-            for f in 0..if self.hi { 12 } else { 8 } {
+            L::blend_rows::<K, HI, SIGNED>(self.table, self.st, &mut rows);
+            let b = L::transpose_rows(&rows, HI);
+            for f in 0..if HI { 12 } else { 8 } {
                 let (mut x, mut y) = ([0.0f32; MAX_LANES], [0.0f32; MAX_LANES]);
                 a[f].store(&mut x);
                 b[f].store(&mut y);
@@ -813,7 +790,7 @@ mod tests {
         }
     }
 
-    impl<const K: usize> Workload for Fields<'_, K> {
+    impl<const K: usize, const HI: bool, const SIGNED: bool> Workload for Fields<'_, K, HI, SIGNED> {
         fn reference(self) {
             self.go::<glam::Vec4>();
         }
@@ -839,48 +816,36 @@ mod tests {
                 lanes::Row(r)
             })
             .collect();
-        let (mut offs, mut sws, mut ws) = (
-            [[0u32; MAX_LANES]; SLOTS],
-            [[0.0f32; MAX_LANES]; SLOTS],
-            [[0.0f32; MAX_LANES]; SLOTS],
-        );
+        // Some joints past the table: staging clamps them to the last row.
+        let mut st = Staged::new(table.len() as u32 - 1, ROW as u32);
         for sl in 0..SLOTS {
             for l in 0..MAX_LANES {
-                // Some offsets past the table: both clamp them to the last row.
-                offs[sl][l] = (next() % 44) * ROW as u32;
-                ws[sl][l] = next() as f32 / (1 << 24) as f32;
-                sws[sl][l] = if next() % 2 == 0 {
-                    ws[sl][l]
+                st.set_offset(sl, l, next() % 44);
+                st.ws[sl][l] = next() as f32 / (1 << 24) as f32;
+                st.sws[sl][l] = if next() % 2 == 0 {
+                    st.ws[sl][l]
                 } else {
-                    -ws[sl][l]
+                    -st.ws[sl][l]
                 };
             }
         }
+        assert!(st.offs().iter().flatten().any(|&o| o == 39 * ROW as u32));
         for b in Backend::available() {
-            for (same, hi) in [(true, true), (true, false), (false, true), (false, false)] {
-                let mut out = Vec::new();
-                macro_rules! k {
-                    ($k:literal) => {
-                        Isa::new(b).unwrap().run(Fields::<$k> {
-                            table: &table,
-                            offs: &offs,
-                            sws: &sws,
-                            ws: &ws,
-                            same,
-                            hi,
-                            out: &mut out,
-                        })
-                    };
-                }
-                k!(1);
-                k!(2);
-                k!(3);
-                k!(4);
-                k!(8);
-                assert!(!out.is_empty());
-                for (i, (x, y)) in out.iter().enumerate() {
-                    assert_eq!(x, y, "{b}: same {same} hi {hi} value {i}");
-                }
+            let mut out = Vec::new();
+            macro_rules! k {
+                ($($k:literal),*) => {
+                    $(
+                        Isa::new(b).unwrap().run(Fields::<$k, true, true> { table: &table, st: &st, out: &mut out });
+                        Isa::new(b).unwrap().run(Fields::<$k, true, false> { table: &table, st: &st, out: &mut out });
+                        Isa::new(b).unwrap().run(Fields::<$k, false, true> { table: &table, st: &st, out: &mut out });
+                        Isa::new(b).unwrap().run(Fields::<$k, false, false> { table: &table, st: &st, out: &mut out });
+                    )*
+                };
+            }
+            k!(1, 2, 3, 4, 8);
+            assert!(!out.is_empty());
+            for (i, (x, y)) in out.iter().enumerate() {
+                assert_eq!(x, y, "{b}: value {i}");
             }
         }
     }
