@@ -13,7 +13,9 @@
 use super::palette::COHERENT_MIN_DOT;
 use super::palette::{DqPalette, MatrixPalette};
 use super::reference::{self, Influences};
-use crate::kernel::lanes::{Columns, Lanes, Row, Staged, COLUMN_JOINTS, MAX_LANES, ROW, SLOTS};
+use crate::kernel::lanes::{
+    Columns, Lanes, Row, SkinKernel, Staged, COLUMN_JOINTS, MAX_LANES, ROW, SLOTS,
+};
 use crate::kernel::Workload;
 use crate::par::Split;
 use glam::Vec3;
@@ -472,25 +474,52 @@ fn drive<L: Lanes, I: JointIndex, W: WeightElem, O: Out>(
     let mode = match pal {
         Pal::Lbs(_) => LBS,
         Pal::Dqs(p, _) if !p.unit_scale => DQS_SCALED,
-        Pal::Dqs(_, t) if t.signed && k > 1 => DQS_SIGNED,
+        Pal::Dqs(_, t) if t.signed => DQS_SIGNED,
         Pal::Dqs(..) => DQS,
     };
-    // One kernel per slot count up to 4; 5 to 7 slots run the 8-slot kernel with the
-    // slots past `k` on joint 0 at weight 0 (a few FMAs of zero, no extra code to compile).
+    // One kernel per slot count 1, 2, 4 and 8: 3 slots run the 4-slot kernel and 5 to 7
+    // the 8-slot one, with the slots past `k` on joint 0 at weight 0 (FMAs of zero, which
+    // change no bit: an accumulator that starts at +0 is never -0, and `x + ±0 = x`; fewer
+    // kernels to compile). One slot never needs the sign alignment.
     let a = (pal, table, cols, last, (nrm, tan), k);
+    // Each kernel a function of its own at this lane type (`SkinLanes::enter`).
+    macro_rules! go {
+        ($kk:expr, $m:expr) => {
+            L::enter(Walk::<'_, '_, '_, I, W, O, $kk, $m> { a, c: &mut c, n })
+        };
+    }
     macro_rules! walks {
         ($($k:pat => $kk:expr),*) => {
             match (k, mode) {
+                (1, LBS) => go!(1, LBS),
+                (1, DQS_SCALED) => go!(1, DQS_SCALED),
+                (1, _) => go!(1, DQS),
                 $(
-                    ($k, LBS) => walk::<L, I, W, O, $kk, LBS>(a, &mut c, n),
-                    ($k, DQS) => walk::<L, I, W, O, $kk, DQS>(a, &mut c, n),
-                    ($k, DQS_SIGNED) => walk::<L, I, W, O, $kk, DQS_SIGNED>(a, &mut c, n),
-                    ($k, _) => walk::<L, I, W, O, $kk, DQS_SCALED>(a, &mut c, n),
+                    ($k, LBS) => go!($kk, LBS),
+                    ($k, DQS) => go!($kk, DQS),
+                    ($k, DQS_SIGNED) => go!($kk, DQS_SIGNED),
+                    ($k, _) => go!($kk, DQS_SCALED),
                 )*
             }
         };
     }
-    walks!(1 => 1, 2 => 2, 3 => 3, 4 => 4, _ => SLOTS);
+    walks!(2 => 2, 3 | 4 => 4, _ => SLOTS);
+}
+
+/// One kernel of [`drive`]: [`walk`] with its slot count and mode.
+struct Walk<'a, 'c, 'd, I, W, O, const K: usize, const MODE: u8> {
+    a: WalkArgs<'a>,
+    c: &'c mut Chunk<'d, I, W, O>,
+    n: usize,
+}
+
+impl<I: JointIndex, W: WeightElem, O: Out, const K: usize, const MODE: u8> SkinKernel
+    for Walk<'_, '_, '_, I, W, O, K, MODE>
+{
+    #[inline(always)]
+    fn run<L: Lanes>(self) {
+        walk::<L, I, W, O, K, MODE>(self.a, self.c, self.n);
+    }
 }
 
 /// [`walk`]'s modes: LBS (fields 0..12, weights as stored).

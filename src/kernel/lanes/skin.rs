@@ -83,8 +83,32 @@ impl Staged {
     }
 }
 
+/// One skinning kernel (a slot count and mode of `skinning::kernel`'s walk), run by
+/// [`SkinLanes::enter`] at the lane type that enters it.
+pub(crate) trait SkinKernel {
+    /// The kernel at lane type `L`.
+    fn run<L: Lanes>(self);
+}
+
 /// The skinning kernels' lane operations (see the module docs).
 pub(crate) trait SkinLanes: Copy {
+    /// Runs `k` at this lane type in a function of its own (not inlined into the caller),
+    /// compiled with this backend's target features: each of a call's kernels (slot count x
+    /// mode) is then its own function, so a debug build's stack frame holds one kernel's
+    /// locals, not the sum of all of them, and LLVM allocates registers one kernel at a time.
+    /// Called only from code already running at this lane type (inside its token's
+    /// `#[target_feature]` entry). This version: a plain function boundary.
+    #[inline(always)]
+    fn enter<K: SkinKernel>(k: K)
+    where
+        Self: Lanes,
+    {
+        #[inline(never)]
+        fn inner<L: Lanes, K: SkinKernel>(k: K) {
+            k.run::<L>();
+        }
+        inner::<Self, K>(k);
+    }
     /// The blended palette row of each of the `N` lanes: `rows[l] = Σ_{s<K} w · row(offs[s][l])`
     /// with `w = sws[s][l]` for fields 0..8 when `SIGNED` (else `ws[s][l]`) and `ws[s][l]` for
     /// fields 8.. (`mul_add` in slot order, the weights broadcast). Without `HI` only fields

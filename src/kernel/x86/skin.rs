@@ -9,7 +9,7 @@ use core::arch::x86::*;
 use core::arch::x86_64::*;
 
 use super::{F32x16, F32x8};
-use crate::kernel::lanes::{self, Lanes, SkinLanes, Staged, ROW, SLOTS};
+use crate::kernel::lanes::{self, Lanes, SkinKernel, SkinLanes, Staged, ROW, SLOTS};
 
 /// Joints up to which the AVX2 skinning kernels read the palette by field from registers
 /// ([`SkinLanes::lookup`]) rather than blending rows: 0, rows always. The lookup costs `2 T`
@@ -22,6 +22,19 @@ use crate::kernel::lanes::{self, Lanes, SkinLanes, Staged, ROW, SLOTS};
 const AVX2_LOOKUP_JOINTS: usize = 0;
 
 impl SkinLanes for F32x8 {
+    /// A function of its own compiled for AVX2 + FMA (the features of the `Avx2` token's
+    /// entry, the only place an `F32x8` kernel runs).
+    #[inline(always)]
+    fn enter<K: SkinKernel>(k: K) {
+        #[inline(never)]
+        #[target_feature(enable = "avx2,fma")]
+        fn inner<K: SkinKernel>(k: K) {
+            k.run::<F32x8>();
+        }
+        // SAFETY: `F32x8` kernels run only inside the `Avx2` token's entry (module docs),
+        // made only where the CPU has AVX2 and FMA, the features `inner` is compiled for.
+        unsafe { inner(k) }
+    }
     #[inline(always)]
     fn transpose_rows(rows: &[lanes::Row; lanes::MAX_LANES], hi: bool) -> [Self; 16] {
         Self::transpose16(rows, hi)
@@ -255,6 +268,19 @@ unsafe fn pair8<const K: usize, const HI: bool, const SIGNED: bool>(
 }
 
 impl SkinLanes for F32x16 {
+    /// A function of its own compiled for the `Avx512` token's features (the only place an
+    /// `F32x16` kernel runs).
+    #[inline(always)]
+    fn enter<K: SkinKernel>(k: K) {
+        #[inline(never)]
+        #[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
+        fn inner<K: SkinKernel>(k: K) {
+            k.run::<F32x16>();
+        }
+        // SAFETY: `F32x16` kernels run only inside the `Avx512` token's entry (module docs),
+        // made only where the CPU has these features, the ones `inner` is compiled for.
+        unsafe { inner(k) }
+    }
     /// All 16 fields whatever `hi` (one 16x16 transpose; the unused fields are not read).
     #[inline(always)]
     fn transpose_rows(rows: &[lanes::Row; lanes::MAX_LANES], hi: bool) -> [Self; 16] {
