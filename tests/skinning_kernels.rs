@@ -1,0 +1,233 @@
+//! The skinning kernels' shared code paths against each other: a skin of 3 influences runs the
+//! 4-slot kernel and one of 5 to 7 the 8-slot kernel, with the missing slots at weight 0; the
+//! same vertices with those slots stored explicitly (weight 0 on some joint) must give the
+//! same bits, on every backend, for LBS, DQS on a coherent palette and DQS with the sign
+//! alignment (a spread palette, the pivot often a later slot), u8 and u16 indices, f32 and
+//! unorm8 weights, whole vectors and tails. And the sign-aligning kernel against an f64
+//! Kavan blend where the pivot is a later slot and a slot after it is antipodal.
+
+#![allow(clippy::needless_range_loop)] // index loops over parallel arrays read best in tests
+
+mod rng;
+
+use dualquat::skinning::{DqPalette, MatrixPalette, Skin};
+use dualquat::{Backend, DualQuat, Engine, Points};
+use glam::{Affine3A, DQuat, DVec3, Quat, Vec3};
+use rng::Rng;
+
+fn v3(r: &mut Rng, s: f64) -> Vec3 {
+    Vec3::new(
+        r.range(-s, s) as f32,
+        r.range(-s, s) as f32,
+        r.range(-s, s) as f32,
+    )
+}
+
+fn below(r: &mut Rng, n: usize) -> usize {
+    (r.next_u64() % n as u64) as usize
+}
+
+fn palette(r: &mut Rng, joints: usize, amp: f64) -> Vec<Affine3A> {
+    (0..joints)
+        .map(|_| {
+            let axis = v3(r, 1.0).normalize_or(Vec3::X);
+            Affine3A::from_rotation_translation(
+                Quat::from_axis_angle(axis, r.range(-amp, amp) as f32),
+                v3(r, 2.0),
+            )
+        })
+        .collect()
+}
+
+/// Joints and weights of `n` vertices, 8 slots each; slots `k..8` weight 0 (random joints).
+/// Every third vertex has a zero first weight (the DQS pivot is then a later slot).
+fn influences(r: &mut Rng, n: usize, k: usize, joints: usize) -> (Vec<[u16; 8]>, Vec<[f32; 8]>) {
+    let mut jj = vec![[0u16; 8]; n];
+    let mut ww = vec![[0f32; 8]; n];
+    for i in 0..n {
+        let mut sum = 0.0;
+        for s in 0..8 {
+            jj[i][s] = below(r, joints) as u16;
+            if s < k && !(s == 0 && k > 1 && i % 3 == 0) {
+                ww[i][s] = r.range(0.05, 1.0) as f32;
+                sum += ww[i][s];
+            }
+        }
+        for s in 0..8 {
+            ww[i][s] /= sum;
+        }
+    }
+    (jj, ww)
+}
+
+/// A skin of `k` influences (slots `0..k` of `jj`, `ww`), u8 or u16 indices, f32 or unorm8
+/// weights (the unorm8 ones from the f32 ones, a first non-zero slot kept non-zero).
+fn skin(
+    pos: &[Vec3],
+    jj: &[[u16; 8]],
+    ww: &[[f32; 8]],
+    k: usize,
+    u16_idx: bool,
+    unorm: bool,
+) -> Skin {
+    let half = |h: usize| -> (Vec<[u16; 4]>, Vec<[f32; 4]>) {
+        (
+            jj.iter()
+                .map(|j| [j[4 * h], j[4 * h + 1], j[4 * h + 2], j[4 * h + 3]])
+                .collect(),
+            ww.iter()
+                .map(|w| [w[4 * h], w[4 * h + 1], w[4 * h + 2], w[4 * h + 3]])
+                .collect(),
+        )
+    };
+    let nrm: Vec<Vec3> = pos.iter().map(|p| p.normalize_or(Vec3::Y)).collect();
+    let mut b = Skin::builder(pos).normals(&nrm).influences(k);
+    let u8s = |v: &[[u16; 4]]| -> Vec<[u8; 4]> { v.iter().map(|j| j.map(|c| c as u8)).collect() };
+    let q8 = |v: &[[f32; 4]]| -> Vec<[u8; 4]> {
+        v.iter()
+            .map(|w| w.map(|x| (x * 255.0).round().max(if x > 0.0 { 1.0 } else { 0.0 }) as u8))
+            .collect()
+    };
+    for h in 0..if k > 4 { 2 } else { 1 } {
+        let (j, w) = half(h);
+        b = match (h, u16_idx) {
+            (0, true) => b.joints_u16(&j),
+            (0, false) => b.joints_u8(&u8s(&j)),
+            (_, true) => b.joints1_u16(&j),
+            (_, false) => b.joints1_u8(&u8s(&j)),
+        };
+        b = match (h, unorm) {
+            (0, false) => b.weights_f32(&w),
+            (0, true) => b.weights_unorm8(&q8(&w)),
+            (_, false) => b.weights1_f32(&w),
+            (_, true) => b.weights1_unorm8(&q8(&w)),
+        };
+    }
+    b.build(64).expect("valid skin")
+}
+
+fn run(e: &Engine, s: &Skin, lbs: Option<&MatrixPalette>, dqs: Option<&DqPalette>) -> Vec<u32> {
+    let n = s.len();
+    let (mut p, mut q) = (Points::zeros(n), Points::zeros(n));
+    match (lbs, dqs) {
+        (Some(l), _) => e.skin_lbs(s, l, &mut p, Some(&mut q)).unwrap(),
+        (_, Some(d)) => e.skin_dqs(s, d, &mut p, Some(&mut q)).unwrap(),
+        _ => unreachable!(),
+    }
+    p.to_vec3s()
+        .iter()
+        .chain(q.to_vec3s().iter())
+        .flat_map(|v| v.to_array().map(f32::to_bits))
+        .collect()
+}
+
+#[test]
+fn missing_slots_are_the_bits_of_explicit_zero_weights() {
+    let mut r = Rng(2024);
+    let coherent = palette(&mut r, 64, 0.5);
+    let spread = palette(&mut r, 64, 3.1);
+    let lp = MatrixPalette::from_affines(&coherent);
+    let dc = DqPalette::from_affines(&coherent).unwrap();
+    let ds = DqPalette::from_affines(&spread).unwrap();
+    assert!(dc.is_coherent() && !ds.is_coherent());
+    let mut case = 0;
+    for (k, wide) in [(3, 4), (5, 8), (6, 8), (7, 8)] {
+        for n in [1usize, 5, 8, 13, 16, 23, 200] {
+            let (u16_idx, unorm) = (case % 2 == 1, case % 3 == 2);
+            case += 1;
+            let pos: Vec<Vec3> = (0..n).map(|_| v3(&mut r, 3.0)).collect();
+            let (jj, ww) = influences(&mut r, n, k, 64);
+            let a = skin(&pos, &jj, &ww, k, u16_idx, unorm);
+            let b = skin(&pos, &jj, &ww, wide, u16_idx, unorm);
+            assert_eq!((a.influences(), b.influences()), (k, wide));
+            for be in Backend::available() {
+                let e = Engine::new().serial().with_backend(be).unwrap();
+                let what = format!("{be} k {k} n {n} u16 {u16_idx} unorm {unorm}");
+                assert_eq!(
+                    run(&e, &a, Some(&lp), None),
+                    run(&e, &b, Some(&lp), None),
+                    "lbs {what}"
+                );
+                assert_eq!(
+                    run(&e, &a, None, Some(&dc)),
+                    run(&e, &b, None, Some(&dc)),
+                    "dqs {what}"
+                );
+                assert_eq!(
+                    run(&e, &a, None, Some(&ds)),
+                    run(&e, &b, None, Some(&ds)),
+                    "spread {what}"
+                );
+            }
+        }
+    }
+}
+
+/// Kavan's blend in f64 of one vertex (pivot: the first slot with a non-zero weight).
+fn kavan(dqs: &[DualQuat], j: &[usize], w: &[f32], p: Vec3) -> DVec3 {
+    let dq = |k: usize| (dqs[k].real.as_dquat(), dqs[k].dual.as_dquat());
+    let pivot = (0..j.len())
+        .find(|&s| w[s] > 0.0)
+        .map(|s| dq(j[s]).0)
+        .unwrap();
+    let zero = DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0);
+    let (mut br, mut bd) = (zero, zero);
+    for s in 0..j.len() {
+        let (r, d) = dq(j[s]);
+        let ws = f64::from(w[s]) * if r.dot(pivot) < 0.0 { -1.0 } else { 1.0 };
+        br += r * ws;
+        bd += d * ws;
+    }
+    let len = br.length();
+    let (r, d) = (br * (1.0 / len), bd * (1.0 / len));
+    let t = (d * r.conjugate()) * 2.0;
+    r * p.as_dvec3() + DVec3::new(t.x, t.y, t.z)
+}
+
+#[test]
+fn sign_alignment_follows_a_later_pivot() {
+    // Rotations about x by 0, 2.4 and 4.8 rad (joint 2 stored negated): joints 0 and 1, and
+    // 1 and 2, are in one hemisphere, 0 and 2 are not, so no choice of signs makes every pair
+    // agree and the kernel aligns per vertex. Joint 3: about y.
+    let rt = |q: Quat, t: Vec3| DualQuat::from_rotation_translation(q, t);
+    let dqs = vec![
+        rt(Quat::from_rotation_x(0.0), Vec3::new(0.5, 0.0, 0.0)),
+        rt(Quat::from_rotation_x(2.4), Vec3::new(0.0, 1.0, 0.0)),
+        -rt(Quat::from_rotation_x(4.8), Vec3::new(0.0, 0.0, 1.0)),
+        rt(Quat::from_rotation_y(1.0), Vec3::new(1.0, 1.0, 0.0)),
+    ];
+    let pal = DqPalette::from_dual_quats(&dqs).unwrap();
+    assert!(!pal.is_coherent());
+    let mut r = Rng(7);
+    let n = 37;
+    let pos: Vec<Vec3> = (0..n).map(|_| v3(&mut r, 2.0)).collect();
+    // The pivot slot 0, 1 or 2 (zero weights before it, on joints on either side of it),
+    // with a slot after it to negate (joint 2 against a pivot on joint 0) or not.
+    let patterns: [([u8; 4], [f32; 4]); 4] = [
+        ([0, 1, 2, 3], [0.4, 0.3, 0.2, 0.1]),
+        ([3, 1, 2, 0], [0.0, 0.5, 0.3, 0.2]),
+        ([2, 2, 0, 1], [0.0, 0.0, 0.5, 0.5]),
+        ([2, 0, 1, 2], [0.0, 0.5, 0.3, 0.2]),
+    ];
+    let jj: Vec<[u8; 4]> = (0..n).map(|i| patterns[i % 4].0).collect();
+    let ww: Vec<[f32; 4]> = (0..n).map(|i| patterns[i % 4].1).collect();
+    let skin = Skin::builder(&pos)
+        .joints_u8(&jj)
+        .weights_f32(&ww)
+        .build(4)
+        .unwrap();
+    for be in Backend::available() {
+        let e = Engine::new().serial().with_backend(be).unwrap();
+        let mut p = Points::zeros(n);
+        e.skin_dqs(&skin, &pal, &mut p, None).unwrap();
+        for i in 0..n {
+            let j = jj[i].map(usize::from);
+            let want = kavan(pal.dual_quats(), &j, &ww[i], pos[i]);
+            let got = p.get(i).unwrap().as_dvec3();
+            assert!(
+                (got - want).abs().max_element() < 2e-5,
+                "{be} vertex {i}: {got} vs {want}"
+            );
+        }
+    }
+}
