@@ -31,11 +31,23 @@ impl JointIndex for u32 {}
 pub(crate) trait WeightElem: Copy + Send + Sync {
     /// The weight as `f32` (`c / 255`, `c / 65535` for the unorm types).
     fn to_f32(self) -> f32;
+    /// `dst[l] = src[l].to_f32()` for the `dst.len() <= src.len()` lanes (one vector copy for
+    /// `f32`, which LLVM does not make of the loop).
+    #[inline(always)]
+    fn to_f32s(src: &[Self], dst: &mut [f32]) {
+        for (d, &x) in dst.iter_mut().zip(src) {
+            *d = x.to_f32();
+        }
+    }
 }
 impl WeightElem for f32 {
     #[inline(always)]
     fn to_f32(self) -> f32 {
         self
+    }
+    #[inline(always)]
+    fn to_f32s(src: &[Self], dst: &mut [f32]) {
+        dst.copy_from_slice(&src[..dst.len()]);
     }
 }
 impl WeightElem for u8 {
@@ -570,28 +582,25 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MO
         DQS_SCALED => 10,
         _ => 8,
     };
+    let rigid = matches!(pal, Pal::Lbs(p) if p.rigid);
     let mut rows = [Row([0.0f32; ROW]); MAX_LANES];
-    // Row offsets (`joint * ROW`), or joint indices for the register lookup (only on a
-    // backend that has one).
-    let mul = if L::LOOKUP_JOINTS > 0 && cols.is_some() {
-        1
-    } else {
-        ROW as u32
-    };
-    let mut st = Staged::new(last, mul);
+    let mut st = Staged::new(last);
     let joints = last as usize + 1;
-    // Slots `k..K` (only when 5 to 7 slots run the 8-slot kernel) stay joint 0, weight 0.
+    // Slots `k..K` (3 slots in the 4-slot kernel, 5 to 7 in the 8-slot one) stay weight 0;
+    // their offsets are staged from the chunk's repeated slot (whole vectors: a constant
+    // slot count, so the slot loop unrolls).
     let used = k.min(K);
+    // The columns as locals (not reloaded through `c` every vector).
+    let (idx, wts) = (c.idx, c.w);
     let mut i = 0;
     while i < n {
         let end = (i + L::N).min(n);
         let m = end - i;
         if m == L::N {
-            for s in 0..used {
-                st.stage_offsets(s, L::N, &c.idx[s][i..end]);
-                let (wx, ws) = (&c.w[s][i..end], &mut st.ws[s][..L::N]);
-                for l in 0..L::N {
-                    ws[l] = wx[l].to_f32();
+            for s in 0..K {
+                st.stage_offsets(s, L::N, &idx[s][i..end]);
+                if s < used {
+                    W::to_f32s(&wts[s][i..end], &mut st.ws[s][..L::N]);
                 }
             }
         } else {
@@ -670,19 +679,11 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MO
             ],
             _ => [L::zero(); 4],
         };
-        let (p, nv, t3) = match pal {
-            Pal::Lbs(pl) if MODE == LBS => {
-                lbs_vector(&f, pl.rigid, p, nv, [tv[0], tv[1], tv[2]], nrm, tan)
-            }
-            _ => dqs_vector(
-                &f,
-                MODE != DQS_SCALED,
-                p,
-                nv,
-                [tv[0], tv[1], tv[2]],
-                nrm,
-                tan,
-            ),
+        let t3 = [tv[0], tv[1], tv[2]];
+        let (p, nv, t3) = if MODE == LBS {
+            lbs_vector(&f, rigid, p, nv, t3, nrm, tan)
+        } else {
+            dqs_vector(&f, MODE != DQS_SCALED, p, nv, t3, nrm, tan)
         };
         c.out.put::<L>(i, end, p, nv, [t3[0], t3[1], t3[2], tv[3]]);
         i = end;

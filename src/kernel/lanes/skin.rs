@@ -13,7 +13,7 @@ use super::{Lanes, MAX_LANES};
 pub(crate) const SLOTS: usize = 8;
 
 /// One vector's influences as the kernels stage them: per slot, each lane's row offset
-/// (`joint * ROW`, or the joint itself for [`SkinLanes::lookup`]), its weight as stored
+/// (`joint * ROW`; [`SkinLanes::lookup`] divides by `ROW`), its weight as stored
 /// (`ws`) and, for DQS with sign alignment, its sign-aligned weight (`sws`). Every offset is
 /// at most [`max`](Self::max): the offsets are private and written only by methods that clamp
 /// (so a backend that reads rows unchecked needs one comparison of `max` with its table a
@@ -27,27 +27,25 @@ pub(crate) struct Staged {
     /// DQS's sign-aligned weights (the signed kernels only).
     pub sws: [[f32; MAX_LANES]; SLOTS],
     last: u32,
-    mul: u32,
 }
 
 impl Staged {
-    /// Offsets `min(joint, last) * mul` (`mul` = [`ROW`] for row offsets, 1 for joints);
-    /// everything zero. Panics if `last * mul` overflows a `u32`.
+    /// Offsets `min(joint, last) * ROW`; everything zero. Panics unless `last * ROW` fits
+    /// an `i32` (the AVX-512 gathers read offsets as signed).
     #[inline(always)]
-    pub(crate) fn new(last: u32, mul: u32) -> Self {
-        assert!(last.checked_mul(mul).is_some());
+    pub(crate) fn new(last: u32) -> Self {
+        assert!(last <= i32::MAX as u32 / ROW as u32);
         Self {
             offs: [[0; MAX_LANES]; SLOTS],
             ws: [[0.0; MAX_LANES]; SLOTS],
             sws: [[0.0; MAX_LANES]; SLOTS],
             last,
-            mul,
         }
     }
-    /// The largest offset any lane may hold: `last * mul`.
+    /// The largest offset any lane may hold: `last * ROW`.
     #[inline(always)]
     pub(crate) fn max(&self) -> u32 {
-        self.last * self.mul
+        self.last * ROW as u32
     }
     /// The offsets, `[slot][lane]`, each at most [`max`](Self::max).
     #[inline(always)]
@@ -55,23 +53,23 @@ impl Staged {
         &self.offs
     }
     /// Lanes `0..n` of slot `s`'s offsets from joints `ix[..n]` (clamped to `last`, times
-    /// `mul`). With `n` a constant (`L::N`) and `ix` exactly `n` long, a fixed-length loop
+    /// `ROW`). With `n` a constant (`L::N`) and `ix` exactly `n` long, a fixed-length loop
     /// LLVM turns into a few vector instructions (widen, clamp, shift) with no per-lane
     /// bounds checks.
     #[inline(always)]
     pub(crate) fn stage_offsets<I: Copy + Into<u32>>(&mut self, s: usize, n: usize, ix: &[I]) {
         let ix = &ix[..n];
-        let (last, mul) = (self.last, self.mul);
+        let last = self.last;
         let o = &mut self.offs[s][..n];
         for l in 0..n {
             let j: u32 = ix[l].into();
-            o[l] = j.min(last) * mul;
+            o[l] = j.min(last) * ROW as u32;
         }
     }
-    /// Lane `l` of slot `s`'s offset from joint `j` (clamped to `last`, times `mul`).
+    /// Lane `l` of slot `s`'s offset from joint `j` (clamped to `last`, times `ROW`).
     #[inline(always)]
     pub(crate) fn set_offset(&mut self, s: usize, l: usize, j: u32) {
-        self.offs[s][l] = j.min(self.last) * self.mul;
+        self.offs[s][l] = j.min(self.last) * ROW as u32;
     }
     /// Every lane of every slot joint 0 with weight 0, except slot 0 at weight 1 (the padding
     /// of a partial vector: a valid vertex, so no lane computes on garbage or divides by 0).
@@ -207,8 +205,8 @@ pub(crate) trait SkinLanes: Copy {
     /// Joints up to which this backend's [`lookup`](Self::lookup) runs from registers (by
     /// permutes); 0 when it has no such lookup and the kernels blend rows instead.
     const LOOKUP_JOINTS: usize = 0;
-    /// Field `f` of joint `st.offs()[s][l]` for each lane and slot `s < K` (slots past `K`
-    /// zero), from a palette of `joints` joints by field (`st` staged with `mul` 1). Indices
+    /// Field `f` of joint `st.offs()[s][l] / ROW` for each lane and slot `s < K` (slots past
+    /// `K` zero), from a palette of `joints` joints by field. Indices
     /// must be below `joints` (the kernels clamp them when they stage them); this version
     /// clamps again, the x86 ones
     /// permute registers, so no index reads outside the palette either way.
@@ -234,7 +232,7 @@ pub(crate) trait SkinLanes: Copy {
         for (s, o) in out.iter_mut().enumerate().take(K) {
             let mut b = [0.0f32; MAX_LANES];
             for (x, &j) in b.iter_mut().zip(idx[s].iter()).take(Self::N) {
-                *x = cols.0[f][(j as usize).min(last)];
+                *x = cols.0[f][(j as usize / ROW).min(last)];
             }
             *o = Self::load(&b);
         }

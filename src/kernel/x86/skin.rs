@@ -111,7 +111,7 @@ impl SkinLanes for F32x8 {
                 *tv = _mm256_load_ps(p.add(8 * v));
             }
             for s in 0..K {
-                let i = _mm256_loadu_si256(idx[s].as_ptr().cast());
+                let i = _mm256_srli_epi32::<4>(_mm256_loadu_si256(idx[s].as_ptr().cast()));
                 let b3 = _mm256_castsi256_ps(_mm256_slli_epi32::<28>(i));
                 let q0 = _mm256_blendv_ps(
                     _mm256_permutevar8x32_ps(t[0], i),
@@ -334,7 +334,7 @@ impl SkinLanes for F32x16 {
             let t2 = _mm512_load_ps(c.as_ptr().add(32));
             let t3 = _mm512_load_ps(c.as_ptr().add(48));
             for s in 0..K {
-                let i = _mm512_loadu_si512(idx[s].as_ptr().cast());
+                let i = _mm512_srli_epi32::<4>(_mm512_loadu_si512(idx[s].as_ptr().cast()));
                 out[s] = Self(if T == 1 {
                     _mm512_permutexvar_ps(i, t0)
                 } else if T == 2 {
@@ -396,7 +396,7 @@ impl F32x16 {
         let base = checked_base(table, st);
         // SAFETY: AVX-512F present (module docs); every offset is at most `st.max()`, a row
         // of the table (`checked_base`), and the field below 4, so every lane reads inside
-        // `table` (offsets are below 2^31: `Staged::new` keeps `last * 16` in a `u32` and
+        // `table` (offsets are below 2^31: `Staged::new` keeps `last * 16` in an `i32` and
         // the table is a slice of 64-byte rows).
         unsafe {
             let v = _mm512_load_si512(st.offs()[s].as_ptr().cast());
@@ -730,7 +730,7 @@ mod tests {
                 *j = (s >> 8) % joints as u32;
             }
         }
-        let mut st = Staged::new(joints as u32 - 1, 1);
+        let mut st = Staged::new(joints as u32 - 1);
         for (sl, lanes) in idx.iter().enumerate() {
             for (l, &j) in lanes.iter().enumerate() {
                 st.set_offset(sl, l, j);
@@ -843,7 +843,7 @@ mod tests {
             })
             .collect();
         // Some joints past the table: staging clamps them to the last row.
-        let mut st = Staged::new(table.len() as u32 - 1, ROW as u32);
+        let mut st = Staged::new(table.len() as u32 - 1);
         for sl in 0..SLOTS {
             for l in 0..MAX_LANES {
                 st.set_offset(sl, l, next() % 44);
