@@ -480,11 +480,10 @@ fn drive<L: Lanes, I: JointIndex, W: WeightElem, O: Out>(
     // its canonical joints is not in one hemisphere, see `DqPalette`); a coherent palette
     // blends with the weights as stored, which gives the same motion (module docs).
     // The kernel's mode is a constant of its loop: LBS (12 fields), DQS of unit scales (8
-    // fields) as stored or sign-aligned, and DQS with scales (10 fields), which always aligns
-    // signs (on a coherent palette the alignment negates nothing: the same motion; such
-    // palettes are rare, and one kernel fewer to compile).
+    // fields) and DQS with scales (10 fields), each DQS as stored or sign-aligned.
     let mode = match pal {
         Pal::Lbs(_) => LBS,
+        Pal::Dqs(p, t) if !p.unit_scale && t.signed => DQS_SCALED_SIGNED,
         Pal::Dqs(p, _) if !p.unit_scale => DQS_SCALED,
         Pal::Dqs(_, t) if t.signed => DQS_SIGNED,
         Pal::Dqs(..) => DQS,
@@ -504,13 +503,14 @@ fn drive<L: Lanes, I: JointIndex, W: WeightElem, O: Out>(
         ($($k:pat => $kk:expr),*) => {
             match (k, mode) {
                 (1, LBS) => go!(1, LBS),
-                (1, DQS_SCALED) => go!(1, DQS_SCALED),
-                (1, _) => go!(1, DQS),
+                (1, DQS | DQS_SIGNED) => go!(1, DQS),
+                (1, _) => go!(1, DQS_SCALED),
                 $(
                     ($k, LBS) => go!($kk, LBS),
                     ($k, DQS) => go!($kk, DQS),
                     ($k, DQS_SIGNED) => go!($kk, DQS_SIGNED),
-                    ($k, _) => go!($kk, DQS_SCALED),
+                    ($k, DQS_SCALED) => go!($kk, DQS_SCALED),
+                    ($k, _) => go!($kk, DQS_SCALED_SIGNED),
                 )*
             }
         };
@@ -540,8 +540,10 @@ const LBS: u8 = 0;
 const DQS: u8 = 1;
 /// DQS of unit scales with Kavan's sign alignment per vertex (fields 0..8).
 const DQS_SIGNED: u8 = 2;
-/// DQS with scales (fields 0..10), sign-aligned.
+/// DQS with scales (fields 0..10), weights as stored.
 const DQS_SCALED: u8 = 3;
+/// DQS with scales (fields 0..10), sign-aligned.
+const DQS_SCALED_SIGNED: u8 = 4;
 
 #[inline(always)]
 fn ld<L: Lanes>(s: &[f32], i: usize, end: usize) -> L {
@@ -575,11 +577,12 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MO
 ) {
     // Fields 8.. (LBS's third row, DQS's scale and weight sum) blended and transposed only
     // where they are read.
-    let hi = MODE == LBS || MODE == DQS_SCALED;
-    let signed = MODE == DQS_SIGNED || MODE == DQS_SCALED;
+    let scaled = MODE == DQS_SCALED || MODE == DQS_SCALED_SIGNED;
+    let hi = MODE == LBS || scaled;
+    let signed = MODE == DQS_SIGNED || MODE == DQS_SCALED_SIGNED;
     let fields = match MODE {
         LBS => 12,
-        DQS_SCALED => 10,
+        _ if scaled => 10,
         _ => 8,
     };
     let rigid = matches!(pal, Pal::Lbs(p) if p.rigid);
@@ -683,7 +686,7 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MO
         let (p, nv, t3) = if MODE == LBS {
             lbs_vector(&f, rigid, p, nv, t3, nrm, tan)
         } else {
-            dqs_vector(&f, MODE != DQS_SCALED, p, nv, t3, nrm, tan)
+            dqs_vector(&f, !scaled, p, nv, t3, nrm, tan)
         };
         c.out.put::<L>(i, end, p, nv, [t3[0], t3[1], t3[2], tv[3]]);
         i = end;
