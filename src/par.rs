@@ -177,8 +177,9 @@ fn bytes_per_ns(total: f64) -> f64 {
 /// it, short enough that the last block claimed leaves the others little to wait for.
 const BLOCK_NS: f64 = 20_000.0;
 
-/// Blocks per team member at most (for balance when a member is slow).
-const BLOCKS_PER_THREAD: usize = 8;
+/// Blocks per team member at most (for balance when a member is slow, and so that the block
+/// a preempted helper holds at the end is short).
+const BLOCKS_PER_THREAD: usize = 32;
 
 impl Cost {
     /// The estimated serial time of `len` elements, in nanoseconds.
@@ -250,7 +251,7 @@ impl Policy {
             None => {
                 let join = join_ns();
                 if est >= AUTO_MIN_NS.max(2 * join) as f64 {
-                    true
+                    guard().allows(est)
                 } else {
                     if est >= AUTO_MIN_NS as f64 {
                         JOIN_NS.store(join - join / 16, Ordering::Relaxed);
@@ -280,6 +281,110 @@ fn record_join(ns: u64) {
     JOIN_NS.store(new, Ordering::Relaxed);
 }
 
+/// What a split call measured, for the [`Guard`]: from the team's start to the end of its
+/// wait, and the caller's own share.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Outcome {
+    /// Nanoseconds from the start of the team to the end of the caller's wait.
+    pub wall_ns: f64,
+    /// Nanoseconds from the start to the end of the caller's last block.
+    pub work_ns: f64,
+    /// Elements the caller ran itself.
+    pub mine: usize,
+    /// Elements of the call.
+    pub len: usize,
+    /// Whether the call ran on the crate's helper pool (else on `rayon::scope`).
+    #[cfg_attr(not(test), allow(dead_code))]
+    pub pooled: bool,
+}
+
+impl Outcome {
+    /// The serial time the caller's own rate predicts for the whole call (the caller works
+    /// from the start to its last block without a pause, so its rate is its elements over
+    /// that time); `None` when it ran nothing.
+    fn serial_ns(&self) -> Option<f64> {
+        (self.mine > 0).then(|| self.work_ns * self.len as f64 / self.mine as f64)
+    }
+}
+
+/// The automatic policy's guard against late helpers. A helper preempted while it holds a
+/// block (the other core taken by another process) keeps the caller waiting a scheduler
+/// tick or more: split calls of 2e6 points ran at 0.13-0.42x serial with the second core
+/// busy. After each split call the guard compares the call's wall time with the serial time
+/// the caller's own rate predicts ([`Outcome`]). A call slower than [`LOST`] of that is
+/// lost: the next calls that would split run serially until their estimated serial time
+/// adds up to [`DEBT_FACTOR`] times the time lost, doubled for every loss in a row (at most
+/// `2^(MAX_STRIKES - 1)` times, and [`MAX_DEBT_NS`] in all); then a call splits again (a
+/// probe). A call that beats the prediction clears the strikes. So a lost probe costs at
+/// most about `1 / DEBT_FACTOR` of the serial work around it, and a quiet machine loses a
+/// call or two of gain to a noisy loss.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Guard {
+    /// Estimated serial nanoseconds still to run serially before the next probe.
+    debt_ns: f64,
+    /// Losses in a row.
+    strikes: u32,
+}
+
+/// A call slower than serial by more than this factor is lost (the target: never below
+/// 0.95x serial).
+const LOST: f64 = 0.95;
+/// Serial work run after a loss, in multiples of the time lost.
+const DEBT_FACTOR: f64 = 20.0;
+/// The doubling stops after this many losses in a row.
+const MAX_STRIKES: u32 = 6;
+/// The serial work after a loss never exceeds one second (a machine that turns quiet splits
+/// again soon).
+const MAX_DEBT_NS: f64 = 1e9;
+
+impl Guard {
+    /// No debt, no strikes.
+    pub(crate) const NEW: Guard = Guard {
+        debt_ns: 0.0,
+        strikes: 0,
+    };
+
+    /// Whether a call of estimated serial time `est` ns that the threshold splits may split
+    /// now; `false` pays `est` off the debt.
+    pub(crate) fn allows(&mut self, est: f64) -> bool {
+        if self.debt_ns <= 0.0 {
+            return true;
+        }
+        self.debt_ns -= est;
+        false
+    }
+
+    /// Learns from a split call.
+    pub(crate) fn record(&mut self, o: &Outcome) {
+        let Some(serial) = o.serial_ns() else {
+            return;
+        };
+        if LOST * o.wall_ns > serial {
+            self.strikes = (self.strikes + 1).min(MAX_STRIKES);
+            let doubling = f64::from(1u32 << (self.strikes - 1));
+            self.debt_ns = ((o.wall_ns - serial) * DEBT_FACTOR * doubling).min(MAX_DEBT_NS);
+        } else if o.wall_ns <= serial {
+            self.strikes = 0;
+        }
+    }
+
+    /// Whether the next call that would split runs serially.
+    #[cfg(test)]
+    pub(crate) fn in_debt(&self) -> bool {
+        self.debt_ns > 0.0
+    }
+}
+
+/// The process's guard (every automatic engine shares it: the helpers and the cores are
+/// the process's). Locked once by a call that reaches the threshold, and once after it
+/// splits; nothing panics while it is held.
+fn guard() -> std::sync::MutexGuard<'static, Guard> {
+    static GUARD: std::sync::Mutex<Guard> = std::sync::Mutex::new(Guard::NEW);
+    GUARD
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
 /// Calls `f` on parts of `parts` (which holds `len` elements) that together cover it once:
 /// as one call, or (see the module docs) shared by a team when `policy` allows and the
 /// estimated serial time `cost.serial_ns(len)` reaches `policy.threshold_ns()`. Block
@@ -303,6 +408,9 @@ pub(crate) fn run<S: Split, F: Fn(S) + Sync>(
 /// 7 of 100 Fox, one core waited up to a block at the end). Blocks of equal length, not
 /// long ones first (guided scheduling): a helper preempted while it holds a block (the
 /// other cores busy) keeps the caller waiting for that block, so none may be long.
+///
+/// With the automatic threshold, the [`Guard`] learns from every split call whether the
+/// helpers came late, and keeps the next calls serial for a while when they did.
 pub(crate) fn run_grain<S: Split, F: Fn(S) + Sync>(
     parts: S,
     len: usize,
@@ -317,7 +425,7 @@ pub(crate) fn run_grain<S: Split, F: Fn(S) + Sync>(
         let est = cost.serial_ns(len);
         // The thread count last: `rayon::current_num_threads` reads a thread-local and the
         // global registry, ~18 ns that a call under the threshold should not pay.
-        if len >= 2 * grain && policy.splits(est) && rayon::current_num_threads() > 1 {
+        if len >= 2 * grain && rayon::current_num_threads() > 1 && policy.splits(est) {
             let threads = rayon::current_num_threads();
             let most = if grain == 1 {
                 len
@@ -326,7 +434,10 @@ pub(crate) fn run_grain<S: Split, F: Fn(S) + Sync>(
             };
             let blocks = ((est / BLOCK_NS) as usize).clamp(2, most.max(2));
             let block = len.div_ceil(blocks).div_ceil(grain) * grain;
-            team::run(parts, len, block, threads - 1, policy.spin_ns(), f);
+            let outcome = team::run(parts, len, block, threads - 1, policy.spin_ns(), f);
+            if policy.threshold_ns.is_none() {
+                guard().record(&outcome);
+            }
             return;
         }
     }
@@ -342,12 +453,12 @@ pub(crate) fn run_grain<S: Split, F: Fn(S) + Sync>(
 #[cfg(feature = "parallel")]
 #[allow(unsafe_code)]
 mod team {
-    use super::{record_join, Split};
+    use super::{record_join, Outcome, Split};
     use std::any::Any;
     use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
     use std::ptr;
-    use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicU64, AtomicUsize, Ordering::SeqCst};
-    use std::sync::{Mutex, OnceLock, PoisonError};
+    use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering::SeqCst};
+    use std::sync::{Mutex, MutexGuard, OnceLock, PoisonError};
     use std::thread::Thread;
     use std::time::{Duration, Instant};
 
@@ -368,6 +479,12 @@ mod team {
         }
     }
 
+    /// Locks `m`, poisoned or not (nothing panics while the team's locks are held, but a
+    /// poisoned lock is used all the same).
+    fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+        m.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+
     /// The blocks not yet claimed: the rest of the parts, cut one block off at each claim
     /// (so no list of parts is made).
     struct Claim<S> {
@@ -377,17 +494,27 @@ mod team {
         rest: Option<S>,
     }
 
+    /// The blocks and elements a member ran.
+    #[derive(Clone, Copy, Default)]
+    struct Taken {
+        blocks: usize,
+        elems: usize,
+    }
+
     /// The type-independent part of a call, first in [`Call`] so a helper reaches it (and
     /// the call's `work`) through a thin pointer.
     struct Head {
-        /// `work` of the [`Call`] this head starts.
-        work: unsafe fn(*const Head, bool),
+        /// `work_erased` of the [`Call`] this head starts.
+        work: unsafe fn(*const Head, u64),
         /// When the caller started the team (helpers measure how late they join).
         start: Instant,
         /// The first block's panic payload. Later ones are forgotten, not dropped: a
         /// payload's `Drop` may panic itself, and nothing may unwind out of the team before
         /// the wait.
         panic: Mutex<Option<Payload>>,
+        /// The test hook of this call (see `tests::Hook`).
+        #[cfg(test)]
+        hook: Option<&'static tests::Hook>,
     }
 
     /// One split call: its blocks and the caller's closure.
@@ -401,46 +528,106 @@ mod team {
     }
 
     impl<S: Split, F: Fn(S) + Sync> Call<'_, S, F> {
-        /// Claims and runs blocks until none is left; a helper (`leave_last`) stops before
-        /// the last block and leaves it to the caller, so a helper that joins late (its
-        /// caches cold, or its core shared) never holds the caller up by more than a block
-        /// of its own.
-        fn work(&self, leave_last: bool) {
-            loop {
-                let part = {
-                    let mut c = self.claim.lock().unwrap_or_else(PoisonError::into_inner);
-                    let take = self.block.min(c.left);
-                    if leave_last && take >= c.left {
-                        return;
-                    }
-                    let Some(rest) = c.rest.take() else {
-                        return;
-                    };
-                    if take < c.left {
-                        let (a, b) = rest.split_at(take);
-                        c.rest = Some(b);
-                        c.left -= take;
-                        a
-                    } else {
-                        c.left = 0;
-                        rest
-                    }
-                };
-                if let Err(p) = catch_unwind(AssertUnwindSafe(|| (self.f)(part))) {
-                    keep_panic(&self.head, p);
-                }
+        /// Cuts the next block off the rest: the block, its length and whether it was the
+        /// last; `None` when none is left, or when `leave_last` and only the last one is.
+        fn cut(&self, leave_last: bool) -> Option<(S, usize, bool)> {
+            let mut c = lock(&self.claim);
+            let take = self.block.min(c.left);
+            if take == 0 || (leave_last && take >= c.left) {
+                return None;
+            }
+            let rest = c.rest.take()?;
+            if take < c.left {
+                let (a, b) = rest.split_at(take);
+                c.rest = Some(b);
+                c.left -= take;
+                Some((a, take, false))
+            } else {
+                c.left = 0;
+                Some((rest, take, true))
             }
         }
 
-        /// [`work`](Self::work) through the head's pointer.
+        /// Runs one block, keeping its panic.
+        fn run_block(&self, part: S) {
+            if let Err(p) = catch_unwind(AssertUnwindSafe(|| (self.f)(part))) {
+                keep_panic(&self.head, p);
+            }
+        }
+
+        /// Claims and runs blocks until none is left (the `rayon::scope` team); a helper
+        /// (`leave_last`) stops before the last block and leaves it to the caller, so a
+        /// helper that joins late (its caches cold, or its core shared) never holds the
+        /// caller up by more than a block of its own.
+        fn work(&self, leave_last: bool) -> Taken {
+            let mut t = Taken::default();
+            while let Some((part, n, _)) = self.cut(leave_last) {
+                self.run_block(part);
+                t.blocks += 1;
+                t.elems += n;
+            }
+            t
+        }
+
+        /// Claims and runs blocks of the pool's call `epoch` (this call, at `head`) until
+        /// none is left; a helper (`helper`) leaves the last block to the caller. The claim
+        /// that takes the last block closes the call (`SHARED.open` back to 0), under the
+        /// lock that every claim takes: a member that comes after that, however late, finds
+        /// the call closed and touches nothing of it.
         ///
         /// # Safety
-        /// `head` points to the `head` of a live `Call<S, F>` of these types.
-        unsafe fn work_erased(head: *const Head, leave_last: bool) {
-            // SAFETY: `Call` is `repr(C)` with `head` first, so the pointer to the head is
-            // a pointer to the call; the caller guarantees it is live and of these types.
-            let call = unsafe { &*head.cast::<Self>() };
-            call.work(leave_last);
+        /// `head` points to the `head` of a `Call<S, F>` of these types that stays alive
+        /// while `SHARED.open == epoch` and while a block claimed from it is counted in
+        /// `OUTSTANDING` (the caller waits for both before it returns).
+        unsafe fn pool_work(head: *const Head, epoch: u64, helper: bool) -> Taken {
+            let mut t = Taken::default();
+            loop {
+                let part = {
+                    let mut sh = lock(&SHARED);
+                    if sh.open != epoch {
+                        break;
+                    }
+                    // SAFETY: the call `epoch` is open, and stays so while the lock is held.
+                    let call = unsafe { &*head.cast::<Self>() };
+                    let Some((part, n, last)) = call.cut(helper) else {
+                        break;
+                    };
+                    if last {
+                        sh.open = 0;
+                        sh.job = JobPtr(ptr::null());
+                    }
+                    OUTSTANDING.fetch_add(1, SeqCst);
+                    t.blocks += 1;
+                    t.elems += n;
+                    part
+                };
+                {
+                    // SAFETY: this member's block is counted in OUTSTANDING until
+                    // `finish_block` below: the call is alive.
+                    let call = unsafe { &*head.cast::<Self>() };
+                    if helper && t.blocks == 1 {
+                        let late = call.head.start.elapsed().as_nanos();
+                        record_join(u64::try_from(late).unwrap_or(u64::MAX));
+                        #[cfg(test)]
+                        if let Some(h) = call.head.hook {
+                            h.hold_after_claim();
+                        }
+                    }
+                    call.run_block(part);
+                }
+                // The call may be gone from here on: `call` is not used again.
+                finish_block(helper);
+            }
+            t
+        }
+
+        /// [`pool_work`](Self::pool_work) for a helper, through the head's pointer.
+        ///
+        /// # Safety
+        /// As [`pool_work`](Self::pool_work).
+        unsafe fn work_erased(head: *const Head, epoch: u64) {
+            // SAFETY: the caller's guarantee.
+            unsafe { Self::pool_work(head, epoch, true) };
         }
     }
 
@@ -448,7 +635,7 @@ mod team {
     /// its `Drop` could panic). Storing cannot panic, so the lock is never poisoned by this; a
     /// poisoned lock is used all the same.
     fn keep_panic(head: &Head, p: Payload) {
-        let mut slot = head.panic.lock().unwrap_or_else(PoisonError::into_inner);
+        let mut slot = lock(&head.panic);
         if slot.is_none() {
             *slot = Some(p);
         } else {
@@ -460,13 +647,16 @@ mod team {
     /// The crate's helper threads: started on the first split call from a plain thread
     /// (`rayon::current_num_threads() - 1` of them), parked when idle.
     ///
-    /// The protocol: a caller takes the pool (`BUSY`), publishes its call's head in `JOB`,
-    /// bumps `EPOCH` and unparks the helpers that sleep. A helper that sees a new epoch counts
-    /// itself in `ACTIVE`, then reads `JOB` and, if it is not null, claims blocks. The caller
-    /// claims blocks until none is left, sets `JOB` to null and waits until `ACTIVE` is 0:
-    /// every helper that read the pointer was counted before it read it (all `SeqCst`), so
-    /// the call (on the caller's stack) outlives every use of it, and every block claimed by
-    /// a helper is finished.
+    /// The protocol: a caller takes the pool (`BUSY`), opens its call in `SHARED` (its
+    /// epoch and a pointer to its head), bumps `EPOCH` and unparks the helpers that sleep.
+    /// A helper that sees a new epoch reads the open call under `SHARED`'s lock. Every
+    /// claim of a block takes that lock, checks that the call is still the open one, and
+    /// counts the block in `OUTSTANDING`; the claim of the last block (always the
+    /// caller's) closes the call. The caller then waits until `OUTSTANDING` is 0, spinning
+    /// about a block's time and then parked (`WAITER`: the last helper out unparks it), so
+    /// a preempted helper that holds a block can run on the caller's core. A helper that
+    /// has claimed nothing never holds the caller up, however late it is: it finds the call
+    /// closed and touches nothing of it.
     struct Pool {
         helpers: Vec<Helper>,
     }
@@ -476,11 +666,30 @@ mod team {
         sleeping: &'static AtomicBool,
     }
 
+    /// The open call: its epoch (0: none) and its head.
+    struct Shared {
+        open: u64,
+        job: JobPtr,
+    }
+
+    /// A pointer to the open call's head.
+    struct JobPtr(*const Head);
+
+    // SAFETY: the pointer is only dereferenced under the protocol above (while the call it
+    // points to is open or holds a claimed block), from whichever thread.
+    unsafe impl Send for JobPtr {}
+
     static POOL: OnceLock<Pool> = OnceLock::new();
     static BUSY: AtomicBool = AtomicBool::new(false);
-    static JOB: AtomicPtr<Head> = AtomicPtr::new(ptr::null_mut());
+    static SHARED: Mutex<Shared> = Mutex::new(Shared {
+        open: 0,
+        job: JobPtr(ptr::null()),
+    });
     static EPOCH: AtomicU64 = AtomicU64::new(0);
-    static ACTIVE: AtomicUsize = AtomicUsize::new(0);
+    /// Blocks claimed from the pool's call and not finished yet.
+    static OUTSTANDING: AtomicUsize = AtomicUsize::new(0);
+    /// The caller parked in its wait, if any.
+    static WAITER: Mutex<Option<Thread>> = Mutex::new(None);
 
     /// How long, in nanoseconds, a helper keeps spinning for the next call after one before
     /// it parks: the spin of the last call published (its engine's
@@ -489,6 +698,38 @@ mod team {
 
     /// Helpers that have started (their thread's own set-up, allocations included, done).
     static STARTED: AtomicUsize = AtomicUsize::new(0);
+
+    /// A member is done with a claimed block (and no longer touches the call); the last
+    /// helper out unparks a waiting caller.
+    fn finish_block(helper: bool) {
+        if OUTSTANDING.fetch_sub(1, SeqCst) == 1 && helper {
+            if let Some(t) = lock(&WAITER).as_ref() {
+                t.unpark();
+            }
+        }
+    }
+
+    /// The caller's wait for the blocks its helpers hold: spinning for `spin`, then parked
+    /// (a preempted helper may then run on this core) until the last one unparks it.
+    fn wait_outstanding(spin: Duration) {
+        let t = Instant::now();
+        let mut spins = 0u32;
+        while OUTSTANDING.load(SeqCst) != 0 {
+            spins += 1;
+            if !spins.is_multiple_of(64) || t.elapsed() < spin {
+                core::hint::spin_loop();
+                continue;
+            }
+            // Registered before the count is read again (both under SeqCst / the lock): a
+            // helper that brings the count to 0 after this sees the waiter and unparks it.
+            *lock(&WAITER) = Some(std::thread::current());
+            while OUTSTANDING.load(SeqCst) != 0 {
+                std::thread::park();
+            }
+            *lock(&WAITER) = None;
+            break;
+        }
+    }
 
     fn pool(helpers: usize) -> &'static Pool {
         POOL.get_or_init(|| {
@@ -518,7 +759,7 @@ mod team {
     }
 
     /// A helper's life: wait for a new epoch (spinning a while, then parked), join the
-    /// published call, repeat.
+    /// open call, repeat.
     fn helper(sleeping: &'static AtomicBool) {
         let _ = std::thread::current();
         STARTED.fetch_add(1, SeqCst);
@@ -544,19 +785,27 @@ mod team {
                 }
                 sleeping.store(false, SeqCst);
             }
-            ACTIVE.fetch_add(1, SeqCst);
-            let head = JOB.load(SeqCst);
-            if !head.is_null() {
-                // SAFETY: read while counted in ACTIVE: the caller does not return before
-                // ACTIVE is 0 after nulling JOB, so the call is alive until this helper
-                // uncounts itself below; `work` is the call's own function.
-                unsafe {
-                    let late = (*head).start.elapsed().as_nanos();
-                    record_join(u64::try_from(late).unwrap_or(u64::MAX));
-                    ((*head).work)(head, true);
+            let joined = {
+                let sh = lock(&SHARED);
+                (sh.open != 0).then(|| {
+                    // SAFETY: the call is open while the lock is held: alive.
+                    let head = unsafe { &*sh.job.0 };
+                    #[cfg(test)]
+                    let hook = head.hook;
+                    #[cfg(not(test))]
+                    let hook = ();
+                    (sh.open, sh.job.0, head.work, hook)
+                })
+            };
+            if let Some((epoch, head, work, _hook)) = joined {
+                #[cfg(test)]
+                if let Some(h) = _hook {
+                    h.late_before_claim();
                 }
+                // SAFETY: `work` is the call's own function; `pool_work` dereferences `head`
+                // only while the call `epoch` is open or holds this helper's claim.
+                unsafe { work(head, epoch) };
             }
-            ACTIVE.fetch_sub(1, SeqCst);
         }
     }
 
@@ -570,7 +819,7 @@ mod team {
         helpers: usize,
         spin_ns: u64,
         f: &F,
-    ) {
+    ) -> Outcome {
         let block = block.max(1);
         // Helpers worth waking: at most one fewer than the blocks.
         let wake = len.div_ceil(block).max(1) - 1;
@@ -579,6 +828,8 @@ mod team {
                 work: Call::<S, F>::work_erased,
                 start: Instant::now(),
                 panic: Mutex::new(None),
+                #[cfg(test)]
+                hook: tests::take_hook(),
             },
             claim: Mutex::new(Claim {
                 left: len,
@@ -587,64 +838,305 @@ mod team {
             block,
             f,
         };
+        let start = call.head.start;
         let plain = rayon::current_thread_index().is_none();
-        if plain && BUSY.compare_exchange(false, true, SeqCst, SeqCst).is_ok() {
-            let pool = pool(helpers);
-            // From the publication to the end of the wait nothing may unwind: a helper
-            // could still be running a block of `parts` or reading the call.
-            let guard = AbortIfPanic;
-            JOB.store(ptr::from_ref(&call.head).cast_mut(), SeqCst);
-            SPIN_NS.store(spin_ns, SeqCst);
-            EPOCH.fetch_add(1, SeqCst);
-            for h in pool.helpers.iter().take(wake) {
-                if h.sleeping.load(SeqCst) {
-                    h.thread.unpark();
+        let (mine, work_ns, pooled) =
+            if plain && BUSY.compare_exchange(false, true, SeqCst, SeqCst).is_ok() {
+                let pool = pool(helpers);
+                // From the opening to the end of the wait nothing may unwind: a helper
+                // could still be running a block of `parts` or reading the call.
+                let guard = AbortIfPanic;
+                // Only the pool's holder bumps the epoch: this is the next one (never 0).
+                let epoch = EPOCH.load(SeqCst) + 1;
+                {
+                    let mut sh = lock(&SHARED);
+                    sh.open = epoch;
+                    sh.job = JobPtr(ptr::from_ref(&call.head));
                 }
-            }
-            call.work(false);
-            JOB.store(ptr::null_mut(), SeqCst);
-            let mut spins = 0u32;
-            while ACTIVE.load(SeqCst) != 0 {
-                if spins < 256 {
-                    core::hint::spin_loop();
-                    spins += 1;
-                } else {
-                    std::thread::yield_now();
+                SPIN_NS.store(spin_ns, SeqCst);
+                EPOCH.store(epoch, SeqCst);
+                for h in pool.helpers.iter().take(wake) {
+                    if h.sleeping.load(SeqCst) {
+                        h.thread.unpark();
+                    }
                 }
-            }
-            core::mem::forget(guard);
-            BUSY.store(false, SeqCst);
-        } else {
-            let n = helpers.min(wake);
-            let call = &call;
-            rayon::scope(|s| {
-                for _ in 0..n {
-                    s.spawn(move |_| {
-                        let late = call.head.start.elapsed().as_nanos();
-                        record_join(u64::try_from(late).unwrap_or(u64::MAX));
-                        call.work(true);
-                    });
+                // SAFETY: the call lives on this frame until the wait below has seen it
+                // closed and every claimed block finished.
+                let mine = unsafe { Call::<S, F>::pool_work(&call.head, epoch, false) };
+                {
+                    // The caller's last claim closed it; closed here all the same should
+                    // the loop have ended otherwise.
+                    let mut sh = lock(&SHARED);
+                    if sh.open == epoch {
+                        sh.open = 0;
+                        sh.job = JobPtr(ptr::null());
+                    }
                 }
-                call.work(false);
-            });
-        }
-        let p = call
-            .head
-            .panic
-            .lock()
-            .unwrap_or_else(PoisonError::into_inner)
-            .take();
+                let work_ns = start.elapsed().as_nanos() as f64;
+                // About two of the caller's blocks: a helper that runs finishes its last
+                // block within that; one that does not is late, and the caller parks.
+                let per_block = work_ns / mine.blocks.max(1) as f64;
+                let spin = Duration::from_nanos((2.0 * per_block).clamp(5e3, 2e6) as u64);
+                wait_outstanding(spin);
+                core::mem::forget(guard);
+                BUSY.store(false, SeqCst);
+                (mine.elems, work_ns, true)
+            } else {
+                let n = helpers.min(wake);
+                let call = &call;
+                let mut mine = Taken::default();
+                let mut work_ns = 0.0;
+                rayon::scope(|s| {
+                    for _ in 0..n {
+                        s.spawn(move |_| {
+                            let late = call.head.start.elapsed().as_nanos();
+                            record_join(u64::try_from(late).unwrap_or(u64::MAX));
+                            call.work(true);
+                        });
+                    }
+                    mine = call.work(false);
+                    work_ns = start.elapsed().as_nanos() as f64;
+                });
+                (mine.elems, work_ns, false)
+            };
+        let wall_ns = start.elapsed().as_nanos() as f64;
+        let p = lock(&call.head.panic).take();
         if let Some(p) = p {
             resume_unwind(p);
+        }
+        Outcome {
+            wall_ns,
+            work_ns,
+            mine,
+            len,
+            pooled,
         }
     }
 
     #[cfg(test)]
-    mod tests {
+    pub(super) mod tests {
         use super::run;
+        use crate::par::Guard;
+        use std::cell::Cell;
         use std::panic::{catch_unwind, panic_any, AssertUnwindSafe};
-        use std::sync::atomic::{AtomicUsize, Ordering::SeqCst};
-        use std::time::Duration;
+        use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering::SeqCst};
+        use std::sync::Mutex;
+        use std::time::{Duration, Instant};
+
+        /// A test's hook into the helpers of one call: a helper that comes late (it waits
+        /// in the hook, before its first claim, until the test releases it), or one that
+        /// holds its first block (it sleeps after claiming it).
+        pub(crate) struct Hook {
+            late: bool,
+            hold: Duration,
+            entered: AtomicBool,
+            claimed: AtomicBool,
+            release: AtomicBool,
+            left: AtomicBool,
+        }
+
+        impl Hook {
+            const fn new(late: bool, hold: Duration) -> Hook {
+                Hook {
+                    late,
+                    hold,
+                    entered: AtomicBool::new(false),
+                    claimed: AtomicBool::new(false),
+                    release: AtomicBool::new(false),
+                    left: AtomicBool::new(false),
+                }
+            }
+
+            /// A helper has read the open call and not claimed yet.
+            pub(crate) fn late_before_claim(&self) {
+                if !self.late {
+                    return;
+                }
+                self.entered.store(true, SeqCst);
+                let t = Instant::now();
+                while !self.release.load(SeqCst) && t.elapsed() < Duration::from_secs(20) {
+                    std::thread::sleep(Duration::from_millis(1));
+                }
+                self.left.store(true, SeqCst);
+            }
+
+            /// A helper has claimed its first block and not run it yet.
+            pub(crate) fn hold_after_claim(&self) {
+                self.claimed.store(true, SeqCst);
+                std::thread::sleep(self.hold);
+            }
+        }
+
+        thread_local! {
+            static NEXT: Cell<Option<&'static Hook>> = const { Cell::new(None) };
+        }
+
+        /// The hook of this thread's next team call (set by a test), taken.
+        pub(crate) fn take_hook() -> Option<&'static Hook> {
+            NEXT.with(Cell::take)
+        }
+
+        /// The hook tests share the one pool: one at a time.
+        static HOOKED: Mutex<()> = Mutex::new(());
+
+        /// Waits (at most 5 s) for `flag`.
+        fn wait_for(flag: &AtomicBool) -> bool {
+            let t = Instant::now();
+            while !flag.load(SeqCst) {
+                if t.elapsed() > Duration::from_secs(5) {
+                    return false;
+                }
+                std::thread::sleep(Duration::from_millis(1));
+            }
+            true
+        }
+
+        /// One team call over `data` (blocks of 16): every element gets +1 and the thread
+        /// that ran it is counted as the caller's or not; the first block first waits for
+        /// `gate`. Retried while another test holds the pool (the call then went to
+        /// `rayon::scope`, where the hook does nothing).
+        fn hooked_call(
+            hook: &'static Hook,
+            gate: &AtomicBool,
+            data: &mut [f32],
+        ) -> (super::Outcome, usize) {
+            let caller = std::thread::current().id();
+            for _ in 0..20 {
+                data.fill(0.0);
+                let by_others = AtomicUsize::new(0);
+                let first = AtomicBool::new(true);
+                let f = |part: &mut [f32]| {
+                    if first.swap(false, SeqCst) {
+                        wait_for(gate);
+                    }
+                    if std::thread::current().id() != caller {
+                        by_others.fetch_add(part.len(), SeqCst);
+                    }
+                    for v in part.iter_mut() {
+                        *v += 1.0;
+                    }
+                };
+                NEXT.with(|c| c.set(Some(hook)));
+                let len = data.len();
+                let o = run(&mut *data, len, 16, 1, 0, &f);
+                NEXT.with(|c| c.set(None));
+                if o.pooled {
+                    return (o, by_others.load(SeqCst));
+                }
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            panic!("the pool stayed taken");
+        }
+
+        /// A helper that has read the open call but comes late to its first claim never
+        /// holds the caller up: the caller runs every block, returns while the helper is
+        /// still held, and the helper then touches nothing of the call.
+        #[test]
+        fn a_late_helper_leaves_the_call_to_the_caller() {
+            static HOOK: Hook = Hook::new(true, Duration::ZERO);
+            let _one = HOOKED
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
+            let mut data = vec![0.0f32; 16 * 64];
+            let (o, by_others) = hooked_call(&HOOK, &HOOK.entered, &mut data);
+            // Read at once: the helper is still in the hook unless the caller waited 20 s.
+            let still_held = !HOOK.left.load(SeqCst);
+            HOOK.release.store(true, SeqCst);
+            assert!(HOOK.entered.load(SeqCst), "the helper joined the call");
+            assert!(
+                still_held,
+                "the caller waited for a helper that had claimed nothing"
+            );
+            assert_eq!(by_others, 0);
+            assert_eq!(o.mine, data.len());
+            assert!(data.iter().all(|&v| v == 1.0));
+            assert!(wait_for(&HOOK.left));
+            // The pool works on after it.
+            let mut data = vec![0.0f32; 16 * 64];
+            let f = |part: &mut [f32]| part.iter_mut().for_each(|v| *v += 2.0);
+            let len = data.len();
+            run(&mut data[..], len, 16, 1, 0, &f);
+            assert!(data.iter().all(|&v| v == 2.0));
+        }
+
+        /// A helper that holds a claimed block (preempted, say) keeps the caller waiting
+        /// (parked: the helper's unpark ends the wait), every element is run once, and the
+        /// guard counts the call as lost: the next calls run serially.
+        #[test]
+        fn a_helper_holding_a_block_is_waited_for_and_the_guard_learns() {
+            static HOOK: Hook = Hook::new(false, Duration::from_millis(50));
+            let _one = HOOKED
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
+            let mut data = vec![0.0f32; 16 * 64];
+            let (o, by_others) = hooked_call(&HOOK, &HOOK.claimed, &mut data);
+            assert!(HOOK.claimed.load(SeqCst), "the helper claimed a block");
+            assert!(by_others >= 16, "the helper ran its block");
+            assert!(data.iter().all(|&v| v == 1.0), "every element once");
+            assert_eq!(o.mine + by_others, data.len());
+            assert!(o.wall_ns >= 50e6, "the caller waited for the held block");
+            let mut g = Guard::NEW;
+            g.record(&o);
+            assert!(g.in_debt());
+            assert!(!g.allows(1e3));
+        }
+
+        fn outcome(wall_ns: f64, work_ns: f64, mine: usize) -> super::Outcome {
+            super::Outcome {
+                wall_ns,
+                work_ns,
+                mine,
+                len: 1000,
+                pooled: true,
+            }
+        }
+
+        /// The guard's arithmetic: a loss of L ns keeps the next calls serial for 20 L ns of
+        /// their estimated work, doubled by each loss in a row; a win clears the strikes; a
+        /// call in which the caller ran nothing teaches nothing.
+        #[test]
+        fn the_guard_pays_off_a_loss_then_probes() {
+            let mut g = Guard::NEW;
+            assert!(g.allows(1e6));
+            // Caller ran half of it in 1 ms: 2 ms serial; a 1.9 ms call is a win.
+            g.record(&outcome(1.9e6, 1e6, 500));
+            assert_eq!(g, Guard::NEW);
+            // 3 ms against 2 ms: 1 ms lost, 20 ms of serial work follow.
+            g.record(&outcome(3e6, 1e6, 500));
+            assert!(g.in_debt());
+            for _ in 0..19 {
+                assert!(!g.allows(1e6));
+            }
+            assert!(!g.allows(1e6));
+            assert!(g.allows(1e6), "the probe after 20 ms of serial work");
+            // The probe loses again: twice the debt.
+            g.record(&outcome(3e6, 1e6, 500));
+            let mut serial = 0;
+            while !g.allows(1e6) {
+                serial += 1;
+            }
+            assert_eq!(serial, 40);
+            // 2.0 ms against 2 ms (within 1/0.95): neither; then a win clears the strikes.
+            g.record(&outcome(2.05e6, 1e6, 500));
+            assert!(!g.in_debt());
+            g.record(&outcome(1.5e6, 1e6, 500));
+            g.record(&outcome(3e6, 1e6, 500));
+            let mut serial = 0;
+            while !g.allows(1e6) {
+                serial += 1;
+            }
+            assert_eq!(serial, 20);
+            // Nothing ran by the caller: no estimate, nothing learnt.
+            g.record(&outcome(1e9, 1e6, 0));
+            assert!(!g.in_debt());
+            // At most a second of serial work after any loss.
+            g.record(&outcome(1e9, 1e6, 500));
+            let mut serial = 0;
+            while !g.allows(1e6) {
+                serial += 1;
+            }
+            assert_eq!(serial, 1000);
+        }
 
         /// A panic payload whose `Drop` panics.
         struct Bomb(usize);
