@@ -8,7 +8,10 @@
 //! and up to `threads - 1` rayon workers take blocks from one shared cursor. The caller
 //! never blocks waiting for a worker to wake up: it works from the first block on, and at
 //! the end waits only for blocks that a worker has already claimed (workers that wake up
-//! after the last block was claimed find nothing and leave). Because every element goes
+//! after the last block was claimed find nothing and leave). With the automatic threshold, a
+//! [`Guard`] learns from each split call whether the helpers came late (the call took longer
+//! than the caller's own fastest block predicts for a serial call) and then runs the next
+//! calls serially for a while before it probes again. Because every element goes
 //! through the same operations wherever a block boundary falls, parallel output is
 //! bit-identical to serial output.
 //!
@@ -282,36 +285,30 @@ fn record_join(ns: u64) {
 }
 
 /// What a split call measured, for the [`Guard`]: from the team's start to the end of its
-/// wait, and the caller's own share.
+/// wait, and the serial time its caller's fastest block predicts.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Outcome {
     /// Nanoseconds from the start of the team to the end of the caller's wait.
     pub wall_ns: f64,
-    /// Nanoseconds from the start to the end of the caller's last block.
-    pub work_ns: f64,
+    /// The call's elements at the rate of the caller's fastest block (its nanoseconds per
+    /// element): what one thread that nothing preempts would take; `None` when the caller
+    /// ran no block. The fastest block, not the caller's whole time: a caller that shares
+    /// its core (or its process's share of the machine) with its own helpers runs slower
+    /// than a serial call would, and its mean rate would make a lost call look won.
+    pub serial_ns: Option<f64>,
     /// Elements the caller ran itself.
+    #[cfg_attr(not(test), allow(dead_code))]
     pub mine: usize,
-    /// Elements of the call.
-    pub len: usize,
     /// Whether the call ran on the crate's helper pool (else on `rayon::scope`).
     #[cfg_attr(not(test), allow(dead_code))]
     pub pooled: bool,
-}
-
-impl Outcome {
-    /// The serial time the caller's own rate predicts for the whole call (the caller works
-    /// from the start to its last block without a pause, so its rate is its elements over
-    /// that time); `None` when it ran nothing.
-    fn serial_ns(&self) -> Option<f64> {
-        (self.mine > 0).then(|| self.work_ns * self.len as f64 / self.mine as f64)
-    }
 }
 
 /// The automatic policy's guard against late helpers. A helper preempted while it holds a
 /// block (the other core taken by another process) keeps the caller waiting a scheduler
 /// tick or more: split calls of 2e6 points ran at 0.13-0.42x serial with the second core
 /// busy. After each split call the guard compares the call's wall time with the serial time
-/// the caller's own rate predicts ([`Outcome`]). A call slower than [`LOST`] of that is
+/// the caller's fastest block predicts ([`Outcome`]). A call slower than [`LOST`] of that is
 /// lost: the next calls that would split run serially until their estimated serial time
 /// adds up to [`DEBT_FACTOR`] times the time lost, doubled for every loss in a row (at most
 /// `2^(MAX_STRIKES - 1)` times, and [`MAX_DEBT_NS`] in all); then a call splits again (a
@@ -356,7 +353,7 @@ impl Guard {
 
     /// Learns from a split call.
     pub(crate) fn record(&mut self, o: &Outcome) {
-        let Some(serial) = o.serial_ns() else {
+        let Some(serial) = o.serial_ns else {
             return;
         };
         if LOST * o.wall_ns > serial {
@@ -425,7 +422,7 @@ pub(crate) fn run_grain<S: Split, F: Fn(S) + Sync>(
         let est = cost.serial_ns(len);
         // The thread count last: `rayon::current_num_threads` reads a thread-local and the
         // global registry, ~18 ns that a call under the threshold should not pay.
-        if len >= 2 * grain && rayon::current_num_threads() > 1 && policy.splits(est) {
+        if len >= 2 * grain && policy.splits(est) && rayon::current_num_threads() > 1 {
             let threads = rayon::current_num_threads();
             let most = if grain == 1 {
                 len
@@ -494,11 +491,31 @@ mod team {
         rest: Option<S>,
     }
 
-    /// The blocks and elements a member ran.
-    #[derive(Clone, Copy, Default)]
+    /// The blocks and elements a member ran, and (the caller's, timed) the least
+    /// nanoseconds per element of a block.
+    #[derive(Clone, Copy)]
     struct Taken {
         blocks: usize,
         elems: usize,
+        best: f64,
+    }
+
+    impl Taken {
+        const NONE: Taken = Taken {
+            blocks: 0,
+            elems: 0,
+            best: f64::INFINITY,
+        };
+
+        /// Counts a block of `n` elements that ran from `t0` (when timed).
+        fn count(&mut self, n: usize, t0: Option<Instant>) {
+            self.blocks += 1;
+            self.elems += n;
+            if let Some(t0) = t0 {
+                let per = t0.elapsed().as_nanos() as f64 / n.max(1) as f64;
+                self.best = self.best.min(per);
+            }
+        }
     }
 
     /// The type-independent part of a call, first in [`Call`] so a helper reaches it (and
@@ -560,11 +577,11 @@ mod team {
         /// helper that joins late (its caches cold, or its core shared) never holds the
         /// caller up by more than a block of its own.
         fn work(&self, leave_last: bool) -> Taken {
-            let mut t = Taken::default();
+            let mut t = Taken::NONE;
             while let Some((part, n, _)) = self.cut(leave_last) {
+                let t0 = (!leave_last).then(Instant::now);
                 self.run_block(part);
-                t.blocks += 1;
-                t.elems += n;
+                t.count(n, t0);
             }
             t
         }
@@ -580,7 +597,7 @@ mod team {
         /// while `SHARED.open == epoch` and while a block claimed from it is counted in
         /// `OUTSTANDING` (the caller waits for both before it returns).
         unsafe fn pool_work(head: *const Head, epoch: u64, helper: bool) -> Taken {
-            let mut t = Taken::default();
+            let mut t = Taken::NONE;
             loop {
                 let part = {
                     let mut sh = lock(&SHARED);
@@ -597,15 +614,14 @@ mod team {
                         sh.job = JobPtr(ptr::null());
                     }
                     OUTSTANDING.fetch_add(1, SeqCst);
-                    t.blocks += 1;
-                    t.elems += n;
-                    part
+                    (part, n)
                 };
+                let (part, n) = part;
                 {
                     // SAFETY: this member's block is counted in OUTSTANDING until
                     // `finish_block` below: the call is alive.
                     let call = unsafe { &*head.cast::<Self>() };
-                    if helper && t.blocks == 1 {
+                    if helper && t.blocks == 0 {
                         let late = call.head.start.elapsed().as_nanos();
                         record_join(u64::try_from(late).unwrap_or(u64::MAX));
                         #[cfg(test)]
@@ -613,7 +629,9 @@ mod team {
                             h.hold_after_claim();
                         }
                     }
+                    let t0 = (!helper).then(Instant::now);
                     call.run_block(part);
+                    t.count(n, t0);
                 }
                 // The call may be gone from here on: `call` is not used again.
                 finish_block(helper);
@@ -840,65 +858,63 @@ mod team {
         };
         let start = call.head.start;
         let plain = rayon::current_thread_index().is_none();
-        let (mine, work_ns, pooled) =
-            if plain && BUSY.compare_exchange(false, true, SeqCst, SeqCst).is_ok() {
-                let pool = pool(helpers);
-                // From the opening to the end of the wait nothing may unwind: a helper
-                // could still be running a block of `parts` or reading the call.
-                let guard = AbortIfPanic;
-                // Only the pool's holder bumps the epoch: this is the next one (never 0).
-                let epoch = EPOCH.load(SeqCst) + 1;
-                {
-                    let mut sh = lock(&SHARED);
-                    sh.open = epoch;
-                    sh.job = JobPtr(ptr::from_ref(&call.head));
+        let (mine, pooled) = if plain && BUSY.compare_exchange(false, true, SeqCst, SeqCst).is_ok()
+        {
+            let pool = pool(helpers);
+            // From the opening to the end of the wait nothing may unwind: a helper
+            // could still be running a block of `parts` or reading the call.
+            let guard = AbortIfPanic;
+            // Only the pool's holder bumps the epoch: this is the next one (never 0).
+            let epoch = EPOCH.load(SeqCst) + 1;
+            {
+                let mut sh = lock(&SHARED);
+                sh.open = epoch;
+                sh.job = JobPtr(ptr::from_ref(&call.head));
+            }
+            SPIN_NS.store(spin_ns, SeqCst);
+            EPOCH.store(epoch, SeqCst);
+            for h in pool.helpers.iter().take(wake) {
+                if h.sleeping.load(SeqCst) {
+                    h.thread.unpark();
                 }
-                SPIN_NS.store(spin_ns, SeqCst);
-                EPOCH.store(epoch, SeqCst);
-                for h in pool.helpers.iter().take(wake) {
-                    if h.sleeping.load(SeqCst) {
-                        h.thread.unpark();
-                    }
+            }
+            // SAFETY: the call lives on this frame until the wait below has seen it
+            // closed and every claimed block finished.
+            let mine = unsafe { Call::<S, F>::pool_work(&call.head, epoch, false) };
+            {
+                // The caller's last claim closed it; closed here all the same should
+                // the loop have ended otherwise.
+                let mut sh = lock(&SHARED);
+                if sh.open == epoch {
+                    sh.open = 0;
+                    sh.job = JobPtr(ptr::null());
                 }
-                // SAFETY: the call lives on this frame until the wait below has seen it
-                // closed and every claimed block finished.
-                let mine = unsafe { Call::<S, F>::pool_work(&call.head, epoch, false) };
-                {
-                    // The caller's last claim closed it; closed here all the same should
-                    // the loop have ended otherwise.
-                    let mut sh = lock(&SHARED);
-                    if sh.open == epoch {
-                        sh.open = 0;
-                        sh.job = JobPtr(ptr::null());
-                    }
+            }
+            let work_ns = start.elapsed().as_nanos() as f64;
+            // About two of the caller's blocks: a helper that runs finishes its last
+            // block within that; one that does not is late, and the caller parks.
+            let per_block = work_ns / mine.blocks.max(1) as f64;
+            let spin = Duration::from_nanos((2.0 * per_block).clamp(5e3, 2e6) as u64);
+            wait_outstanding(spin);
+            core::mem::forget(guard);
+            BUSY.store(false, SeqCst);
+            (mine, true)
+        } else {
+            let n = helpers.min(wake);
+            let call = &call;
+            let mut mine = Taken::NONE;
+            rayon::scope(|s| {
+                for _ in 0..n {
+                    s.spawn(move |_| {
+                        let late = call.head.start.elapsed().as_nanos();
+                        record_join(u64::try_from(late).unwrap_or(u64::MAX));
+                        call.work(true);
+                    });
                 }
-                let work_ns = start.elapsed().as_nanos() as f64;
-                // About two of the caller's blocks: a helper that runs finishes its last
-                // block within that; one that does not is late, and the caller parks.
-                let per_block = work_ns / mine.blocks.max(1) as f64;
-                let spin = Duration::from_nanos((2.0 * per_block).clamp(5e3, 2e6) as u64);
-                wait_outstanding(spin);
-                core::mem::forget(guard);
-                BUSY.store(false, SeqCst);
-                (mine.elems, work_ns, true)
-            } else {
-                let n = helpers.min(wake);
-                let call = &call;
-                let mut mine = Taken::default();
-                let mut work_ns = 0.0;
-                rayon::scope(|s| {
-                    for _ in 0..n {
-                        s.spawn(move |_| {
-                            let late = call.head.start.elapsed().as_nanos();
-                            record_join(u64::try_from(late).unwrap_or(u64::MAX));
-                            call.work(true);
-                        });
-                    }
-                    mine = call.work(false);
-                    work_ns = start.elapsed().as_nanos() as f64;
-                });
-                (mine.elems, work_ns, false)
-            };
+                mine = call.work(false);
+            });
+            (mine, false)
+        };
         let wall_ns = start.elapsed().as_nanos() as f64;
         let p = lock(&call.head.panic).take();
         if let Some(p) = p {
@@ -906,9 +922,8 @@ mod team {
         }
         Outcome {
             wall_ns,
-            work_ns,
-            mine,
-            len,
+            serial_ns: (mine.blocks > 0).then(|| mine.best * len as f64),
+            mine: mine.elems,
             pooled,
         }
     }
@@ -1081,12 +1096,11 @@ mod team {
             assert!(!g.allows(1e3));
         }
 
-        fn outcome(wall_ns: f64, work_ns: f64, mine: usize) -> super::Outcome {
+        fn outcome(wall_ns: f64, serial_ns: f64) -> super::Outcome {
             super::Outcome {
                 wall_ns,
-                work_ns,
-                mine,
-                len: 1000,
+                serial_ns: (serial_ns > 0.0).then_some(serial_ns),
+                mine: 1,
                 pooled: true,
             }
         }
@@ -1098,11 +1112,11 @@ mod team {
         fn the_guard_pays_off_a_loss_then_probes() {
             let mut g = Guard::NEW;
             assert!(g.allows(1e6));
-            // Caller ran half of it in 1 ms: 2 ms serial; a 1.9 ms call is a win.
-            g.record(&outcome(1.9e6, 1e6, 500));
+            // 2 ms serial predicted; a 1.9 ms call is a win.
+            g.record(&outcome(1.9e6, 2e6));
             assert_eq!(g, Guard::NEW);
             // 3 ms against 2 ms: 1 ms lost, 20 ms of serial work follow.
-            g.record(&outcome(3e6, 1e6, 500));
+            g.record(&outcome(3e6, 2e6));
             assert!(g.in_debt());
             for _ in 0..19 {
                 assert!(!g.allows(1e6));
@@ -1110,27 +1124,27 @@ mod team {
             assert!(!g.allows(1e6));
             assert!(g.allows(1e6), "the probe after 20 ms of serial work");
             // The probe loses again: twice the debt.
-            g.record(&outcome(3e6, 1e6, 500));
+            g.record(&outcome(3e6, 2e6));
             let mut serial = 0;
             while !g.allows(1e6) {
                 serial += 1;
             }
             assert_eq!(serial, 40);
             // 2.0 ms against 2 ms (within 1/0.95): neither; then a win clears the strikes.
-            g.record(&outcome(2.05e6, 1e6, 500));
+            g.record(&outcome(2.05e6, 2e6));
             assert!(!g.in_debt());
-            g.record(&outcome(1.5e6, 1e6, 500));
-            g.record(&outcome(3e6, 1e6, 500));
+            g.record(&outcome(1.5e6, 2e6));
+            g.record(&outcome(3e6, 2e6));
             let mut serial = 0;
             while !g.allows(1e6) {
                 serial += 1;
             }
             assert_eq!(serial, 20);
             // Nothing ran by the caller: no estimate, nothing learnt.
-            g.record(&outcome(1e9, 1e6, 0));
+            g.record(&outcome(1e9, 0.0));
             assert!(!g.in_debt());
             // At most a second of serial work after any loss.
-            g.record(&outcome(1e9, 1e6, 500));
+            g.record(&outcome(1e9, 2e6));
             let mut serial = 0;
             while !g.allows(1e6) {
                 serial += 1;
