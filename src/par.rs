@@ -922,7 +922,7 @@ mod team {
         }
         Outcome {
             wall_ns,
-            serial_ns: (mine.blocks > 0).then(|| mine.best * len as f64),
+            serial_ns: (mine.blocks > 0).then_some(mine.best * len as f64),
             mine: mine.elems,
             pooled,
         }
