@@ -479,3 +479,99 @@ fn batch_results_equal_the_one_instance_calls_bit_for_bit() {
     drop(items);
     assert!(outs.iter().flatten().all(|x| *x == SENTINEL));
 }
+
+/// A position and a normal in one 8-float window (the AVX2 path writes the window with one
+/// 32-byte store, reading the two padding floats and writing them back): every backend's
+/// results bit for bit the SoA call's, the padding and everything outside the attributes
+/// bit for bit as they were (distinct values, NaN payloads among them), with the buffer
+/// ending right after the last normal (the last vectors' windows then pass its end) or later,
+/// parallel and serial.
+#[test]
+fn position_normal_window_keeps_the_padding_bit_for_bit() {
+    let mut r = Rng(11);
+    let layouts = [
+        OutputLayout::POSITION_NORMAL_8,
+        OutputLayout {
+            stride: 11,
+            position: Some(2),
+            normal: Some(6),
+            tangent: None,
+        },
+        OutputLayout {
+            stride: 12,
+            position: Some(4),
+            normal: Some(8),
+            tangent: Some(0),
+        },
+        OutputLayout {
+            stride: 12,
+            position: Some(0),
+            normal: Some(4),
+            tangent: Some(8),
+        },
+        // Normal before the position: not a window, the two 3-float stores.
+        OutputLayout {
+            stride: 8,
+            position: Some(4),
+            normal: Some(0),
+            tangent: None,
+        },
+    ];
+    let fill = |i: usize| -> f32 {
+        if i % 5 == 3 {
+            f32::from_bits(0x7fc0_0000 | (i as u32 & 0x3f_ffff)) // a NaN with a payload
+        } else {
+            -(i as f32) - 0.25
+        }
+    };
+    for b in Backend::available() {
+        for e in [
+            Engine::new().serial().with_backend(b).unwrap(),
+            Engine::new().with_backend(b).unwrap(),
+        ] {
+            for (n, k, joints) in [(8, 4, 24), (16, 2, 12), (23, 4, 64), (64, 3, 30), (2053, 4, 40)]
+            {
+                let s = skin(&mut r, n, k, joints, true, false);
+                let m = mats(&mut r, joints, 3.0, false);
+                let lp = MatrixPalette::from_affines(&m);
+                let dp = DqPalette::from_affines(&m).unwrap();
+                for p in [P::L(&lp), P::D(&dp)] {
+                    let (sp, sn) = soa(&e, &s, &p);
+                    for l in &layouts {
+                        let end = [l.position, l.normal]
+                            .iter()
+                            .flatten()
+                            .map(|o| o + 3)
+                            .chain(l.tangent.map(|o| o + 4))
+                            .max()
+                            .unwrap();
+                        for extra in [0, 1, 9] {
+                            let len = (n - 1) * l.stride + end + extra;
+                            let mut buf: Vec<f32> = (0..len).map(fill).collect();
+                            into(&e, &s, &p, &mut buf, l).unwrap();
+                            let mut attr = vec![false; len];
+                            for i in 0..n {
+                                let v = i * l.stride;
+                                let (po, no) = (l.position.unwrap(), l.normal.unwrap());
+                                let g = |o: usize| Vec3::new(buf[v + o], buf[v + o + 1], buf[v + o + 2]);
+                                assert_eq!(bits(g(po)), bits(sp.get(i).unwrap()), "{b} {l:?} pos {i}");
+                                assert_eq!(bits(g(no)), bits(sn.get(i).unwrap()), "{b} {l:?} nrm {i}");
+                                for o in [po, no] {
+                                    attr[v + o..v + o + 3].fill(true);
+                                }
+                                if let Some(o) = l.tangent {
+                                    attr[v + o..v + o + 4].fill(true);
+                                }
+                            }
+                            for (i, x) in buf.iter().enumerate() {
+                                if !attr[i] {
+                                    assert_eq!(x.to_bits(), fill(i).to_bits(), "{b} {l:?} n {n}: float {i} changed");
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}

@@ -116,6 +116,16 @@ pub(crate) trait Sink: Send + Sized {
     /// Lanes `0..m` of three vectors as the `x, y, z` of `m` vertices `stride` apart from
     /// element `at`.
     fn store3<L: Lanes>(&mut self, at: usize, stride: usize, m: usize, v: [L; 3]);
+    /// A position and a normal 4 floats apart in one 8-float window a vertex (the window
+    /// inside the stride): [`store3`](Self::store3) of `p` at `at` and of `n` 4 floats on.
+    /// Floats 3 and 7 of each window keep their values (the float buffer's version may read
+    /// them and write them back unchanged: see [`SkinLanes::store_floats3x2`]).
+    ///
+    /// [`SkinLanes::store_floats3x2`]: crate::kernel::lanes::SkinLanes::store_floats3x2
+    fn store3x2<L: Lanes>(&mut self, at: usize, stride: usize, m: usize, p: [L; 3], n: [L; 3]) {
+        self.store3(at, stride, m, p);
+        self.store3(at + 4 * Self::UNIT, stride, m, n);
+    }
 }
 
 impl Sink for &mut [f32] {
@@ -135,6 +145,10 @@ impl Sink for &mut [f32] {
     #[inline(always)]
     fn store3<L: Lanes>(&mut self, at: usize, stride: usize, m: usize, v: [L; 3]) {
         L::store_floats3(v, &mut self[at..], stride, m);
+    }
+    #[inline(always)]
+    fn store3x2<L: Lanes>(&mut self, at: usize, stride: usize, m: usize, p: [L; 3], n: [L; 3]) {
+        L::store_floats3x2(p, n, &mut self[at..], stride, m);
     }
 }
 
@@ -156,6 +170,8 @@ impl Sink for &mut [u8] {
     fn store3<L: Lanes>(&mut self, at: usize, stride: usize, m: usize, v: [L; 3]) {
         L::store_words3(v, &mut self[at..], stride, m);
     }
+    // `store3x2`: the default, two 3-float stores (a mapped GPU buffer is often
+    // write-combining memory, where reading the padding back would be slow).
 }
 
 /// Skinned vertices into a caller's buffer by an [`OutputLayout`] (checked before this is
@@ -186,6 +202,28 @@ impl<S: Sink> Split for Strided<S> {
     }
 }
 
+impl<S: Sink> Strided<S> {
+    /// Whether the position and the normal share one 8-float window a vertex (the normal 4
+    /// floats after the position, the window inside the stride, no tangent inside it), so
+    /// [`Sink::store3x2`] may write both.
+    #[inline(always)]
+    fn pos_nrm_window(&self) -> bool {
+        let u = S::UNIT;
+        match (self.l.position, self.l.normal) {
+            (Some(o), Some(q)) => {
+                let end = o.saturating_add(8 * u);
+                q.checked_sub(o) == Some(4 * u)
+                    && end <= self.l.stride
+                    && self
+                        .l
+                        .tangent
+                        .is_none_or(|t| t.saturating_add(4 * u) <= o || t >= end)
+            }
+            _ => false,
+        }
+    }
+}
+
 impl<S: Sink> Out for Strided<S> {
     #[inline(always)]
     fn len(&self) -> usize {
@@ -204,11 +242,18 @@ impl<S: Sink> Out for Strided<S> {
         let (m, st) = (end - i, self.l.stride);
         let base = i * st;
         let u = S::UNIT;
-        if let Some(o) = self.l.position {
-            self.buf.store3(base + o, st, m, p);
-        }
-        if let Some(o) = self.l.normal {
-            self.buf.store3(base + o, st, m, n);
+        match (self.l.position, self.l.normal) {
+            (Some(o), Some(_)) if self.pos_nrm_window() => {
+                self.buf.store3x2(base + o, st, m, p, n);
+            }
+            (po, no) => {
+                if let Some(o) = po {
+                    self.buf.store3(base + o, st, m, p);
+                }
+                if let Some(o) = no {
+                    self.buf.store3(base + o, st, m, n);
+                }
+            }
         }
         if let Some(o) = self.l.tangent {
             self.buf.store3(base + o, st, m, [t[0], t[1], t[2]]);

@@ -309,9 +309,17 @@ impl DqPalette {
     }
 }
 
-/// Keeps a by-field table for palettes of up to [`COLUMN_JOINTS`] joints (allocated once).
+/// Whether a kernel on this CPU reads palettes by field: only the AVX-512 one does
+/// (`SkinLanes::LOOKUP_JOINTS`: 0 for AVX2 and the portable backend, whose kernels blend
+/// rows). Elsewhere the palettes keep no columns, and their updates skip filling them.
+fn columns_read() -> bool {
+    crate::Backend::Avx512.is_available()
+}
+
+/// Keeps a by-field table for palettes of up to [`COLUMN_JOINTS`] joints (allocated once)
+/// where a kernel on this CPU reads it ([`columns_read`]).
 fn resize_columns(cols: &mut Option<Box<Columns>>, n: usize) {
-    if n > COLUMN_JOINTS {
+    if n > COLUMN_JOINTS || !columns_read() {
         *cols = None;
     } else if cols.is_none() {
         *cols = Some(Box::new(Columns([[0.0; COLUMN_JOINTS]; STRIDE])));
@@ -345,12 +353,46 @@ fn coherent(table: &[Row]) -> bool {
     if n > COHERENT_MAX_JOINTS {
         return false;
     }
+    if n <= COHERENT_COLUMNS {
+        return coherent_by_columns(table);
+    }
     (0..n).all(|a| {
         let q = &table[a].0;
         let mut bad = false;
         for r in &table[a + 1..] {
             let b = &r.0;
             let d = q[0] * b[0] + q[1] * b[1] + q[2] * b[2] + q[3] * b[3];
+            bad |= d <= COHERENT_MIN_DOT;
+        }
+        !bad
+    })
+}
+
+/// Palettes of up to this many joints take [`coherent_by_columns`].
+const COHERENT_COLUMNS: usize = 64;
+
+/// [`coherent`] of a table of up to [`COHERENT_COLUMNS`] joints: the real parts copied into
+/// four stack columns first, so each joint's dots with the later ones are one loop over
+/// contiguous floats (vectorised), each dot summed in the same order as [`coherent`]'s (the
+/// same answer, bit for bit).
+#[allow(
+    clippy::needless_range_loop,
+    reason = "field- and joint-indexed parallel arrays"
+)]
+fn coherent_by_columns(table: &[Row]) -> bool {
+    let n = table.len().min(COHERENT_COLUMNS);
+    let mut c = [[0.0f32; COHERENT_COLUMNS]; 4];
+    for (j, r) in table[..n].iter().enumerate() {
+        for f in 0..4 {
+            c[f][j] = r.0[f];
+        }
+    }
+    let [x, y, z, w] = &c;
+    (0..n).all(|a| {
+        let (qx, qy, qz, qw) = (x[a], y[a], z[a], w[a]);
+        let mut bad = false;
+        for b in a + 1..n {
+            let d = qx * x[b] + qy * y[b] + qz * z[b] + qw * w[b];
             bad |= d <= COHERENT_MIN_DOT;
         }
         !bad

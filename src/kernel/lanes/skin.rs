@@ -209,6 +209,24 @@ pub(crate) trait SkinLanes: Copy {
     {
         super::scatter_strided(v, s, stride, m);
     }
+    /// A position and a normal in one 8-float window a record: lanes `0..m` of `p` as
+    /// `s[l * stride..][..3]` and of `n` as `s[l * stride + 4..][..3]` (`stride` in floats,
+    /// at least 8), the values of two [`store_floats3`](Self::store_floats3) calls. Floats 3
+    /// and 7 of each window keep their values; a version may read them and write them back
+    /// unchanged in the same store (the AVX2 one: one 32-byte read-modify-write a record,
+    /// against four 8- and 4-byte stores). Panics unless `m == 0` or
+    /// `(m - 1) * stride + 7 <= s.len()`.
+    #[inline(always)]
+    fn store_floats3x2(p: [Self; 3], n: [Self; 3], s: &mut [f32], stride: usize, m: usize)
+    where
+        Self: Lanes,
+    {
+        if m == 0 {
+            return;
+        }
+        Self::store_floats3(p, s, stride, m);
+        Self::store_floats3(n, &mut s[4..], stride, m);
+    }
 }
 
 /// [`SkinLanes::store_words3`] one float at a time through a stack buffer.

@@ -22,6 +22,23 @@ use crate::kernel::lanes::{self, Lanes, SkinLanes, SLOTS};
 const AVX2_LOOKUP_JOINTS: usize = 0;
 
 impl SkinLanes for F32x8 {
+    /// One 32-byte read-modify-write a record (floats 3 and 7 loaded and stored back
+    /// unchanged by a blend), for whole vectors whose last window ends inside `s`; else the
+    /// two 3-float stores.
+    #[inline(always)]
+    fn store_floats3x2(p: [Self; 3], n: [Self; 3], s: &mut [f32], stride: usize, m: usize) {
+        if m < 8 || stride < 8 || 7 * stride + 8 > s.len() {
+            if m > 0 {
+                Self::store_floats3(p, s, stride, m);
+                Self::store_floats3(n, &mut s[4..], stride, m);
+            }
+            return;
+        }
+        // SAFETY: AVX present (module docs); record `l < 8` reads and writes floats
+        // `l * stride..l * stride + 8`, inside `s` (checked above, `7 * stride` fits a
+        // slice length of floats).
+        unsafe { store_pos_nrm8(p, n, s.as_mut_ptr(), stride) }
+    }
     #[inline(always)]
     fn transpose_rows(rows: &[lanes::Row; lanes::MAX_LANES], hi: bool) -> [Self; 16] {
         Self::transpose16(rows, hi)
@@ -532,6 +549,30 @@ unsafe fn put3(p: *mut u8, x: __m128) {
     unsafe {
         core::ptr::write_unaligned(p.cast::<f64>(), _mm_cvtsd_f64(_mm_castps_pd(x)));
         core::ptr::write_unaligned(p.add(8).cast::<f32>(), _mm_cvtss_f32(_mm_movehl_ps(x, x)));
+    }
+}
+
+/// [`SkinLanes::store_floats3x2`] of whole vectors: record `l`'s window `s + l * stride
+/// .. + 8` (floats) becomes `p` at 0..3 and `n` at 4..7, floats 3 and 7 as they were.
+///
+/// # Safety
+/// AVX present; floats `s + l * stride .. + 8` readable and writable for `l < 8`.
+#[inline(always)]
+unsafe fn store_pos_nrm8(p: [F32x8; 3], n: [F32x8; 3], s: *mut f32, stride: usize) {
+    // SAFETY: the caller's contract; each window is read and written as one unaligned
+    // 32-byte vector.
+    unsafe {
+        let (rp, rn) = (untranspose3_in_halves(p), untranspose3_in_halves(n));
+        for q in 0..4 {
+            // Half j of rp[q] / rn[q]: record 4 j + q's position / normal (x, y, z, z).
+            let lo = _mm256_permute2f128_ps::<0x20>(rp[q], rn[q]);
+            let hi = _mm256_permute2f128_ps::<0x31>(rp[q], rn[q]);
+            for (r, v) in [(q, lo), (4 + q, hi)] {
+                let a = s.add(r * stride);
+                let old = _mm256_loadu_ps(a);
+                _mm256_storeu_ps(a, _mm256_blend_ps::<0b1000_1000>(v, old));
+            }
+        }
     }
 }
 
