@@ -480,27 +480,23 @@ fn check_fast<L: Lanes>(
     while i < n {
         let c = (n - i).min(L::N);
         influences::<L>(l, buf, i, c, &mut idx, &mut w);
-        // Branch-free lane loops over `u32` flags (`|`, not `||`; no `bool` arrays, which
-        // LLVM packs and unpacks), so they stay in vectors.
-        let mut bad = [0u32; MAX_LANES];
+        // Branch-free lane loops (`&`, not `&&`), so LLVM keeps them in vectors.
+        let mut ok = [true; MAX_LANES];
         let mut sum = [0.0f32; MAX_LANES];
         for s in 0..l.influences {
             for lane in 0..L::N {
                 let x = w[s][lane];
-                // Not in 0 <= x <= MAX (negative, infinite or NaN), by the bits: a magnitude
-                // of at least infinity's, or the sign set on anything but -0.
-                let b = x.to_bits();
-                let out = ((b & 0x7fff_ffff) >= 0x7f80_0000) | (b > 0x8000_0000);
-                bad[lane] |= u32::from(idx[s][lane] >= limit) | u32::from(out);
+                // 0 <= x <= MAX: not negative, infinite or NaN.
+                ok[lane] &= (idx[s][lane] < limit) & (0.0..=f32::MAX).contains(&x);
                 sum[lane] += x;
             }
         }
-        let mut any = 0u32;
+        let mut all = true;
         for lane in 0..L::N {
-            let low = u32::from(!(sum[lane] >= f32::MIN_POSITIVE));
-            any |= (bad[lane] | low) & u32::from(lane < c);
+            all &= (ok[lane] & (sum[lane] >= f32::MIN_POSITIVE)) | (lane >= c);
         }
-        if any != 0 {
+        let any = !all;
+        if any {
             check_vertices(l, buf, i..i + c, palette_len)?;
         }
         i += c;
