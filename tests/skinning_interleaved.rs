@@ -29,7 +29,8 @@ fn record(buf: &mut [u8], i: usize, joints: [u8; 4], w: [f32; 4]) {
     for c in 0..3 {
         let x = (i * 3 + c) as f32 * 0.01 - 0.5;
         v[4 * c..4 * c + 4].copy_from_slice(&x.to_le_bytes());
-        v[12 + 4 * c..16 + 4 * c].copy_from_slice(&(if c == 1 { 1.0f32 } else { 0.0 }).to_le_bytes());
+        v[12 + 4 * c..16 + 4 * c]
+            .copy_from_slice(&(if c == 1 { 1.0f32 } else { 0.0 }).to_le_bytes());
     }
     v[24..28].copy_from_slice(&joints);
     for s in 0..4 {

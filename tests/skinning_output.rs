@@ -529,8 +529,13 @@ fn position_normal_window_keeps_the_padding_bit_for_bit() {
             Engine::new().serial().with_backend(b).unwrap(),
             Engine::new().with_backend(b).unwrap(),
         ] {
-            for (n, k, joints) in [(8, 4, 24), (16, 2, 12), (23, 4, 64), (64, 3, 30), (2053, 4, 40)]
-            {
+            for (n, k, joints) in [
+                (8, 4, 24),
+                (16, 2, 12),
+                (23, 4, 64),
+                (64, 3, 30),
+                (2053, 4, 40),
+            ] {
                 let s = skin(&mut r, n, k, joints, true, false);
                 let m = mats(&mut r, joints, 3.0, false);
                 let lp = MatrixPalette::from_affines(&m);
@@ -553,9 +558,19 @@ fn position_normal_window_keeps_the_padding_bit_for_bit() {
                             for i in 0..n {
                                 let v = i * l.stride;
                                 let (po, no) = (l.position.unwrap(), l.normal.unwrap());
-                                let g = |o: usize| Vec3::new(buf[v + o], buf[v + o + 1], buf[v + o + 2]);
-                                assert_eq!(bits(g(po)), bits(sp.get(i).unwrap()), "{b} {l:?} pos {i}");
-                                assert_eq!(bits(g(no)), bits(sn.get(i).unwrap()), "{b} {l:?} nrm {i}");
+                                let g = |o: usize| {
+                                    Vec3::new(buf[v + o], buf[v + o + 1], buf[v + o + 2])
+                                };
+                                assert_eq!(
+                                    bits(g(po)),
+                                    bits(sp.get(i).unwrap()),
+                                    "{b} {l:?} pos {i}"
+                                );
+                                assert_eq!(
+                                    bits(g(no)),
+                                    bits(sn.get(i).unwrap()),
+                                    "{b} {l:?} nrm {i}"
+                                );
                                 for o in [po, no] {
                                     attr[v + o..v + o + 3].fill(true);
                                 }
@@ -565,7 +580,11 @@ fn position_normal_window_keeps_the_padding_bit_for_bit() {
                             }
                             for (i, x) in buf.iter().enumerate() {
                                 if !attr[i] {
-                                    assert_eq!(x.to_bits(), fill(i).to_bits(), "{b} {l:?} n {n}: float {i} changed");
+                                    assert_eq!(
+                                        x.to_bits(),
+                                        fill(i).to_bits(),
+                                        "{b} {l:?} n {n}: float {i} changed"
+                                    );
                                 }
                             }
                         }
