@@ -122,6 +122,7 @@ pub(crate) trait Sink: Send + Sized {
     /// them and write them back unchanged: see [`SkinLanes::store_floats3x2`]).
     ///
     /// [`SkinLanes::store_floats3x2`]: crate::kernel::lanes::SkinLanes::store_floats3x2
+    #[inline(always)]
     fn store3x2<L: Lanes>(&mut self, at: usize, stride: usize, m: usize, p: [L; 3], n: [L; 3]) {
         self.store3(at, stride, m, p);
         self.store3(at + 4 * Self::UNIT, stride, m, n);
