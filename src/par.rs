@@ -8,7 +8,8 @@
 //! and up to `threads - 1` rayon workers take blocks from one shared cursor. The caller
 //! never blocks waiting for a worker to wake up: it works from the first block on, and at
 //! the end waits only for blocks that a worker has already claimed (workers that wake up
-//! after the last block was claimed find nothing and leave). With the automatic threshold, a
+//! after the last block was claimed find nothing and leave). With the automatic threshold and
+//! `DUALQUAT_LATE_HELPER_GUARD=1` (off by default, see [`guard_on`]), a
 //! [`Guard`] learns from each split call whether the helpers came late (the call took longer
 //! than the caller's own fastest block predicts for a serial call) and then runs the next
 //! calls serially for a while before it probes again. Because every element goes
@@ -254,7 +255,7 @@ impl Policy {
             None => {
                 let join = join_ns();
                 if est >= AUTO_MIN_NS.max(2 * join) as f64 {
-                    guard().allows(est)
+                    !guard_on() || guard().allows(est)
                 } else {
                     if est >= AUTO_MIN_NS as f64 {
                         JOIN_NS.store(join - join / 16, Ordering::Relaxed);
@@ -372,6 +373,17 @@ impl Guard {
     }
 }
 
+/// Whether the [`Guard`] runs: only where `DUALQUAT_LATE_HELPER_GUARD=1` (read once a
+/// process). Off by default: on a quiet 2-core machine it took calls that gain from a split
+/// for lost ones (`sclerp` and `compose` at 2e6 in the throughput example ran at 1.00-1.03x
+/// serial with it, 1.5-2.1x without it, 2026-12-22), so it costs more than it saves until its
+/// serial prediction is right; on a machine whose other cores are busy it kept the 100 Fox
+/// frame at 0.99-1.00x serial (0.90-0.99x without it).
+fn guard_on() -> bool {
+    static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *ON.get_or_init(|| std::env::var_os("DUALQUAT_LATE_HELPER_GUARD").is_some_and(|v| v == "1"))
+}
+
 /// The process's guard (every automatic engine shares it: the helpers and the cores are
 /// the process's). Locked once by a call that reaches the threshold, and once after it
 /// splits; nothing panics while it is held.
@@ -406,7 +418,7 @@ pub(crate) fn run<S: Split, F: Fn(S) + Sync>(
 /// long ones first (guided scheduling): a helper preempted while it holds a block (the
 /// other cores busy) keeps the caller waiting for that block, so none may be long.
 ///
-/// With the automatic threshold, the [`Guard`] learns from every split call whether the
+/// With the automatic threshold and the guard on ([`guard_on`]), the [`Guard`] learns from every split call whether the
 /// helpers came late, and keeps the next calls serial for a while when they did.
 pub(crate) fn run_grain<S: Split, F: Fn(S) + Sync>(
     parts: S,
@@ -432,7 +444,7 @@ pub(crate) fn run_grain<S: Split, F: Fn(S) + Sync>(
             let blocks = ((est / BLOCK_NS) as usize).clamp(2, most.max(2));
             let block = len.div_ceil(blocks).div_ceil(grain) * grain;
             let outcome = team::run(parts, len, block, threads - 1, policy.spin_ns(), f);
-            if policy.threshold_ns.is_none() {
+            if policy.threshold_ns.is_none() && guard_on() {
                 guard().record(&outcome);
             }
             return;
