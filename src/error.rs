@@ -36,7 +36,7 @@ pub enum Error {
         /// Floats the buffer has.
         len: usize,
     },
-    // ---- skinning (issue 7): errors of `crate::skinning` ----
+    // ---- skinning: errors of `crate::skinning` ----
     /// A skin refers to a joint the palette does not have: the skin's largest joint index is
     /// `joint`, the palette has `palette_len` joints.
     JointOutOfRange {
