@@ -155,14 +155,14 @@ impl Engine {
     /// The same engine, parallel with the automatic threshold (the default): 200 µs of
     /// estimated serial time, or twice the time rayon's workers recently took to join a
     /// call, whichever is larger (so calls stay serial while the workers sleep or the other
-    /// cores are busy, and split sooner while the workers are awake). With
-    /// `DUALQUAT_LATE_HELPER_GUARD=1` in the environment (read once a process; off by
-    /// default, because on a quiet machine it also keeps calls serial that gain from a
-    /// split), a split call that ran slower than 1/0.95 of the serial time the calling
-    /// thread's own fastest block predicts (a helper preempted while it held a block, say)
-    /// keeps the next calls that would split serial for a while (twenty times the time
-    /// lost, in estimated serial work, doubled while the losses go on), then splits one
-    /// again to see.
+    /// cores are busy, and split sooner while the workers are awake). A call that reaches
+    /// the threshold then runs the way that has been faster for calls of its kind (its cost
+    /// per element and the power of two of its length) in this process: the split and the
+    /// serial calls of each kind are timed, a split kept while it takes at most 1/0.95 of
+    /// the serial time, and every 4th to 128th call runs the other way to follow a machine
+    /// whose other cores turn busy or quiet. `DUALQUAT_LATE_HELPER_GUARD=0` in the
+    /// environment (read once a process) turns that off: every call that reaches the
+    /// threshold splits.
     #[must_use]
     pub fn with_auto_parallel_threshold(self) -> Self {
         self.with_policy(true, None)

@@ -8,11 +8,10 @@
 //! and up to `threads - 1` rayon workers take blocks from one shared cursor. The caller
 //! never blocks waiting for a worker to wake up: it works from the first block on, and at
 //! the end waits only for blocks that a worker has already claimed (workers that wake up
-//! after the last block was claimed find nothing and leave). With the automatic threshold and
-//! `DUALQUAT_LATE_HELPER_GUARD=1` (off by default, see [`guard_on`]), a
-//! [`Guard`] learns from each split call whether the helpers came late (the call took longer
-//! than the caller's own fastest block predicts for a serial call) and then runs the next
-//! calls serially for a while before it probes again. Because every element goes
+//! after the last block was claimed find nothing and leave). With the automatic threshold (and
+//! unless `DUALQUAT_LATE_HELPER_GUARD=0`), a [`Chooser`] times the calls it would split, split
+//! and serial, per kind of call, and runs each the way that has been faster, probing the
+//! other way now and then (a machine whose other cores are busy loses by splitting). Because every element goes
 //! through the same operations wherever a block boundary falls, parallel output is
 //! bit-identical to serial output.
 //!
@@ -255,7 +254,7 @@ impl Policy {
             None => {
                 let join = join_ns();
                 if est >= AUTO_MIN_NS.max(2 * join) as f64 {
-                    !guard_on() || guard().allows(est)
+                    true
                 } else {
                     if est >= AUTO_MIN_NS as f64 {
                         JOIN_NS.store(join - join / 16, Ordering::Relaxed);
@@ -285,18 +284,11 @@ fn record_join(ns: u64) {
     JOIN_NS.store(new, Ordering::Relaxed);
 }
 
-/// What a split call measured, for the [`Guard`]: from the team's start to the end of its
-/// wait, and the serial time its caller's fastest block predicts.
+/// What a split call measured: from the team's start to the end of its wait.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Outcome {
     /// Nanoseconds from the start of the team to the end of the caller's wait.
     pub wall_ns: f64,
-    /// The call's elements at the rate of the caller's fastest block (its nanoseconds per
-    /// element): what one thread that nothing preempts would take; `None` when the caller
-    /// ran no block. The fastest block, not the caller's whole time: a caller that shares
-    /// its core (or its process's share of the machine) with its own helpers runs slower
-    /// than a serial call would, and its mean rate would make a lost call look won.
-    pub serial_ns: Option<f64>,
     /// Elements the caller ran itself.
     #[cfg_attr(not(test), allow(dead_code))]
     pub mine: usize,
@@ -305,91 +297,185 @@ pub(crate) struct Outcome {
     pub pooled: bool,
 }
 
-/// The automatic policy's guard against late helpers. A helper preempted while it holds a
-/// block (the other core taken by another process) keeps the caller waiting a scheduler
-/// tick or more: split calls of 2e6 points ran at 0.13-0.42x serial with the second core
-/// busy. After each split call the guard compares the call's wall time with the serial time
-/// the caller's fastest block predicts ([`Outcome`]). A call slower than [`LOST`] of that is
-/// lost: the next calls that would split run serially until their estimated serial time
-/// adds up to [`DEBT_FACTOR`] times the time lost, doubled for every loss in a row (at most
-/// `2^(MAX_STRIKES - 1)` times, and [`MAX_DEBT_NS`] in all); then a call splits again (a
-/// probe). A call that beats the prediction clears the strikes. So a lost probe costs at
-/// most about `1 / DEBT_FACTOR` of the serial work around it, and a quiet machine loses a
-/// call or two of gain to a noisy loss.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Guard {
-    /// Estimated serial nanoseconds still to run serially before the next probe.
-    debt_ns: f64,
-    /// Losses in a row.
-    strikes: u32,
+/// How a call that the threshold would split runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Way {
+    Split,
+    Serial,
 }
 
-/// A call slower than serial by more than this factor is lost (the target: never below
-/// 0.95x serial).
-const LOST: f64 = 0.95;
-/// Serial work run after a loss, in multiples of the time lost.
-const DEBT_FACTOR: f64 = 20.0;
-/// The doubling stops after this many losses in a row.
-const MAX_STRIKES: u32 = 6;
-/// The serial work after a loss never exceeds one second (a machine that turns quiet splits
-/// again soon).
-const MAX_DEBT_NS: f64 = 1e9;
+impl Way {
+    fn other(self) -> Way {
+        match self {
+            Way::Split => Way::Serial,
+            Way::Serial => Way::Split,
+        }
+    }
+}
 
-impl Guard {
-    /// No debt, no strikes.
-    pub(crate) const NEW: Guard = Guard {
-        debt_ns: 0.0,
-        strikes: 0,
+/// The automatic policy's chooser: for each kind of call (its cost per element and the
+/// power of two of its length) it keeps the running average of the nanoseconds per element
+/// that split calls and serial calls of that kind took, and runs a call the way that was
+/// faster, splitting unless the split calls were slower than [`KEEP_SPLIT`] of the serial
+/// ones. Every [`Arm::every`]-th call of a kind runs the other way (a probe, whose time
+/// replaces that way's average: it is as old as the last probe), so a machine
+/// whose other cores turn busy (a helper preempted while it holds a block, the caller's core
+/// shared with another process once a helper has taken the other one) or quiet again is
+/// followed; the interval doubles while the probes confirm the choice (from [`PROBE_MIN`]
+/// to [`PROBE_MAX`] calls) and drops back when one reverses it. A probe the wrong way costs
+/// one call, so on a quiet machine the serial probes cost at most about 1/[`PROBE_MAX`] of
+/// the gain, and under load the split probes at most a call's loss in [`PROBE_MAX`]. A kind
+/// starts split (the threshold's estimate says that pays), then measures one serial call.
+/// Measured on the calls themselves, not predicted from the team's blocks: under load the
+/// lost time is mostly not a wait for a helper but a caller that runs slower once its
+/// helper has displaced another process onto its core (ARCHITECTURE.md).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Chooser {
+    arms: [Arm; ARMS],
+    /// The slot a new kind takes next (round robin).
+    next: usize,
+}
+
+/// What the chooser knows of one kind of call.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Arm {
+    /// The kind ([`kind`]); 0: a free slot.
+    key: u64,
+    /// Running averages (weight [`NEW_WEIGHT`]) of nanoseconds per element, split and
+    /// serial; NaN until measured.
+    split: f64,
+    serial: f64,
+    /// The way chosen now.
+    way: Way,
+    /// Calls of this kind since the last probe.
+    since: u32,
+    /// A probe every this many calls.
+    every: u32,
+}
+
+impl Arm {
+    const FREE: Arm = Arm {
+        key: 0,
+        split: f64::NAN,
+        serial: f64::NAN,
+        way: Way::Split,
+        since: 0,
+        every: PROBE_MIN,
+    };
+}
+
+/// Kinds of call the chooser tells apart at once (a frame loop's calls are a few dozen).
+const ARMS: usize = 32;
+/// A split call is kept while it takes at most 1/0.95 of the serial time (the target: never
+/// below 0.95x serial).
+const KEEP_SPLIT: f64 = 0.95;
+/// The weight of a new time in an average: a few calls the wrong way turn the choice.
+const NEW_WEIGHT: f64 = 0.25;
+/// The probe interval, from a probe that reversed the choice to one confirmed many times.
+const PROBE_MIN: u32 = 4;
+const PROBE_MAX: u32 = 128;
+
+/// The chooser's key of a call: its cost per element and the power of two of its length
+/// (so a call in L2 and one from DRAM, or a batch of 10 items and one of 100, are apart).
+pub(crate) fn kind(cost: Cost, len: usize) -> u64 {
+    let c = (u64::from(cost.bytes) << 32) ^ u64::from(cost.ns.to_bits());
+    (c.rotate_left(7) ^ u64::from(len.max(1).ilog2())) | 1 << 63
+}
+
+impl Chooser {
+    /// Knows nothing.
+    pub(crate) const NEW: Chooser = Chooser {
+        arms: [Arm::FREE; ARMS],
+        next: 0,
     };
 
-    /// Whether a call of estimated serial time `est` ns that the threshold splits may split
-    /// now; `false` pays `est` off the debt.
-    pub(crate) fn allows(&mut self, est: f64) -> bool {
-        if self.debt_ns <= 0.0 {
-            return true;
-        }
-        self.debt_ns -= est;
-        false
-    }
-
-    /// Learns from a split call.
-    pub(crate) fn record(&mut self, o: &Outcome) {
-        let Some(serial) = o.serial_ns else {
-            return;
+    fn arm(&mut self, key: u64) -> &mut Arm {
+        let i = match self.arms.iter().position(|a| a.key == key) {
+            Some(i) => i,
+            None => {
+                let i = self.next;
+                self.next = (i + 1) % ARMS;
+                self.arms[i] = Arm { key, ..Arm::FREE };
+                i
+            }
         };
-        if LOST * o.wall_ns > serial {
-            self.strikes = (self.strikes + 1).min(MAX_STRIKES);
-            let doubling = f64::from(1u32 << (self.strikes - 1));
-            self.debt_ns = ((o.wall_ns - serial) * DEBT_FACTOR * doubling).min(MAX_DEBT_NS);
-        } else if o.wall_ns <= serial {
-            self.strikes = 0;
+        &mut self.arms[i]
+    }
+
+    /// The way the next call of kind `key` runs.
+    pub(crate) fn choose(&mut self, key: u64) -> Way {
+        let a = self.arm(key);
+        if a.split.is_nan() {
+            return Way::Split;
         }
+        if a.serial.is_nan() {
+            return Way::Serial;
+        }
+        a.since += 1;
+        if a.since >= a.every {
+            return a.way.other();
+        }
+        a.way
     }
 
-    /// Whether the next call that would split runs serially.
+    /// Learns that a call of kind `key` ran `way` at `ns` nanoseconds an element.
+    pub(crate) fn record(&mut self, key: u64, way: Way, ns: f64) {
+        if !ns.is_finite() {
+            return;
+        }
+        let a = self.arm(key);
+        let known = !a.split.is_nan() && !a.serial.is_nan();
+        let probe = known && way != a.way;
+        let avg = match way {
+            Way::Split => &mut a.split,
+            Way::Serial => &mut a.serial,
+        };
+        // A probe's time replaces its way's average, which is as old as the last probe.
+        *avg = if avg.is_nan() || probe {
+            ns
+        } else {
+            *avg + NEW_WEIGHT * (ns - *avg)
+        };
+        if a.split.is_nan() || a.serial.is_nan() {
+            return;
+        }
+        let best = if KEEP_SPLIT * a.split <= a.serial {
+            Way::Split
+        } else {
+            Way::Serial
+        };
+        if probe {
+            // It confirms the choice or reverses it.
+            a.since = 0;
+            a.every = if best == a.way {
+                (2 * a.every).min(PROBE_MAX)
+            } else {
+                PROBE_MIN
+            };
+        }
+        a.way = best;
+    }
+
+    /// The way chosen now for kind `key`, if it is known.
     #[cfg(test)]
-    pub(crate) fn in_debt(&self) -> bool {
-        self.debt_ns > 0.0
+    pub(crate) fn way(&self, key: u64) -> Option<Way> {
+        self.arms.iter().find(|a| a.key == key).map(|a| a.way)
     }
 }
 
-/// Whether the [`Guard`] runs: only where `DUALQUAT_LATE_HELPER_GUARD=1` (read once a
-/// process). Off by default: on a quiet 2-core machine it took calls that gain from a split
-/// for lost ones (`sclerp` and `compose` at 2e6 in the throughput example ran at 1.00-1.03x
-/// serial with it, 1.5-2.1x without it, 2026-12-22), so it costs more than it saves until its
-/// serial prediction is right; on a machine whose other cores are busy it kept the 100 Fox
-/// frame at 0.99-1.00x serial (0.90-0.99x without it).
-fn guard_on() -> bool {
+/// Whether the [`Chooser`] runs (the automatic threshold only): unless
+/// `DUALQUAT_LATE_HELPER_GUARD=0` (read once a process).
+fn chooser_on() -> bool {
     static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *ON.get_or_init(|| std::env::var_os("DUALQUAT_LATE_HELPER_GUARD").is_some_and(|v| v == "1"))
+    *ON.get_or_init(|| std::env::var_os("DUALQUAT_LATE_HELPER_GUARD").is_none_or(|v| v != "0"))
 }
 
-/// The process's guard (every automatic engine shares it: the helpers and the cores are
-/// the process's). Locked once by a call that reaches the threshold, and once after it
-/// splits; nothing panics while it is held.
-fn guard() -> std::sync::MutexGuard<'static, Guard> {
-    static GUARD: std::sync::Mutex<Guard> = std::sync::Mutex::new(Guard::NEW);
-    GUARD
+/// The process's chooser (every automatic engine shares it: the helpers and the cores are
+/// the process's). Locked once before and once after a call that reaches the threshold;
+/// nothing panics while it is held.
+fn chooser() -> std::sync::MutexGuard<'static, Chooser> {
+    static CHOOSER: std::sync::Mutex<Chooser> = std::sync::Mutex::new(Chooser::NEW);
+    CHOOSER
         .lock()
         .unwrap_or_else(std::sync::PoisonError::into_inner)
 }
@@ -418,8 +504,8 @@ pub(crate) fn run<S: Split, F: Fn(S) + Sync>(
 /// long ones first (guided scheduling): a helper preempted while it holds a block (the
 /// other cores busy) keeps the caller waiting for that block, so none may be long.
 ///
-/// With the automatic threshold and the guard on ([`guard_on`]), the [`Guard`] learns from every split call whether the
-/// helpers came late, and keeps the next calls serial for a while when they did.
+/// With the automatic threshold (and [`chooser_on`]), a call that would split runs the way
+/// the [`Chooser`] says, and its time goes back to the chooser.
 pub(crate) fn run_grain<S: Split, F: Fn(S) + Sync>(
     parts: S,
     len: usize,
@@ -443,9 +529,23 @@ pub(crate) fn run_grain<S: Split, F: Fn(S) + Sync>(
             };
             let blocks = ((est / BLOCK_NS) as usize).clamp(2, most.max(2));
             let block = len.div_ceil(blocks).div_ceil(grain) * grain;
+            let key = kind(cost, len);
+            let auto = policy.threshold_ns.is_none() && chooser_on();
+            let way = if auto {
+                chooser().choose(key)
+            } else {
+                Way::Split
+            };
+            if way == Way::Serial {
+                let t = std::time::Instant::now();
+                f(parts);
+                let ns = t.elapsed().as_nanos() as f64 / len as f64;
+                chooser().record(key, Way::Serial, ns);
+                return;
+            }
             let outcome = team::run(parts, len, block, threads - 1, policy.spin_ns(), f);
-            if policy.threshold_ns.is_none() && guard_on() {
-                guard().record(&outcome);
+            if auto {
+                chooser().record(key, Way::Split, outcome.wall_ns / len as f64);
             }
             return;
         }
@@ -503,30 +603,23 @@ mod team {
         rest: Option<S>,
     }
 
-    /// The blocks and elements a member ran, and (the caller's, timed) the least
-    /// nanoseconds per element of a block.
+    /// The blocks and elements a member ran.
     #[derive(Clone, Copy)]
     struct Taken {
         blocks: usize,
         elems: usize,
-        best: f64,
     }
 
     impl Taken {
         const NONE: Taken = Taken {
             blocks: 0,
             elems: 0,
-            best: f64::INFINITY,
         };
 
-        /// Counts a block of `n` elements that ran from `t0` (when timed).
-        fn count(&mut self, n: usize, t0: Option<Instant>) {
+        /// Counts a block of `n` elements.
+        fn count(&mut self, n: usize) {
             self.blocks += 1;
             self.elems += n;
-            if let Some(t0) = t0 {
-                let per = t0.elapsed().as_nanos() as f64 / n.max(1) as f64;
-                self.best = self.best.min(per);
-            }
         }
     }
 
@@ -591,9 +684,8 @@ mod team {
         fn work(&self, leave_last: bool) -> Taken {
             let mut t = Taken::NONE;
             while let Some((part, n, _)) = self.cut(leave_last) {
-                let t0 = (!leave_last).then(Instant::now);
                 self.run_block(part);
-                t.count(n, t0);
+                t.count(n);
             }
             t
         }
@@ -641,9 +733,8 @@ mod team {
                             h.hold_after_claim();
                         }
                     }
-                    let t0 = (!helper).then(Instant::now);
                     call.run_block(part);
-                    t.count(n, t0);
+                    t.count(n);
                 }
                 // The call may be gone from here on: `call` is not used again.
                 finish_block(helper);
@@ -934,7 +1025,6 @@ mod team {
         }
         Outcome {
             wall_ns,
-            serial_ns: (mine.blocks > 0).then_some(mine.best * len as f64),
             mine: mine.elems,
             pooled,
         }
@@ -943,7 +1033,7 @@ mod team {
     #[cfg(test)]
     pub(super) mod tests {
         use super::run;
-        use crate::par::Guard;
+        use crate::par::{kind, Chooser, Cost, Way, ARMS};
         use std::cell::Cell;
         use std::panic::{catch_unwind, panic_any, AssertUnwindSafe};
         use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering::SeqCst};
@@ -1088,9 +1178,9 @@ mod team {
 
         /// A helper that holds a claimed block (preempted, say) keeps the caller waiting
         /// (parked: the helper's unpark ends the wait), every element is run once, and the
-        /// guard counts the call as lost: the next calls run serially.
+        /// chooser, which had a fast serial call of the kind, then runs the next ones serially.
         #[test]
-        fn a_helper_holding_a_block_is_waited_for_and_the_guard_learns() {
+        fn a_helper_holding_a_block_is_waited_for_and_the_chooser_learns() {
             static HOOK: Hook = Hook::new(false, Duration::from_millis(50));
             let _one = HOOKED
                 .lock()
@@ -1102,66 +1192,89 @@ mod team {
             assert!(data.iter().all(|&v| v == 1.0), "every element once");
             assert_eq!(o.mine + by_others, data.len());
             assert!(o.wall_ns >= 50e6, "the caller waited for the held block");
-            let mut g = Guard::NEW;
-            g.record(&o);
-            assert!(g.in_debt());
-            assert!(!g.allows(1e3));
+            let mut c = Chooser::NEW;
+            let key = 1 << 63;
+            assert_eq!(c.choose(key), Way::Split);
+            c.record(key, Way::Split, o.wall_ns / data.len() as f64);
+            assert_eq!(c.choose(key), Way::Serial, "one serial call measured");
+            // A serial call of 1024 elements in 1 ms: far faster than the 50 ms split one.
+            c.record(key, Way::Serial, 1e6 / data.len() as f64);
+            assert_eq!(c.way(key), Some(Way::Serial));
+            assert_eq!(c.choose(key), Way::Serial);
         }
 
-        fn outcome(wall_ns: f64, serial_ns: f64) -> super::Outcome {
-            super::Outcome {
-                wall_ns,
-                serial_ns: (serial_ns > 0.0).then_some(serial_ns),
-                mine: 1,
-                pooled: true,
+        /// Drives kind `key` for `calls` calls whose split and serial times are `split` and
+        /// `serial` ns an element; returns how many ran split.
+        fn drive(c: &mut Chooser, key: u64, calls: usize, split: f64, serial: f64) -> usize {
+            let mut splits = 0;
+            for _ in 0..calls {
+                let way = c.choose(key);
+                let ns = match way {
+                    Way::Split => {
+                        splits += 1;
+                        split
+                    }
+                    Way::Serial => serial,
+                };
+                c.record(key, way, ns);
             }
+            splits
         }
 
-        /// The guard's arithmetic: a loss of L ns keeps the next calls serial for 20 L ns of
-        /// their estimated work, doubled by each loss in a row; a win clears the strikes; a
-        /// call in which the caller ran nothing teaches nothing.
+        /// The chooser's arithmetic: a new kind splits once and runs serially once, then
+        /// goes the faster way, probing the other way every `every` calls, the interval
+        /// doubling from 4 to 128 while the probes confirm the choice and back to 4 when one
+        /// reverses it (a probe's time replaces its way's average); a split call within 1/0.95 of the serial time is kept; kinds are
+        /// apart; a time that is not finite teaches nothing.
         #[test]
-        fn the_guard_pays_off_a_loss_then_probes() {
-            let mut g = Guard::NEW;
-            assert!(g.allows(1e6));
-            // 2 ms serial predicted; a 1.9 ms call is a win.
-            g.record(&outcome(1.9e6, 2e6));
-            assert_eq!(g, Guard::NEW);
-            // 3 ms against 2 ms: 1 ms lost, 20 ms of serial work follow.
-            g.record(&outcome(3e6, 2e6));
-            assert!(g.in_debt());
-            for _ in 0..19 {
-                assert!(!g.allows(1e6));
+        fn the_chooser_follows_the_faster_way_and_probes() {
+            let (a, b) = (kind(Cost { bytes: 24, ns: 1.0 }, 1 << 20), 1 << 63 | 7);
+            assert_ne!(a, kind(Cost { bytes: 24, ns: 1.0 }, 1 << 21));
+            assert_ne!(a, kind(Cost { bytes: 32, ns: 1.0 }, 1 << 20));
+            assert_eq!(a, kind(Cost { bytes: 24, ns: 1.0 }, (1 << 21) - 1));
+            let mut c = Chooser::NEW;
+            // Split twice as fast: of the first 2 + 4 + 8 + ... calls, the serial ones are
+            // the measurement and the probes at 4, 8, 16, 32, 64, 128, 128, ...
+            assert_eq!(drive(&mut c, a, 2, 1.0, 2.0), 1);
+            assert_eq!(c.way(a), Some(Way::Split));
+            let probes = [4, 8, 16, 32, 64, 128, 128];
+            let calls: u32 = probes.iter().sum();
+            let splits = drive(&mut c, a, calls as usize, 1.0, 2.0);
+            assert_eq!(splits, calls as usize - probes.len());
+            // Another kind knows nothing of it.
+            assert_eq!(c.choose(b), Way::Split);
+            // The machine turns busy: the split calls take 4x the serial time. One of them
+            // moves the average a quarter of the way, which turns the choice.
+            assert_eq!(drive(&mut c, a, 1, 8.0, 2.0), 1);
+            assert_eq!(c.way(a), Some(Way::Serial));
+            // The probe interval stays (128): one split probe in the next 127 calls, which
+            // confirms serial, and one in the 128 after it.
+            assert_eq!(drive(&mut c, a, 127, 8.0, 2.0), 1);
+            assert_eq!(c.way(a), Some(Way::Serial));
+            // Quiet again: the next probe (its time replaces the old average) reverses the
+            // choice, and the interval drops back to 4.
+            assert_eq!(drive(&mut c, a, 128, 1.0, 2.0), 1);
+            assert_eq!(c.way(a), Some(Way::Split));
+            assert_eq!(drive(&mut c, a, 4, 1.0, 2.0), 3);
+            // Split at 2.05 against 2.0 serial (within 1/0.95): kept once learnt.
+            let mut c = Chooser::NEW;
+            drive(&mut c, a, 2, 2.05, 2.0);
+            assert_eq!(c.way(a), Some(Way::Split));
+            // 2.2 against 2.0: serial.
+            let mut c = Chooser::NEW;
+            drive(&mut c, a, 2, 2.2, 2.0);
+            assert_eq!(c.way(a), Some(Way::Serial));
+            // Not finite: nothing learnt.
+            let mut c = Chooser::NEW;
+            c.record(a, Way::Split, f64::NAN);
+            c.record(a, Way::Split, f64::INFINITY);
+            assert_eq!(c.choose(a), Way::Split);
+            // More kinds than slots: the oldest is forgotten, the chooser keeps working.
+            for k in 0..(2 * ARMS as u64) {
+                drive(&mut c, 1 << 63 | k, 3, 1.0, 2.0);
             }
-            assert!(!g.allows(1e6));
-            assert!(g.allows(1e6), "the probe after 20 ms of serial work");
-            // The probe loses again: twice the debt.
-            g.record(&outcome(3e6, 2e6));
-            let mut serial = 0;
-            while !g.allows(1e6) {
-                serial += 1;
-            }
-            assert_eq!(serial, 40);
-            // 2.0 ms against 2 ms (within 1/0.95): neither; then a win clears the strikes.
-            g.record(&outcome(2.05e6, 2e6));
-            assert!(!g.in_debt());
-            g.record(&outcome(1.5e6, 2e6));
-            g.record(&outcome(3e6, 2e6));
-            let mut serial = 0;
-            while !g.allows(1e6) {
-                serial += 1;
-            }
-            assert_eq!(serial, 20);
-            // Nothing ran by the caller: no estimate, nothing learnt.
-            g.record(&outcome(1e9, 0.0));
-            assert!(!g.in_debt());
-            // At most a second of serial work after any loss.
-            g.record(&outcome(1e9, 2e6));
-            let mut serial = 0;
-            while !g.allows(1e6) {
-                serial += 1;
-            }
-            assert_eq!(serial, 1000);
+            assert_eq!(c.way(1 << 63), None);
+            assert_eq!(c.way(1 << 63 | (2 * ARMS as u64 - 1)), Some(Way::Split));
         }
 
         /// A panic payload whose `Drop` panics.
