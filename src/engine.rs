@@ -160,7 +160,7 @@ impl Engine {
     /// per element and the power of two of its length) in this process: the split and the
     /// serial calls of each kind are timed, a split kept while it takes at most 1/0.95 of
     /// the serial time, and every 4th to 128th call runs the other way to follow a machine
-    /// whose other cores turn busy or quiet. `DUALQUAT_LATE_HELPER_GUARD=0` in the
+    /// whose other cores turn busy or quiet. `DUALQUAT_ADAPTIVE_SPLIT=0` in the
     /// environment (read once a process) turns that off: every call that reaches the
     /// threshold splits.
     #[must_use]

@@ -9,7 +9,7 @@
 //! never blocks waiting for a worker to wake up: it works from the first block on, and at
 //! the end waits only for blocks that a worker has already claimed (workers that wake up
 //! after the last block was claimed find nothing and leave). With the automatic threshold (and
-//! unless `DUALQUAT_LATE_HELPER_GUARD=0`), a [`Chooser`] times the calls it would split, split
+//! unless `DUALQUAT_ADAPTIVE_SPLIT=0`), a [`Chooser`] times the calls it would split, split
 //! and serial, per kind of call, and runs each the way that has been faster, probing the
 //! other way now and then (a machine whose other cores are busy loses by splitting). Because every element goes
 //! through the same operations wherever a block boundary falls, parallel output is
@@ -464,10 +464,10 @@ impl Chooser {
 }
 
 /// Whether the [`Chooser`] runs (the automatic threshold only): unless
-/// `DUALQUAT_LATE_HELPER_GUARD=0` (read once a process).
+/// `DUALQUAT_ADAPTIVE_SPLIT=0` (read once a process).
 fn chooser_on() -> bool {
     static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *ON.get_or_init(|| std::env::var_os("DUALQUAT_LATE_HELPER_GUARD").is_none_or(|v| v != "0"))
+    *ON.get_or_init(|| std::env::var_os("DUALQUAT_ADAPTIVE_SPLIT").is_none_or(|v| v != "0"))
 }
 
 /// The process's chooser (every automatic engine shares it: the helpers and the cores are
