@@ -160,3 +160,239 @@ fn interleaved_validation_matches_the_rules_at_every_lane() {
         }
     }
 }
+
+/// Longer buffers: the first failing vertex is the error wherever it lies (in a run the
+/// backend's check passes, after it, with a second failing vertex further on), shared by the
+/// team or serial, and nothing is written. Weights that are all subnormal but add up to
+/// `f32::MIN_POSITIVE` pass (the rules), and skin like the SoA call.
+#[test]
+fn interleaved_validation_long_buffers_first_error_and_subnormal_sums() {
+    let mats: Vec<Affine3A> = (0..JOINTS)
+        .map(|j| {
+            Affine3A::from_rotation_translation(Quat::from_rotation_z(0.05 * j as f32), Vec3::X)
+        })
+        .collect();
+    let lp = MatrixPalette::from_affines(&mats);
+    let dp = DqPalette::from_affines(&mats).unwrap();
+    let sub = 5e-39f32; // subnormal; four of them add up to 2e-38 >= MIN_POSITIVE
+    assert!(sub < f32::MIN_POSITIVE && 4.0 * sub >= f32::MIN_POSITIVE);
+    for n in [64usize, 65, 127, 128, 129, 1000, 4099] {
+        let mut cases: Vec<Vec<(usize, [u8; 4], [f32; 4])>> = Vec::new();
+        for at in [0, 63, 64, 65, n / 3, n - 9, n - 8, n - 1] {
+            let at = at.min(n - 1);
+            cases.push(vec![(at, [1, 2, 3, 4], [0.5, f32::NAN, 0.25, 0.25])]);
+            cases.push(vec![(at, [1, 2, JOINTS as u8, 4], [0.25; 4])]);
+            cases.push(vec![(at, [1, 2, 3, 4], [0.0; 4])]);
+            cases.push(vec![(at, [1, 2, 3, 4], [1e-40; 4])]);
+            // A second bad vertex later: the first is the error.
+            cases.push(vec![
+                (at, [1, 2, 3, 4], [-1.0, 1.0, 0.0, 0.0]),
+                ((at + 70).min(n - 1), [200, 2, 3, 4], [0.25; 4]),
+            ]);
+            // Valid by the rules, though no weight is normal.
+            cases.push(vec![(at, [1, 2, 3, 4], [sub; 4])]);
+        }
+        for case in cases {
+            let mut joints = vec![[0u8, 1, 2, 3]; n];
+            let mut weights = vec![[0.4f32, 0.3, 0.2, 0.1]; n];
+            for &(at, j, w) in &case {
+                joints[at] = j;
+                weights[at] = w;
+            }
+            let mut buf = vec![0u8; n * 68];
+            for i in 0..n {
+                record(&mut buf, i, joints[i], weights[i]);
+            }
+            let want = oracle(&joints, &weights, JOINTS);
+            for b in Backend::available() {
+                let serial = Engine::new().serial().with_backend(b).unwrap();
+                let team = serial
+                    .clone()
+                    .parallel()
+                    .with_parallel_threshold(std::time::Duration::ZERO);
+                for e in [&serial, &team] {
+                    for dqs in [false, true] {
+                        let mut got_buf = buf.clone();
+                        let got = if dqs {
+                            e.skin_dqs_interleaved(&mut got_buf, &LAYOUT, n, &dp)
+                        } else {
+                            e.skin_lbs_interleaved(&mut got_buf, &LAYOUT, n, &lp)
+                        };
+                        assert!(
+                            same(&got, &want),
+                            "{b:?} n {n} {case:?}: {got:?}, want {want:?}"
+                        );
+                        if got.is_err() {
+                            assert_eq!(got_buf, buf, "{b:?}: written on error");
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// A small xorshift for the layouts test.
+fn next(s: &mut u64) -> u64 {
+    *s ^= *s << 13;
+    *s ^= *s >> 7;
+    *s ^= *s << 17;
+    *s
+}
+
+fn unit(s: &mut u64) -> f32 {
+    (next(s) >> 40) as f32 / (1u64 << 24) as f32
+}
+
+/// The interleaved call gives the SoA call's bits on layouts that take each of its read and
+/// write paths: the joints' word right after the normal (the benchmark's record) or after the
+/// position, or apart; the skinned position and normal as 24 consecutive bytes or apart; a
+/// buffer with no byte after the last vertex's last field; every backend, serial and shared
+/// by the team, LBS and DQS (sign-aligned and coherent palettes).
+#[test]
+fn interleaved_layouts_give_the_soa_bits() {
+    use dualquat::skinning::Skin;
+    use dualquat::Points;
+    let mut s = 0x9e37_79b9_7f4a_7c15u64;
+    let joints = 64;
+    let spread: Vec<Affine3A> = (0..joints)
+        .map(|_| {
+            let axis =
+                Vec3::new(unit(&mut s) - 0.5, unit(&mut s) - 0.5, unit(&mut s) + 0.1).normalize();
+            Affine3A::from_rotation_translation(
+                Quat::from_axis_angle(axis, 6.0 * unit(&mut s) - 3.0),
+                Vec3::new(unit(&mut s), unit(&mut s), unit(&mut s)),
+            )
+        })
+        .collect();
+    let near: Vec<Affine3A> = (0..joints)
+        .map(|j| {
+            Affine3A::from_rotation_translation(
+                Quat::from_rotation_y(0.004 * j as f32),
+                Vec3::new(0.0, 0.01 * j as f32, 0.0),
+            )
+        })
+        .collect();
+    // (stride, position, normal, joints, weights, out_position, out_normal)
+    let layouts: [(usize, usize, usize, usize, usize, usize, usize); 5] = [
+        (68, 0, 12, 24, 28, 44, 56), // the benchmark's: joints after the normal, out 24 bytes
+        (72, 0, 16, 12, 28, 44, 60), // joints after the position; outputs apart
+        (80, 4, 16, 40, 48, 64, 28), // joints apart; outputs apart (after and between)
+        (48, 20, 32, 44, 4, 20, 32), // in place over the bind pose, joints at the end
+        (60, 0, 12, 24, 28, 0, 12),  // in place, joints after the normal
+    ];
+    for (stride, position, normal, jo, wo, op, on) in layouts {
+        for k in 1..=4usize {
+            let l = VertexLayout {
+                stride,
+                position,
+                normal: Some(normal),
+                joints: jo,
+                joint_format: IndexFormat::U8,
+                weights: wo,
+                weight_format: WeightFormat::F32,
+                influences: k,
+                out_position: op,
+                out_normal: Some(on),
+            };
+            for n in [1usize, 7, 8, 9, 15, 16, 17, 63, 64, 65, 300, 1001] {
+                let pos: Vec<Vec3> = (0..n)
+                    .map(|_| Vec3::new(unit(&mut s), unit(&mut s), unit(&mut s)) * 2.0 - 1.0)
+                    .collect();
+                let nrm: Vec<Vec3> = pos.iter().map(|p| p.normalize_or(Vec3::Y)).collect();
+                let jj: Vec<[u8; 4]> = (0..n)
+                    .map(|_| [0; 4].map(|_| (next(&mut s) % joints as u64) as u8))
+                    .collect();
+                let ww: Vec<[f32; 4]> = (0..n)
+                    .map(|i| {
+                        let mut w = [0; 4].map(|_| unit(&mut s) + 0.01);
+                        if i % 5 == 0 {
+                            w[1] = 0.0;
+                        }
+                        if i % 11 == 0 {
+                            w[0] = 1e-40; // subnormal: stored as 0 by both calls
+                        }
+                        let t: f32 = w[..k].iter().sum();
+                        w.map(|x| x / t)
+                    })
+                    .collect();
+                // Fields in the layout; other bytes a pattern. The buffer ends at the last
+                // vertex's last field.
+                let end = [
+                    position + 12,
+                    normal + 12,
+                    jo + k,
+                    wo + 4 * k,
+                    op + 12,
+                    on + 12,
+                ]
+                .into_iter()
+                .max()
+                .unwrap();
+                let mut buf: Vec<u8> = (0..(n - 1) * stride + end).map(|i| (i * 7) as u8).collect();
+                for i in 0..n {
+                    let v = &mut buf[i * stride..];
+                    for c in 0..3 {
+                        v[position + 4 * c..][..4].copy_from_slice(&pos[i][c].to_le_bytes());
+                        v[normal + 4 * c..][..4].copy_from_slice(&nrm[i][c].to_le_bytes());
+                    }
+                    v[jo..jo + k].copy_from_slice(&jj[i][..k]);
+                    for q in 0..k {
+                        v[wo + 4 * q..][..4].copy_from_slice(&ww[i][q].to_le_bytes());
+                    }
+                }
+                let skin = Skin::builder(&pos)
+                    .normals(&nrm)
+                    .joints_u8(&jj)
+                    .weights_f32(&ww)
+                    .influences(k)
+                    .build(joints)
+                    .unwrap();
+                for (pi, mats) in [&spread, &near].into_iter().enumerate() {
+                    let lp = MatrixPalette::from_affines(mats);
+                    let dp = DqPalette::from_affines(mats).unwrap();
+                    for b in Backend::available() {
+                        let e = Engine::new().serial().with_backend(b).unwrap();
+                        let team = e
+                            .clone()
+                            .parallel()
+                            .with_parallel_threshold(std::time::Duration::ZERO);
+                        for dqs in [false, true] {
+                            let (mut p, mut nn) = (Points::zeros(n), Points::zeros(n));
+                            let (mut b1, mut b2) = (buf.clone(), buf.clone());
+                            if dqs {
+                                e.skin_dqs(&skin, &dp, &mut p, Some(&mut nn)).unwrap();
+                                e.skin_dqs_interleaved(&mut b1, &l, n, &dp).unwrap();
+                                team.skin_dqs_interleaved(&mut b2, &l, n, &dp).unwrap();
+                            } else {
+                                e.skin_lbs(&skin, &lp, &mut p, Some(&mut nn)).unwrap();
+                                e.skin_lbs_interleaved(&mut b1, &l, n, &lp).unwrap();
+                                team.skin_lbs_interleaved(&mut b2, &l, n, &lp).unwrap();
+                            }
+                            let what = format!("{b:?} dqs {dqs} palette {pi} layout {l:?} n {n}");
+                            assert_eq!(b1, b2, "{what}: team");
+                            let f = |v: &[u8], o: usize, c: usize| {
+                                f32::from_le_bytes(v[o + 4 * c..o + 4 * c + 4].try_into().unwrap())
+                            };
+                            let mut want = buf.clone();
+                            for i in 0..n {
+                                let (wp, wn) = (p.get(i).unwrap(), nn.get(i).unwrap());
+                                for c in 0..3 {
+                                    let v = &mut want[i * stride..];
+                                    v[op + 4 * c..][..4].copy_from_slice(&wp[c].to_le_bytes());
+                                    v[on + 4 * c..][..4].copy_from_slice(&wn[c].to_le_bytes());
+                                }
+                                for c in 0..3 {
+                                    let (g, w) = (f(&b1[i * stride..], op, c), wp[c]);
+                                    assert_eq!(g.to_bits(), w.to_bits(), "{what}: vertex {i}");
+                                }
+                            }
+                            // Every other byte as it was.
+                            assert_eq!(b1, want, "{what}");
+                        }
+                    }
+                }
+            }
+        }
+    }
+}

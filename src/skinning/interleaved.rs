@@ -21,14 +21,15 @@
 //! The layout holds at most 4 influences a vertex (one joints and one weights array);
 //! skins of 5 to 8 go through a [`Skin`](super::Skin) ([`Engine::skin_lbs`] and the like).
 
-use super::kernel::{Chunk, Pal, Work};
+use super::kernel::{drive_src, Chunk, Out, Pal, VertexSource, Work};
 use super::output::{OutputLayout, Strided};
 use super::palette::{DqPalette, MatrixPalette};
 use crate::error::Error;
-use crate::kernel::lanes::{Lanes, MAX_LANES, SLOTS};
-use crate::kernel::{Isa, Workload};
+use crate::kernel::lanes::{Lanes, Staged, MAX_LANES, SLOTS};
+use crate::kernel::Workload;
 use crate::par::{Cost, Split};
 use crate::Engine;
+use core::sync::atomic::{AtomicUsize, Ordering};
 
 /// How joint indices are stored in the vertex.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -411,21 +412,32 @@ impl Engine {
         if count == 0 {
             return Ok(());
         }
-        // Every vertex's indices and weights, before anything is written (one pass on this
-        // engine's backend, serial).
-        let mut res = Ok(());
-        if let Some(isa) = Isa::new(self.backend()) {
-            isa.run(Check {
-                l,
-                buf,
-                n: count,
-                palette_len,
-                res: &mut res,
-            });
-        } else {
-            res = check_vertices(l, buf, 0..count, palette_len);
+        // Every vertex's indices and weights, before anything is written: one pass that
+        // reads only the indices and weights, shared by the team like the skinning (each
+        // part notes its first failing vertex; the first of all is the error).
+        let bad = AtomicUsize::new(usize::MAX);
+        let recs = Recs {
+            buf,
+            stride: l.stride,
+            n: count,
+            first: 0,
+        };
+        let check_cost = Cost {
+            bytes: (l.index_bytes() + l.weight_bytes()).saturating_mul(l.influences) as u32,
+            ns: 0.5,
+        };
+        self.run(recs, count, check_cost, |r: Recs<'_>| Check {
+            l,
+            r,
+            palette_len,
+            bad: &bad,
+        });
+        let first = bad.load(Ordering::Relaxed);
+        if first < count {
+            check_vertices(l, buf, first..first + 1, palette_len)?;
+            // (Not reached: the vertex noted fails that check.)
+            check_vertices(l, buf, 0..count, palette_len)?;
         }
-        res?;
         let l = *l;
         let verts = Verts {
             buf,
@@ -441,73 +453,188 @@ impl Engine {
     }
 }
 
-/// The validation pass: [`check_vertices`]'s answer, a vector of vertices at a time.
+/// Vertices `first..first + n` of an interleaved buffer, `buf` from vertex `first` on, split
+/// at a vertex index (read only: the validation pass).
+struct Recs<'a> {
+    buf: &'a [u8],
+    stride: usize,
+    n: usize,
+    first: usize,
+}
+
+impl Split for Recs<'_> {
+    fn split_at(self, mid: usize) -> (Self, Self) {
+        let mid = mid.min(self.n);
+        let at = mid.saturating_mul(self.stride).min(self.buf.len());
+        let (a, b) = self.buf.split_at(at);
+        (
+            Recs {
+                buf: a,
+                stride: self.stride,
+                n: mid,
+                first: self.first,
+            },
+            Recs {
+                buf: b,
+                stride: self.stride,
+                n: self.n - mid,
+                first: self.first + mid,
+            },
+        )
+    }
+}
+
+/// The validation pass over one part: its first vertex that [`check_vertices`] refuses, if
+/// any, noted in `bad` (the smallest index any part notes).
 struct Check<'a> {
     l: &'a VertexLayout,
-    buf: &'a [u8],
-    n: usize,
+    r: Recs<'a>,
     palette_len: usize,
-    res: &'a mut Result<(), Error>,
+    bad: &'a AtomicUsize,
 }
 
 impl Workload for Check<'_> {
     fn reference(self) {
-        *self.res = check_vertices(self.l, self.buf, 0..self.n, self.palette_len);
+        if let Some(v) = first_bad_in(self.l, self.r.buf, 0..self.r.n, self.palette_len) {
+            self.bad.fetch_min(self.r.first + v, Ordering::Relaxed);
+        }
     }
     #[inline(always)]
     fn simd<L: Lanes>(self) {
-        *self.res = check_fast::<L>(self.l, self.buf, self.n, self.palette_len);
+        if let Some(v) = first_bad::<L>(self.l, self.r.buf, self.r.n, self.palette_len) {
+            self.bad.fetch_min(self.r.first + v, Ordering::Relaxed);
+        }
     }
 }
 
-/// Per vector: every lane's indices below the palette, weights finite and not negative,
-/// their sum (in slot order, as [`check_vertices`] adds them) not below `f32::MIN_POSITIVE`;
-/// a vector with a lane that fails is handed to [`check_vertices`], which names the error.
+/// The first vertex of `range` that [`check_vertices`] refuses.
+fn first_bad_in(
+    l: &VertexLayout,
+    buf: &[u8],
+    range: core::ops::Range<usize>,
+    palette_len: usize,
+) -> Option<usize> {
+    range
+        .into_iter()
+        .find(|&i| check_vertices(l, buf, i..i + 1, palette_len).is_err())
+}
+
+/// Vertices a [`first_bad`] flag covers: a failing flag is re-checked vertex by vertex.
+const CHECK_RUN: usize = 64;
+
+/// [`first_bad_in`] over the `n` vertices of `buf`, a vector at a time: only the indices'
+/// and weights' words are read (the backend's record loads), and tested as integers in
+/// fixed-length lane loops LLVM vectorises. Per lane: every index below the palette; every
+/// f32 weight's bits those of a finite number not below 0 (`0..=f32::MAX`, or -0); and one
+/// weight normal (an exponent field not 0: then the sum in any order is at least
+/// `f32::MIN_POSITIVE`; unorm weights: one not 0). That is stricter than the rules only for
+/// weights all subnormal that still add up to `f32::MIN_POSITIVE`: the flags of
+/// [`CHECK_RUN`] vertices are or-ed, and a run with one set is handed to [`first_bad_in`],
+/// which decides by the rules (so the answer is theirs).
 #[allow(
     clippy::needless_range_loop,
     reason = "slot- and lane-indexed parallel arrays"
 )]
 #[inline(always)]
-fn check_fast<L: Lanes>(
+fn first_bad<L: Lanes>(
     l: &VertexLayout,
     buf: &[u8],
     n: usize,
     palette_len: usize,
-) -> Result<(), Error> {
-    let (mut idx, mut w) = ([[0u32; MAX_LANES]; 4], [[0.0f32; MAX_LANES]; 4]);
+) -> Option<usize> {
+    let k = l.influences;
     let limit = u32::try_from(palette_len).unwrap_or(u32::MAX);
-    let mut i = 0;
-    while i < n {
-        let c = (n - i).min(L::N);
-        influences::<L>(l, buf, i, c, &mut idx, &mut w);
-        // Branch-free lane loops (`&`, not `&&`), so LLVM keeps them in vectors.
-        let mut ok = [true; MAX_LANES];
-        let mut sum = [0.0f32; MAX_LANES];
-        for s in 0..l.influences {
+    let st = l.stride;
+    let (jsize, wsize) = (l.index_bytes() * k, l.weight_bytes() * k);
+    // The bits of the unorm weights' words that hold the `k` slots.
+    let keep = |bits: usize| {
+        if bits >= 32 {
+            u32::MAX
+        } else {
+            (1u32 << bits) - 1
+        }
+    };
+    let (km0, km1) = match l.weight_format {
+        WeightFormat::Unorm8 => (keep(8 * k), 0),
+        WeightFormat::Unorm16 => (keep(16 * k), keep((16 * k).saturating_sub(32))),
+        WeightFormat::F32 => (0, 0),
+    };
+    // The backend's check of u8 indices and f32 weights first (the records it passes need
+    // no more), then the rest here.
+    let done = match (l.joint_format, l.weight_format) {
+        (IndexFormat::U8, WeightFormat::F32) => {
+            L::check_u8_f32(buf, st, n, l.joints, l.weights, k, palette_len).min(n)
+        }
+        _ => 0,
+    };
+    let mut raw = [[0.0f32; MAX_LANES]; 4];
+    let mut start = done;
+    while start < n {
+        let end = (start + CHECK_RUN).min(n);
+        let mut bad = [0u32; MAX_LANES];
+        let mut i = start;
+        while i < end {
+            let c = (end - i).min(L::N);
+            let base = i * st;
+            let jw = words::<L>(buf, base + l.joints, st, c, jsize);
+            jw[0].store(&mut raw[0]);
+            jw[1].store(&mut raw[1]);
+            for s in 0..k {
+                let (w, shift, mask) = match l.joint_format {
+                    IndexFormat::U8 => (0, 8 * s, 0xff),
+                    IndexFormat::U16 => (s / 2, 16 * (s % 2), 0xffff),
+                };
+                for lane in 0..L::N {
+                    let j = (raw[w][lane].to_bits() >> shift) & mask;
+                    bad[lane] |= u32::from(j >= limit);
+                }
+            }
+            let ww = words::<L>(buf, base + l.weights, st, c, wsize);
+            let mut any = [0u32; MAX_LANES];
+            match l.weight_format {
+                WeightFormat::F32 => {
+                    for s in 0..k {
+                        ww[s].store(&mut raw[s]);
+                    }
+                    for s in 0..k {
+                        for lane in 0..L::N {
+                            let x = raw[s][lane].to_bits();
+                            bad[lane] |= u32::from((x > 0x7f7f_ffff) & (x != 0x8000_0000));
+                            any[lane] |= x & 0x7f80_0000;
+                        }
+                    }
+                }
+                WeightFormat::Unorm8 | WeightFormat::Unorm16 => {
+                    ww[0].store(&mut raw[0]);
+                    ww[1].store(&mut raw[1]);
+                    for lane in 0..L::N {
+                        any[lane] = (raw[0][lane].to_bits() & km0) | (raw[1][lane].to_bits() & km1);
+                    }
+                }
+            }
             for lane in 0..L::N {
-                let x = w[s][lane];
-                // 0 <= x <= MAX: not negative, infinite or NaN.
-                ok[lane] &= (idx[s][lane] < limit) & (0.0..=f32::MAX).contains(&x);
-                sum[lane] += x;
+                bad[lane] |= u32::from((any[lane] == 0) & (lane < c));
+            }
+            i += c;
+        }
+        let mut flagged = 0;
+        for lane in 0..L::N {
+            flagged |= bad[lane];
+        }
+        if flagged != 0 {
+            if let Some(v) = first_bad_in(l, buf, start..end, palette_len) {
+                return Some(v);
             }
         }
-        let mut all = true;
-        for lane in 0..L::N {
-            all &= (ok[lane] & (sum[lane] >= f32::MIN_POSITIVE)) | (lane >= c);
-        }
-        let any = !all;
-        if any {
-            check_vertices(l, buf, i..i + c, palette_len)?;
-        }
-        i += c;
+        start = end;
     }
-    Ok(())
+    None
 }
 
-/// One part of an interleaved call: its vertices, skinned `BLOCK` at a time through stack
-/// columns with the SoA workload (each block run inside the part's workload, so the whole
-/// part runs in one `#[target_feature]` function: [`blocks`] is generic over how a block is
-/// run, never a `dyn` call).
+/// One part of an interleaved call: its vertices. The SIMD backends skin them a vector at a
+/// time straight from the records ([`InPlace`], [`drive_src`]: the whole part in one
+/// `#[target_feature]` function a kernel); the reference `BLOCK` at a time through stack
+/// columns and the oracle ([`blocks`]).
 struct Blocks<'a> {
     pal: Pal<'a>,
     l: VertexLayout,
@@ -517,7 +644,7 @@ struct Blocks<'a> {
 /// What a block's kernel call reads: its stack columns, and the buffer it writes.
 type BlockWork<'a> = Work<'a, u32, f32, Strided<&'a mut [u8]>>;
 
-/// How [`blocks`] runs one block: the oracle or a lane type, chosen at compile time.
+/// How [`blocks`] runs one block (the oracle; a trait, so the block loop stays generic).
 trait RunBlock {
     fn run(w: BlockWork<'_>);
 }
@@ -532,23 +659,195 @@ impl RunBlock for Oracle {
     }
 }
 
-/// The SIMD kernels at lane type `L`.
-struct Simd<L>(core::marker::PhantomData<L>);
-
-impl<L: Lanes> RunBlock for Simd<L> {
-    #[inline(always)]
-    fn run(w: BlockWork<'_>) {
-        w.simd::<L>();
-    }
-}
-
 impl Workload for Blocks<'_> {
     fn reference(self) {
         blocks::<glam::Vec4, Oracle>(self.pal, &self.l, self.v.buf, self.v.n);
     }
     #[inline(always)]
     fn simd<L: Lanes>(self) {
-        blocks::<L, Simd<L>>(self.pal, &self.l, self.v.buf, self.v.n);
+        let Blocks { pal, l, v } = self;
+        let mut io = InPlace::new(l, v.buf, v.n);
+        drive_src::<L, InPlace<'_>>(pal, l.influences, &mut io);
+    }
+}
+
+/// The vertices of a part as the SIMD kernels read and write them: the records themselves
+/// (a vector's fields by the backend's record loads, its results by the strided byte output,
+/// or, where the skinned position and normal are 24 consecutive bytes, by one 16-byte and one
+/// 8-byte store a record).
+struct InPlace<'a> {
+    out: Strided<&'a mut [u8]>,
+    l: VertexLayout,
+    /// Bytes of a vertex's joint indices.
+    jbytes: usize,
+    /// The joints' word is word 3 of the position's (`joints == position + 12`) or of the
+    /// normal's (`joints == normal + 12`, the normal read): no load of its own.
+    j_after_pos: bool,
+    j_after_nrm: bool,
+    /// `out_normal == out_position + 12`.
+    out6: bool,
+}
+
+impl<'a> InPlace<'a> {
+    fn new(l: VertexLayout, buf: &'a mut [u8], n: usize) -> Self {
+        let jbytes = l.index_bytes() * l.influences;
+        let one_word = jbytes <= 4;
+        InPlace {
+            out: Strided {
+                buf,
+                l: l.output(),
+                n,
+            },
+            l,
+            jbytes,
+            j_after_pos: one_word && l.position.checked_add(12) == Some(l.joints),
+            j_after_nrm: one_word
+                && l.out_normal.is_some()
+                && l.normal.and_then(|o| o.checked_add(12)) == Some(l.joints),
+            out6: l.out_normal == l.out_position.checked_add(12),
+        }
+    }
+}
+
+impl Split for InPlace<'_> {
+    fn split_at(self, mid: usize) -> (Self, Self) {
+        let InPlace {
+            out,
+            l,
+            jbytes,
+            j_after_pos,
+            j_after_nrm,
+            out6,
+        } = self;
+        let (a, b) = out.split_at(mid);
+        let part = |out| InPlace {
+            out,
+            l,
+            jbytes,
+            j_after_pos,
+            j_after_nrm,
+            out6,
+        };
+        (part(a), part(b))
+    }
+}
+
+impl Out for InPlace<'_> {
+    #[inline(always)]
+    fn len(&self) -> usize {
+        self.out.len()
+    }
+    #[inline(always)]
+    fn normals(&self) -> bool {
+        self.out.normals()
+    }
+    #[inline(always)]
+    fn tangents(&self) -> bool {
+        false
+    }
+    #[inline(always)]
+    fn put<L: Lanes>(&mut self, i: usize, end: usize, p: [L; 3], n: [L; 3], t: [L; 4]) {
+        let at = i * self.l.stride + self.l.out_position;
+        if self.out6 && end - i == L::N && at < self.out.buf.len() {
+            L::store_words6(p, n, &mut self.out.buf[at..], self.l.stride, L::N);
+        } else {
+            self.out.put::<L>(i, end, p, n, t);
+        }
+    }
+    fn put_one(&mut self, i: usize, p: glam::Vec3, n: Option<glam::Vec3>, t: Option<[f32; 4]>) {
+        self.out.put_one(i, p, n, t);
+    }
+}
+
+impl VertexSource for InPlace<'_> {
+    #[allow(
+        clippy::needless_range_loop,
+        reason = "slot- and lane-indexed parallel arrays"
+    )]
+    #[inline(always)]
+    fn stage<L: Lanes, const K: usize>(
+        &self,
+        i: usize,
+        m: usize,
+        k: usize,
+        nrm: bool,
+        st: &mut Staged,
+    ) -> ([L; 3], [L; 3]) {
+        // Slot loops over the kernel's `K` (constant: unrolled, constant shifts), `s < k`
+        // the slots used (at most 4: the layout's).
+        let k = k.min(4);
+        let l = &self.l;
+        let buf: &[u8] = &self.out.buf[..];
+        let (stride, base, jb) = (l.stride, i * l.stride, self.jbytes);
+        let psize = if self.j_after_pos { 12 + jb } else { 12 };
+        let pw = words::<L>(buf, base + l.position, stride, m, psize);
+        let mut jw = [pw[3], L::zero()];
+        let mut nv = [L::zero(); 3];
+        if let (true, Some(o)) = (nrm, l.normal) {
+            let nsize = if self.j_after_nrm { 12 + jb } else { 12 };
+            let q = words::<L>(buf, base + o, stride, m, nsize);
+            nv = [q[0], q[1], q[2]];
+            if self.j_after_nrm {
+                jw[0] = q[3];
+            }
+        }
+        if !self.j_after_pos && !self.j_after_nrm {
+            let q = words::<L>(buf, base + l.joints, stride, m, jb);
+            jw = [q[0], q[1]];
+        }
+        let mut raw = [[0.0f32; MAX_LANES]; 2];
+        jw[0].store(&mut raw[0]);
+        match l.joint_format {
+            IndexFormat::U8 => {
+                for s in 0..K.min(4) {
+                    if s < k {
+                        st.stage_offsets_bits(s, L::N, &raw[0], 8 * s as u32, 0xff);
+                    }
+                }
+            }
+            IndexFormat::U16 => {
+                jw[1].store(&mut raw[1]);
+                for s in 0..K.min(4) {
+                    if s < k {
+                        let shift = 16 * (s % 2) as u32;
+                        st.stage_offsets_bits(s, L::N, &raw[s / 2], shift, 0xffff);
+                    }
+                }
+            }
+        }
+        let ww = words::<L>(buf, base + l.weights, stride, m, l.weight_bytes() * k);
+        match l.weight_format {
+            WeightFormat::F32 => {
+                // Weights below `f32::MIN_POSITIVE` as 0, as a `Skin` stores them (they are
+                // not negative: checked), by a select.
+                let tiny = L::splat(f32::MIN_POSITIVE);
+                for s in 0..K.min(4) {
+                    if s < k {
+                        L::select(ww[s].lt(tiny), L::zero(), ww[s]).store(&mut st.ws[s]);
+                    }
+                }
+            }
+            WeightFormat::Unorm8 => {
+                ww[0].store(&mut raw[0]);
+                for s in 0..k {
+                    for lane in 0..L::N {
+                        let q = (raw[0][lane].to_bits() >> (8 * s)) & 0xff;
+                        st.ws[s][lane] = q as f32 / 255.0;
+                    }
+                }
+            }
+            WeightFormat::Unorm16 => {
+                ww[0].store(&mut raw[0]);
+                ww[1].store(&mut raw[1]);
+                for s in 0..k {
+                    for lane in 0..L::N {
+                        let q = (raw[s / 2][lane].to_bits() >> (16 * (s % 2))) & 0xffff;
+                        st.ws[s][lane] = q as f32 / 65535.0;
+                    }
+                }
+            }
+        }
+        ([pw[0], pw[1], pw[2]], nv)
     }
 }
 

@@ -858,6 +858,183 @@ fn dqs_vector<L: Lanes>(
     (p, n, tv)
 }
 
+// ------------------------------------------------------------------------------------------
+// Kernels over a vertex source (the interleaved path): `walk`'s loop with each vector's
+// influences staged into `Staged` by the source itself, straight from its records, and its
+// positions and normals handed over in registers (no columns in between).
+// ------------------------------------------------------------------------------------------
+
+/// Vertices that a [`drive_src`] kernel reads a vector at a time and writes back through
+/// [`Out`] (an in-place source: the records it reads are the ones it writes).
+pub(crate) trait VertexSource: Out {
+    /// Vertices `i..i + m` (`0 < m <= L::N`, `m < L::N` only for the last vector): slots
+    /// `0..k` (`k <= K`, the kernel's slot count) of `st` (offsets from the joints; `ws` the weights as `f32`, any below
+    /// `f32::MIN_POSITIVE` as +0, as a [`Skin`](super::Skin) stores them), lanes past `m`
+    /// joint 0 at weight 0; no other slot written. Returns the bind positions and (with
+    /// `nrm`) normals, lanes past `m` zero.
+    fn stage<L: Lanes, const K: usize>(
+        &self,
+        i: usize,
+        m: usize,
+        k: usize,
+        nrm: bool,
+        st: &mut Staged,
+    ) -> ([L; 3], [L; 3]);
+}
+
+/// [`drive`] for a [`VertexSource`] (no tangents): the same kernel choice (slot count and
+/// mode), each kernel [`walk_src`] in a function of its own at this lane type.
+#[inline(always)]
+pub(crate) fn drive_src<L: Lanes, S: VertexSource>(pal: Pal<'_>, k: usize, io: &mut S) {
+    let n = io.len();
+    if n == 0 {
+        return;
+    }
+    let nrm = io.normals();
+    let (table, joints, cols) = match pal {
+        Pal::Lbs(p) => (&p.table[..], p.len(), p.cols.as_deref()),
+        Pal::Dqs(p, t) => (t.rows, p.len(), t.cols),
+    };
+    let cols = cols.filter(|_| joints <= L::LOOKUP_JOINTS);
+    assert!(joints > 0 && table.len() == joints);
+    let last = u32::try_from(joints - 1)
+        .ok()
+        .filter(|&j| j <= u32::MAX / ROW as u32)
+        .expect("palette too large for 32-bit row offsets");
+    let mode = match pal {
+        Pal::Lbs(_) => LBS,
+        Pal::Dqs(p, t) if !p.unit_scale && t.signed => DQS_SCALED_SIGNED,
+        Pal::Dqs(p, _) if !p.unit_scale => DQS_SCALED,
+        Pal::Dqs(_, t) if t.signed => DQS_SIGNED,
+        Pal::Dqs(..) => DQS,
+    };
+    let a = (pal, table, cols, last, (nrm, false), k);
+    macro_rules! go {
+        ($kk:expr, $m:expr) => {
+            L::enter(WalkSrc::<'_, '_, S, $kk, $m> { a, io, n })
+        };
+    }
+    macro_rules! walks {
+        ($($k:pat => $kk:expr),*) => {
+            match (k, mode) {
+                (1, LBS) => go!(1, LBS),
+                (1, DQS | DQS_SIGNED) => go!(1, DQS),
+                (1, _) => go!(1, DQS_SCALED),
+                $(
+                    ($k, LBS) => go!($kk, LBS),
+                    ($k, DQS) => go!($kk, DQS),
+                    ($k, DQS_SIGNED) => go!($kk, DQS_SIGNED),
+                    ($k, DQS_SCALED) => go!($kk, DQS_SCALED),
+                    ($k, _) => go!($kk, DQS_SCALED_SIGNED),
+                )*
+            }
+        };
+    }
+    walks!(2 => 2, 3 | 4 => 4, _ => SLOTS);
+}
+
+/// One kernel of [`drive_src`]: [`walk_src`] with its slot count and mode.
+struct WalkSrc<'a, 'c, S, const K: usize, const MODE: u8> {
+    a: WalkArgs<'a>,
+    io: &'c mut S,
+    n: usize,
+}
+
+impl<S: VertexSource, const K: usize, const MODE: u8> SkinKernel for WalkSrc<'_, '_, S, K, MODE> {
+    #[inline(always)]
+    fn run<L: Lanes>(self) {
+        walk_src::<L, S, K, MODE>(self.a, self.io, self.n);
+    }
+}
+
+/// [`walk`] over a [`VertexSource`]: per vector the source stages the influences (slots past
+/// `k` stay joint 0 at weight 0, which changes no bit, as in `walk`) and the padding lanes of
+/// the last vector get weight 1 on joint 0 (as `walk`'s); the sign alignment, the blend and
+/// the per-vector math are `walk`'s, in its order, so every vertex gets the bits the SoA call
+/// gives it.
+#[allow(
+    clippy::needless_range_loop,
+    reason = "slot- and lane-indexed parallel arrays"
+)]
+#[inline(always)]
+fn walk_src<L: Lanes, S: VertexSource, const K: usize, const MODE: u8>(
+    (pal, table, cols, last, (nrm, _), k): WalkArgs<'_>,
+    io: &mut S,
+    n: usize,
+) {
+    let scaled = MODE == DQS_SCALED || MODE == DQS_SCALED_SIGNED;
+    let hi = MODE == LBS || scaled;
+    let signed = MODE == DQS_SIGNED || MODE == DQS_SCALED_SIGNED;
+    let fields = match MODE {
+        LBS => 12,
+        _ if scaled => 10,
+        _ => 8,
+    };
+    let rigid = matches!(pal, Pal::Lbs(p) if p.rigid);
+    let mut rows = [Row([0.0f32; ROW]); MAX_LANES];
+    let mut st = Staged::new(last);
+    let joints = last as usize + 1;
+    let used = k.min(K);
+    let mut i = 0;
+    while i < n {
+        let end = (i + L::N).min(n);
+        let m = end - i;
+        let (p, nv) = io.stage::<L, K>(i, m, used, nrm, &mut st);
+        if m < L::N {
+            for l in m..L::N {
+                st.ws[0][l] = 1.0;
+            }
+        }
+        if signed {
+            // `walk`'s sign alignment, unchanged.
+            let zero = L::zero();
+            let mut pivot = L::gather_real(table, &st, 0);
+            let mut pw = L::load(&st.ws[0]);
+            pw.store(&mut st.sws[0]);
+            for s in 1..K {
+                let q = L::gather_real(table, &st, s);
+                let w = L::load(&st.ws[s]);
+                let d = q[3].mul_add(
+                    pivot[3],
+                    q[2].mul_add(pivot[2], q[1].mul_add(pivot[1], q[0].mul(pivot[0]))),
+                );
+                let found = zero.lt(pw);
+                let flip = L::select(found, d, zero).lt(zero);
+                L::select(flip, w.neg(), w).store(&mut st.sws[s]);
+                if s + 1 < K {
+                    for f in 0..4 {
+                        pivot[f] = L::select(found, pivot[f], q[f]);
+                    }
+                    pw = L::select(found, pw, w);
+                }
+            }
+        }
+        let f = match (cols, signed, hi) {
+            (Some(cols), _, _) if L::LOOKUP_JOINTS > 0 => match joints {
+                0..=16 => blend_columns::<L, K, 1>(cols, joints, fields, signed, &st),
+                17..=32 => blend_columns::<L, K, 2>(cols, joints, fields, signed, &st),
+                _ => blend_columns::<L, K, 4>(cols, joints, fields, signed, &st),
+            },
+            (_, false, true) => L::blend_fields::<K, true, false>(table, &st, &mut rows),
+            (_, false, false) => L::blend_fields::<K, false, false>(table, &st, &mut rows),
+            (_, true, true) => L::blend_fields::<K, true, true>(table, &st, &mut rows),
+            (_, true, false) => L::blend_fields::<K, false, true>(table, &st, &mut rows),
+        };
+        let z = [L::zero(); 3];
+        let (p, nv, _) = if MODE == LBS {
+            lbs_vector(&f, rigid, p, nv, z, nrm, false)
+        } else {
+            dqs_vector(&f, !scaled, p, nv, z, nrm, false)
+        };
+        io.put::<L>(i, end, p, nv, [L::zero(); 4]);
+        i = end;
+    }
+}
+
+// ------------------------------------------------------------------------------------------
+// (end of the vertex-source kernels)
+// ------------------------------------------------------------------------------------------
+
 #[cfg(test)]
 mod tests {
     //! The kernels' internal choices give what the path they replace gives: the register

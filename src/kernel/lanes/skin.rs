@@ -81,6 +81,32 @@ impl Staged {
     }
 }
 
+// ---- Staging from record words (the interleaved path) -------------------------------------
+impl Staged {
+    /// Lanes `0..n` of slot `s`'s offsets from the bit patterns of `words` (32-bit words of
+    /// vertex records, moved as `f32`): joint `(bits >> shift) & mask`, clamped to `last`,
+    /// times `ROW`. With `n` a constant (`L::N`), a fixed-length loop LLVM turns into a few
+    /// vector instructions (shift, mask, clamp, shift).
+    #[inline(always)]
+    pub(crate) fn stage_offsets_bits(
+        &mut self,
+        s: usize,
+        n: usize,
+        words: &[f32],
+        shift: u32,
+        mask: u32,
+    ) {
+        let words = &words[..n];
+        let last = self.last;
+        let o = &mut self.offs[s][..n];
+        for l in 0..n {
+            let j = (words[l].to_bits() >> shift) & mask;
+            o[l] = j.min(last) * ROW as u32;
+        }
+    }
+}
+// ---- (end of staging from record words) ----------------------------------------------------
+
 /// One skinning kernel (a slot count and mode of `skinning::kernel`'s walk), run by
 /// [`SkinLanes::enter`] at the lane type that enters it.
 pub(crate) trait SkinKernel {
@@ -322,6 +348,49 @@ pub(crate) trait SkinLanes: Copy {
         Self::store_floats3(p, s, stride, m);
         Self::store_floats3(n, &mut s[4..], stride, m);
     }
+    // ---- Record stores of the interleaved path ----------------------------------------------
+    /// A position and a normal as six consecutive little-endian `f32`s a record: lanes `0..m`
+    /// of `p` at bytes `l * stride + 0..12` and of `n` at `l * stride + 12..24` of `bytes`;
+    /// writes nothing else. Panics unless `m == 0` or `(m - 1) * stride + 24 <= bytes.len()`.
+    /// This version: two [`store_words3`](Self::store_words3); the AVX2 one (whole vectors) a
+    /// 16-byte and an 8-byte store a record.
+    #[inline(always)]
+    fn store_words6(p: [Self; 3], n: [Self; 3], bytes: &mut [u8], stride: usize, m: usize)
+    where
+        Self: Lanes,
+    {
+        if m == 0 {
+            return;
+        }
+        Self::store_words3(p, bytes, stride, m);
+        Self::store_words3(n, &mut bytes[12..], stride, m);
+    }
+    // ---- (end of the record stores of the interleaved path) -------------------------------
+    // ---- Record checks of the interleaved path ----------------------------------------------
+    /// How many leading records of `bytes` (`n` of them, record `l` from byte `l * stride`)
+    /// this backend checked and passes: `k` (1 to 4) u8 joint indices at byte `joints`, each
+    /// below `palette_len`, and `k` little-endian f32 weights at byte `weights`, each finite
+    /// and not negative (-0 passes), one of them at least `f32::MIN_POSITIVE` (stricter than
+    /// a sum of at least `f32::MIN_POSITIVE`, never looser). The records from the returned
+    /// count on are the caller's to check (all of them when it is 0, a record that fails, or
+    /// whole runs that hold one). This version: 0, none checked.
+    #[inline(always)]
+    fn check_u8_f32(
+        bytes: &[u8],
+        stride: usize,
+        n: usize,
+        joints: usize,
+        weights: usize,
+        k: usize,
+        palette_len: usize,
+    ) -> usize
+    where
+        Self: Lanes,
+    {
+        let _ = (bytes, stride, n, joints, weights, k, palette_len);
+        0
+    }
+    // ---- (end of the record checks of the interleaved path) -------------------------------
 }
 
 /// [`SkinLanes::store_words3`] one float at a time through a stack buffer.

@@ -198,6 +198,122 @@ impl SkinLanes for F32x8 {
             }
         }
     }
+    // ---- Record stores of the interleaved path ----------------------------------------------
+    /// A 16-byte and an 8-byte store a record, for whole vectors whose last record ends
+    /// inside `bytes`; else the two 3-float stores.
+    #[inline(always)]
+    fn store_words6(p: [Self; 3], n: [Self; 3], bytes: &mut [u8], stride: usize, m: usize) {
+        let fits = stride
+            .checked_mul(7)
+            .and_then(|x| x.checked_add(24))
+            .is_some_and(|e| e <= bytes.len());
+        if m < 8 || !fits {
+            if m > 0 {
+                Self::store_words3(p, bytes, stride, m);
+                Self::store_words3(n, &mut bytes[12..], stride, m);
+            }
+            return;
+        }
+        // SAFETY: AVX present (module docs); record `l < 8` writes bytes
+        // `l * stride..l * stride + 24`, inside `bytes` (checked above).
+        unsafe { store_words6_raw(p, n, bytes.as_mut_ptr(), stride) }
+    }
+    // ---- (end of the record stores of the interleaved path) -------------------------------
+    // ---- Record checks of the interleaved path ----------------------------------------------
+    /// Eight records at a time, runs of eight vectors: the weights' and the joints' words by
+    /// the record loads (`load_words4_raw`), the weights plus 0 (so -0 is +0) compared as
+    /// signed integers (all of a vector's in `0..=f32::MAX`'s bits, the largest of each lane
+    /// at least `f32::MIN_POSITIVE`'s), the joint bytes by an unsigned byte maximum against
+    /// `palette_len - 1`; one test a run. Stops before the first run with a failing record,
+    /// and before the first vector whose 16-byte reads would pass the end of `bytes`.
+    #[inline(always)]
+    fn check_u8_f32(
+        bytes: &[u8],
+        stride: usize,
+        n: usize,
+        joints: usize,
+        weights: usize,
+        k: usize,
+        palette_len: usize,
+    ) -> usize {
+        if !(1..=4).contains(&k) || palette_len == 0 {
+            return 0;
+        }
+        let Some(reach) = joints.max(weights).checked_add(16) else {
+            return 0;
+        };
+        // The vector from record `r` reads up to byte `(r + 7) * stride + reach`.
+        let fits = |r: usize| {
+            (r + 7)
+                .checked_mul(stride)
+                .and_then(|x| x.checked_add(reach))
+                .is_some_and(|e| e <= bytes.len())
+        };
+        let lim = (palette_len.min(256) - 1) as u8;
+        let keep = if k == 4 {
+            u32::MAX
+        } else {
+            (1u32 << (8 * k)) - 1
+        };
+        let mut done = 0;
+        // SAFETY: AVX2 present (module docs); every vector read is checked by `fits` to stay
+        // inside `bytes` (record `r + l`, `l < 8`, reads 16 bytes from `joints` and from
+        // `weights`); the rest are register operations.
+        unsafe {
+            let p = bytes.as_ptr();
+            let limv = _mm256_set1_epi8(lim as i8);
+            let keepv = _mm256_set1_epi32(keep as i32);
+            let zero = _mm256_setzero_ps();
+            let top = _mm256_set1_epi32(0x7f7f_ffff);
+            let normal = _mm256_set1_epi32(0x007f_ffff);
+            loop {
+                let run = done;
+                let (mut hi, mut lo) = (_mm256_setzero_si256(), _mm256_set1_epi32(i32::MAX));
+                let mut least = _mm256_set1_epi32(i32::MAX);
+                let mut jok = _mm256_set1_epi32(-1);
+                let mut v = 0;
+                while v < 8 && done + 8 <= n && fits(done) {
+                    let at = p.add(done * stride);
+                    let w = F32x8::load_words4_raw(at.add(weights), stride);
+                    let j = F32x8::load_words4_raw(at.add(joints), stride)[0];
+                    let x0 = _mm256_castps_si256(_mm256_add_ps(w[0].0, zero));
+                    let (mut mx, mut mn) = (x0, x0);
+                    for ws in w.iter().take(k).skip(1) {
+                        let x = _mm256_castps_si256(_mm256_add_ps(ws.0, zero));
+                        mx = _mm256_max_epi32(mx, x);
+                        mn = _mm256_min_epi32(mn, x);
+                    }
+                    hi = _mm256_max_epi32(hi, mx);
+                    lo = _mm256_min_epi32(lo, mn);
+                    least = _mm256_min_epi32(least, mx);
+                    let jb = _mm256_and_si256(_mm256_castps_si256(j.0), keepv);
+                    jok = _mm256_and_si256(jok, _mm256_cmpeq_epi8(_mm256_max_epu8(jb, limv), limv));
+                    done += 8;
+                    v += 1;
+                }
+                if v == 0 {
+                    return done;
+                }
+                let bad = _mm256_or_si256(
+                    _mm256_or_si256(
+                        _mm256_cmpgt_epi32(hi, top),
+                        _mm256_cmpgt_epi32(_mm256_setzero_si256(), lo),
+                    ),
+                    _mm256_or_si256(
+                        _mm256_cmpgt_epi32(normal, least),
+                        _mm256_xor_si256(jok, _mm256_set1_epi32(-1)),
+                    ),
+                );
+                if _mm256_testz_si256(bad, bad) == 0 {
+                    return run;
+                }
+                if v < 8 {
+                    return done;
+                }
+            }
+        }
+    }
+    // ---- (end of the record checks of the interleaved path) -------------------------------
 }
 
 /// The table's first float once `st`'s largest offset is checked to be a row of it (every
@@ -718,6 +834,42 @@ impl F32x8 {
         out
     }
 }
+
+// ---- Record stores of the interleaved path ------------------------------------------------
+
+/// [`SkinLanes::store_words6`] of whole vectors: `p.x, p.y, p.z, n.x` of record `l` as one
+/// 16-byte store at `dst + l * stride`, `n.y, n.z` as one 8-byte store 16 bytes on.
+///
+/// # Safety
+/// AVX present; bytes `dst + l * stride .. + 24` writable for `l < 8`.
+#[inline(always)]
+unsafe fn store_words6_raw(p: [F32x8; 3], n: [F32x8; 3], dst: *mut u8, stride: usize) {
+    // SAFETY: the caller's contract; every store is unaligned and inside a record's 24 bytes.
+    unsafe {
+        // The 4x4 transpose within halves is its own inverse: register `q`, half `j`, holds
+        // words 0..4 (p.x, p.y, p.z, n.x) of record `4 j + q`.
+        let r = transpose4_in_halves([p[0].0, p[1].0, p[2].0, n[0].0]);
+        for (q, rq) in r.iter().enumerate() {
+            _mm_storeu_ps(dst.add(q * stride).cast(), _mm256_castps256_ps128(rq.0));
+            _mm_storeu_ps(
+                dst.add((4 + q) * stride).cast(),
+                _mm256_extractf128_ps::<1>(rq.0),
+            );
+        }
+        // (n.y, n.z) pairs: `lo` holds records 0, 1 | 4, 5, `hi` records 2, 3 | 6, 7.
+        let lo = _mm256_castps_pd(_mm256_unpacklo_ps(n[1].0, n[2].0));
+        let hi = _mm256_castps_pd(_mm256_unpackhi_ps(n[1].0, n[2].0));
+        for (h, v) in [(0, lo), (2, hi)] {
+            let (a, b) = (_mm256_castpd256_pd128(v), _mm256_extractf128_pd::<1>(v));
+            for (base, x) in [(h, a), (4 + h, b)] {
+                _mm_storel_pd(dst.add(base * stride + 16).cast(), x);
+                _mm_storeh_pd(dst.add((base + 1) * stride + 16).cast(), x);
+            }
+        }
+    }
+}
+
+// ---- (end of the record stores of the interleaved path) ------------------------------------
 
 #[cfg(test)]
 mod tests {
