@@ -161,6 +161,9 @@ fn interleaved_validation_matches_the_rules_at_every_lane() {
     }
 }
 
+/// One vertex changed: its index, joints and weights.
+type Change = (usize, [u8; 4], [f32; 4]);
+
 /// Longer buffers: the first failing vertex is the error wherever it lies (in a run the
 /// backend's check passes, after it, with a second failing vertex further on), shared by the
 /// team or serial, and nothing is written. Weights that are all subnormal but add up to
@@ -177,7 +180,7 @@ fn interleaved_validation_long_buffers_first_error_and_subnormal_sums() {
     let sub = 5e-39f32; // subnormal; four of them add up to 2e-38 >= MIN_POSITIVE
     assert!(sub < f32::MIN_POSITIVE && 4.0 * sub >= f32::MIN_POSITIVE);
     for n in [64usize, 65, 127, 128, 129, 1000, 4099] {
-        let mut cases: Vec<Vec<(usize, [u8; 4], [f32; 4])>> = Vec::new();
+        let mut cases: Vec<Vec<Change>> = Vec::new();
         for at in [0, 63, 64, 65, n / 3, n - 9, n - 8, n - 1] {
             let at = at.min(n - 1);
             cases.push(vec![(at, [1, 2, 3, 4], [0.5, f32::NAN, 0.25, 0.25])]);
@@ -207,7 +210,6 @@ fn interleaved_validation_long_buffers_first_error_and_subnormal_sums() {
             for b in Backend::available() {
                 let serial = Engine::new().serial().with_backend(b).unwrap();
                 let team = serial
-                    .clone()
                     .parallel()
                     .with_parallel_threshold(std::time::Duration::ZERO);
                 for e in [&serial, &team] {
@@ -354,7 +356,6 @@ fn interleaved_layouts_give_the_soa_bits() {
                     for b in Backend::available() {
                         let e = Engine::new().serial().with_backend(b).unwrap();
                         let team = e
-                            .clone()
                             .parallel()
                             .with_parallel_threshold(std::time::Duration::ZERO);
                         for dqs in [false, true] {

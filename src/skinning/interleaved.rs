@@ -7,16 +7,29 @@
 //! [`Engine::skin_lbs_interleaved`] / [`Engine::skin_dqs_interleaved`]. The layout is checked
 //! against the buffer before anything is read (every field inside the vertex, the last vertex
 //! inside the buffer, with checked arithmetic), then the indices and weights of every vertex
-//! (inside the palette; finite, not negative, not all zero), so a failed call writes nothing.
-//! The vertices then go through the SoA kernels 256 at a time via stack columns: no SoA copy
-//! of the mesh, and no read or write outside `buf`.
+//! (inside the palette; finite, not negative, not all zero) in a pass of their own that reads
+//! only them, shared by the team like the skinning, so a failed call writes nothing (one pass
+//! that checked as it wrote could not take back what it wrote before the bad vertex).
 //!
-//! Both passes read a vector of vertices at a time with the backend's record loads
+//! The validation reads a vector of vertices at a time with the backend's record loads
 //! ([`SkinLanes::load_words4`](crate::kernel::lanes::SkinLanes::load_words4): one unaligned
-//! 16-byte load a vertex and attribute, then a transpose in registers), and the skinned
-//! attributes go back with its record stores (an 8-byte and a 4-byte store a vertex and
-//! attribute): no per-byte work. Where a vector's 16-byte reads would pass the buffer's end
-//! (the last vertices), its attributes are read a field at a time instead.
+//! 16-byte load a vertex and attribute, then a transpose in registers); u8 indices with f32
+//! weights (glTF's common case) go through the backend's own check
+//! ([`SkinLanes::check_u8_f32`](crate::kernel::lanes::SkinLanes::check_u8_f32), integer
+//! compares, one test per 64 vertices), the other formats through shifts and masks in
+//! fixed-length lane loops LLVM vectorises; a run of vertices with a failing lane is re-checked
+//! one vertex at a time for the error's name.
+//!
+//! The SIMD backends then skin each part a vector at a time straight from the records
+//! ([`drive_src`], the SoA kernels' walk with the vertices staged by the source): positions,
+//! normals, the joints' word (word 3 of the normal's or the position's load when the indices
+//! follow it) and the weights by the record loads, staged as the kernels' row offsets and
+//! weights with no columns in between; the results go back with the strided byte output, or,
+//! where the skinned position and normal are 24 consecutive bytes, with one 16-byte and one
+//! 8-byte store a vertex. Every vertex goes through the SoA call's operations in its order:
+//! the same bits. Near the buffer's end, where a 16-byte read would pass it, the fields are
+//! read as stored. The reference backend runs the oracle 256 vertices at a time through stack
+//! columns. No SoA copy of the mesh, and no read or write outside `buf`.
 //!
 //! The layout holds at most 4 influences a vertex (one joints and one weights array);
 //! skins of 5 to 8 go through a [`Skin`](super::Skin) ([`Engine::skin_lbs`] and the like).
@@ -255,6 +268,24 @@ fn words<L: Lanes>(buf: &[u8], at: usize, stride: usize, c: usize, size: usize) 
         L::load(&w[2]),
         L::load(&w[3]),
     ]
+}
+
+/// [`words`], or with `fast` (a whole vector whose 16-byte reads are known to stay inside
+/// `buf`) the backend's record load straight away.
+#[inline(always)]
+fn words_at<L: Lanes>(
+    fast: bool,
+    buf: &[u8],
+    at: usize,
+    stride: usize,
+    c: usize,
+    size: usize,
+) -> [L; 4] {
+    if fast {
+        L::load_words4(&buf[at..], stride)
+    } else {
+        words::<L>(buf, at, stride, c, size)
+    }
 }
 
 /// The joints and weights (as `f32`, not yet flushed) of `c` vertices from vertex `first`,
@@ -686,12 +717,24 @@ struct InPlace<'a> {
     j_after_nrm: bool,
     /// `out_normal == out_position + 12`.
     out6: bool,
+    /// The leading vertices whose 16-byte reads of every field stay inside the buffer: a
+    /// vector of them is read by the record loads with no further test.
+    fit: usize,
 }
 
 impl<'a> InPlace<'a> {
     fn new(l: VertexLayout, buf: &'a mut [u8], n: usize) -> Self {
         let jbytes = l.index_bytes() * l.influences;
         let one_word = jbytes <= 4;
+        let reach = [Some(l.position), l.normal, Some(l.joints), Some(l.weights)]
+            .into_iter()
+            .flatten()
+            .max()
+            .and_then(|o| o.checked_add(16));
+        let fit = match reach.and_then(|r| buf.len().checked_sub(r)) {
+            Some(room) if l.stride > 0 => (room / l.stride).saturating_add(1).min(n),
+            _ => 0,
+        };
         InPlace {
             out: Strided {
                 buf,
@@ -705,6 +748,7 @@ impl<'a> InPlace<'a> {
                 && l.out_normal.is_some()
                 && l.normal.and_then(|o| o.checked_add(12)) == Some(l.joints),
             out6: l.out_normal == l.out_position.checked_add(12),
+            fit,
         }
     }
 }
@@ -718,6 +762,7 @@ impl Split for InPlace<'_> {
             j_after_pos,
             j_after_nrm,
             out6,
+            fit: _,
         } = self;
         let (a, b) = out.split_at(mid);
         let part = |out| InPlace {
@@ -727,7 +772,10 @@ impl Split for InPlace<'_> {
             j_after_pos,
             j_after_nrm,
             out6,
+            fit: 0,
         };
+        // (A part's reach is not worked out again: 0 reads every vector through the checked
+        // path. The calls split the `Verts`, never an `InPlace`.)
         (part(a), part(b))
     }
 }
@@ -779,20 +827,21 @@ impl VertexSource for InPlace<'_> {
         let l = &self.l;
         let buf: &[u8] = &self.out.buf[..];
         let (stride, base, jb) = (l.stride, i * l.stride, self.jbytes);
+        let fast = m == L::N && i + L::N <= self.fit;
         let psize = if self.j_after_pos { 12 + jb } else { 12 };
-        let pw = words::<L>(buf, base + l.position, stride, m, psize);
+        let pw = words_at::<L>(fast, buf, base + l.position, stride, m, psize);
         let mut jw = [pw[3], L::zero()];
         let mut nv = [L::zero(); 3];
         if let (true, Some(o)) = (nrm, l.normal) {
             let nsize = if self.j_after_nrm { 12 + jb } else { 12 };
-            let q = words::<L>(buf, base + o, stride, m, nsize);
+            let q = words_at::<L>(fast, buf, base + o, stride, m, nsize);
             nv = [q[0], q[1], q[2]];
             if self.j_after_nrm {
                 jw[0] = q[3];
             }
         }
         if !self.j_after_pos && !self.j_after_nrm {
-            let q = words::<L>(buf, base + l.joints, stride, m, jb);
+            let q = words_at::<L>(fast, buf, base + l.joints, stride, m, jb);
             jw = [q[0], q[1]];
         }
         let mut raw = [[0.0f32; MAX_LANES]; 2];
@@ -815,7 +864,7 @@ impl VertexSource for InPlace<'_> {
                 }
             }
         }
-        let ww = words::<L>(buf, base + l.weights, stride, m, l.weight_bytes() * k);
+        let ww = words_at::<L>(fast, buf, base + l.weights, stride, m, l.weight_bytes() * k);
         match l.weight_format {
             WeightFormat::F32 => {
                 // Weights below `f32::MIN_POSITIVE` as 0, as a `Skin` stores them (they are

@@ -236,81 +236,28 @@ impl SkinLanes for F32x8 {
         k: usize,
         palette_len: usize,
     ) -> usize {
-        if !(1..=4).contains(&k) || palette_len == 0 {
+        if palette_len == 0 {
             return 0;
         }
+        // Whole vectors whose reads stay inside `bytes`: the vector from record `r` reads up
+        // to byte `(r + 7) * stride + reach`.
         let Some(reach) = joints.max(weights).checked_add(16) else {
             return 0;
         };
-        // The vector from record `r` reads up to byte `(r + 7) * stride + reach`.
-        let fits = |r: usize| {
-            (r + 7)
-                .checked_mul(stride)
-                .and_then(|x| x.checked_add(reach))
-                .is_some_and(|e| e <= bytes.len())
+        let fit = match bytes.len().checked_sub(reach) {
+            Some(room) if stride > 0 => room / stride + 1,
+            Some(_) => n,
+            None => 0,
         };
+        let vectors = n.min(fit) / 8;
         let lim = (palette_len.min(256) - 1) as u8;
-        let keep = if k == 4 {
-            u32::MAX
-        } else {
-            (1u32 << (8 * k)) - 1
-        };
-        let mut done = 0;
-        // SAFETY: AVX2 present (module docs); every vector read is checked by `fits` to stay
-        // inside `bytes` (record `r + l`, `l < 8`, reads 16 bytes from `joints` and from
-        // `weights`); the rest are register operations.
-        unsafe {
-            let p = bytes.as_ptr();
-            let limv = _mm256_set1_epi8(lim as i8);
-            let keepv = _mm256_set1_epi32(keep as i32);
-            let zero = _mm256_setzero_ps();
-            let top = _mm256_set1_epi32(0x7f7f_ffff);
-            let normal = _mm256_set1_epi32(0x007f_ffff);
-            loop {
-                let run = done;
-                let (mut hi, mut lo) = (_mm256_setzero_si256(), _mm256_set1_epi32(i32::MAX));
-                let mut least = _mm256_set1_epi32(i32::MAX);
-                let mut jok = _mm256_set1_epi32(-1);
-                let mut v = 0;
-                while v < 8 && done + 8 <= n && fits(done) {
-                    let at = p.add(done * stride);
-                    let w = F32x8::load_words4_raw(at.add(weights), stride);
-                    let j = F32x8::load_words4_raw(at.add(joints), stride)[0];
-                    let x0 = _mm256_castps_si256(_mm256_add_ps(w[0].0, zero));
-                    let (mut mx, mut mn) = (x0, x0);
-                    for ws in w.iter().take(k).skip(1) {
-                        let x = _mm256_castps_si256(_mm256_add_ps(ws.0, zero));
-                        mx = _mm256_max_epi32(mx, x);
-                        mn = _mm256_min_epi32(mn, x);
-                    }
-                    hi = _mm256_max_epi32(hi, mx);
-                    lo = _mm256_min_epi32(lo, mn);
-                    least = _mm256_min_epi32(least, mx);
-                    let jb = _mm256_and_si256(_mm256_castps_si256(j.0), keepv);
-                    jok = _mm256_and_si256(jok, _mm256_cmpeq_epi8(_mm256_max_epu8(jb, limv), limv));
-                    done += 8;
-                    v += 1;
-                }
-                if v == 0 {
-                    return done;
-                }
-                let bad = _mm256_or_si256(
-                    _mm256_or_si256(
-                        _mm256_cmpgt_epi32(hi, top),
-                        _mm256_cmpgt_epi32(_mm256_setzero_si256(), lo),
-                    ),
-                    _mm256_or_si256(
-                        _mm256_cmpgt_epi32(normal, least),
-                        _mm256_xor_si256(jok, _mm256_set1_epi32(-1)),
-                    ),
-                );
-                if _mm256_testz_si256(bad, bad) == 0 {
-                    return run;
-                }
-                if v < 8 {
-                    return done;
-                }
-            }
+        let a = (bytes, stride, vectors, joints, weights, lim);
+        match k {
+            1 => check8::<1>(a),
+            2 => check8::<2>(a),
+            3 => check8::<3>(a),
+            4 => check8::<4>(a),
+            _ => 0,
         }
     }
     // ---- (end of the record checks of the interleaved path) -------------------------------
@@ -870,6 +817,80 @@ unsafe fn store_words6_raw(p: [F32x8; 3], n: [F32x8; 3], dst: *mut u8, stride: u
 }
 
 // ---- (end of the record stores of the interleaved path) ------------------------------------
+
+// ---- Record checks of the interleaved path ------------------------------------------------
+
+/// [`SkinLanes::check_u8_f32`] over `vectors` whole vectors of eight records, `K` slots:
+/// `(bytes, stride, vectors, joints, weights, palette_len - 1 as a byte)`, every read of
+/// those vectors inside `bytes` (the caller's check). Runs of eight vectors, one test a run;
+/// returns the records before the first failing run, or all of them.
+#[inline(always)]
+fn check8<const K: usize>(
+    (bytes, stride, vectors, joints, weights, lim): (&[u8], usize, usize, usize, usize, u8),
+) -> usize {
+    assert!(vectors == 0 || (vectors * 8 - 1) * stride + joints.max(weights) + 16 <= bytes.len());
+    let keep = if K == 4 {
+        u32::MAX
+    } else {
+        (1u32 << (8 * K)) - 1
+    };
+    let mut v = 0;
+    // SAFETY: AVX2 present (module docs); vector `v < vectors` reads 16 bytes from `joints`
+    // and from `weights` of records `8 v..8 v + 8`, inside `bytes` (asserted above); the rest
+    // are register operations.
+    unsafe {
+        let p = bytes.as_ptr();
+        let limv = _mm256_set1_epi8(lim as i8);
+        let keepv = _mm256_set1_epi32(keep as i32);
+        let zero = _mm256_setzero_ps();
+        let top = _mm256_set1_epi32(0x7f7f_ffff);
+        let normal = _mm256_set1_epi32(0x007f_ffff);
+        while v < vectors {
+            let run = v;
+            let end = (v + 8).min(vectors);
+            let (mut hi, mut lo) = (_mm256_setzero_si256(), _mm256_set1_epi32(i32::MAX));
+            let mut least = _mm256_set1_epi32(i32::MAX);
+            let mut jok = _mm256_set1_epi32(-1);
+            while v < end {
+                let at = p.add(v * 8 * stride);
+                let w = F32x8::load_words4_raw(at.add(weights), stride);
+                let j = F32x8::load_words4_raw(at.add(joints), stride)[0];
+                // Plus 0: -0 becomes +0, every other weight keeps its bits.
+                let x0 = _mm256_castps_si256(_mm256_add_ps(w[0].0, zero));
+                let (mut mx, mut mn) = (x0, x0);
+                for ws in &w[1..K] {
+                    let x = _mm256_castps_si256(_mm256_add_ps(ws.0, zero));
+                    mx = _mm256_max_epi32(mx, x);
+                    mn = _mm256_min_epi32(mn, x);
+                }
+                hi = _mm256_max_epi32(hi, mx);
+                lo = _mm256_min_epi32(lo, mn);
+                least = _mm256_min_epi32(least, mx);
+                let jb = _mm256_and_si256(_mm256_castps_si256(j.0), keepv);
+                jok = _mm256_and_si256(jok, _mm256_cmpeq_epi8(_mm256_max_epu8(jb, limv), limv));
+                v += 1;
+            }
+            // Bits above f32::MAX's (inf, NaN), below 0 (negative), a lane whose largest
+            // weight is not normal, or a joint byte above the last joint.
+            let bad = _mm256_or_si256(
+                _mm256_or_si256(
+                    _mm256_cmpgt_epi32(hi, top),
+                    _mm256_cmpgt_epi32(_mm256_setzero_si256(), lo),
+                ),
+                _mm256_or_si256(
+                    _mm256_cmpgt_epi32(normal, least),
+                    _mm256_xor_si256(jok, _mm256_set1_epi32(-1)),
+                ),
+            );
+            if _mm256_testz_si256(bad, bad) == 0 {
+                return run * 8;
+            }
+        }
+    }
+    vectors * 8
+}
+
+// ---- (end of the record checks of the interleaved path) ------------------------------------
 
 #[cfg(test)]
 mod tests {
