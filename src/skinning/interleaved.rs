@@ -807,7 +807,28 @@ impl Out for InPlace<'_> {
     }
 }
 
+/// What [`InPlace::stage`](VertexSource::stage) reads besides the records.
+#[derive(Clone, Copy)]
+struct Plan {
+    l: VertexLayout,
+    jbytes: usize,
+    j_after_pos: bool,
+    j_after_nrm: bool,
+    fit: usize,
+}
+
 impl VertexSource for InPlace<'_> {
+    type Plan = Plan;
+    #[inline(always)]
+    fn plan(&self) -> Plan {
+        Plan {
+            l: self.l,
+            jbytes: self.jbytes,
+            j_after_pos: self.j_after_pos,
+            j_after_nrm: self.j_after_nrm,
+            fit: self.fit,
+        }
+    }
     #[allow(
         clippy::needless_range_loop,
         reason = "slot- and lane-indexed parallel arrays"
@@ -815,6 +836,7 @@ impl VertexSource for InPlace<'_> {
     #[inline(always)]
     fn stage<L: Lanes, const K: usize>(
         &self,
+        plan: &Plan,
         i: usize,
         m: usize,
         k: usize,
@@ -824,23 +846,23 @@ impl VertexSource for InPlace<'_> {
         // Slot loops over the kernel's `K` (constant: unrolled, constant shifts), `s < k`
         // the slots used (at most 4: the layout's).
         let k = k.min(4);
-        let l = &self.l;
+        let l = &plan.l;
         let buf: &[u8] = &self.out.buf[..];
-        let (stride, base, jb) = (l.stride, i * l.stride, self.jbytes);
-        let fast = m == L::N && i + L::N <= self.fit;
-        let psize = if self.j_after_pos { 12 + jb } else { 12 };
+        let (stride, base, jb) = (l.stride, i * l.stride, plan.jbytes);
+        let fast = m == L::N && i + L::N <= plan.fit;
+        let psize = if plan.j_after_pos { 12 + jb } else { 12 };
         let pw = words_at::<L>(fast, buf, base + l.position, stride, m, psize);
         let mut jw = [pw[3], L::zero()];
         let mut nv = [L::zero(); 3];
         if let (true, Some(o)) = (nrm, l.normal) {
-            let nsize = if self.j_after_nrm { 12 + jb } else { 12 };
+            let nsize = if plan.j_after_nrm { 12 + jb } else { 12 };
             let q = words_at::<L>(fast, buf, base + o, stride, m, nsize);
             nv = [q[0], q[1], q[2]];
-            if self.j_after_nrm {
+            if plan.j_after_nrm {
                 jw[0] = q[3];
             }
         }
-        if !self.j_after_pos && !self.j_after_nrm {
+        if !plan.j_after_pos && !plan.j_after_nrm {
             let q = words_at::<L>(fast, buf, base + l.joints, stride, m, jb);
             jw = [q[0], q[1]];
         }

@@ -867,6 +867,12 @@ fn dqs_vector<L: Lanes>(
 /// Vertices that a [`drive_src`] kernel reads a vector at a time and writes back through
 /// [`Out`] (an in-place source: the records it reads are the ones it writes).
 pub(crate) trait VertexSource: Out {
+    /// What [`stage`](Self::stage) reads besides the records (the layout), taken once a
+    /// kernel call into a local of the walk, so it is not reloaded after every vector's
+    /// stores.
+    type Plan: Copy;
+    /// The plan.
+    fn plan(&self) -> Self::Plan;
     /// Vertices `i..i + m` (`0 < m <= L::N`, `m < L::N` only for the last vector): slots
     /// `0..k` (`k <= K`, the kernel's slot count) of `st` (offsets from the joints; `ws` the weights as `f32`, any below
     /// `f32::MIN_POSITIVE` as +0, as a [`Skin`](super::Skin) stores them), lanes past `m`
@@ -874,6 +880,7 @@ pub(crate) trait VertexSource: Out {
     /// `nrm`) normals, lanes past `m` zero.
     fn stage<L: Lanes, const K: usize>(
         &self,
+        plan: &Self::Plan,
         i: usize,
         m: usize,
         k: usize,
@@ -975,11 +982,12 @@ fn walk_src<L: Lanes, S: VertexSource, const K: usize, const MODE: u8>(
     let mut st = Staged::new(last);
     let joints = last as usize + 1;
     let used = k.min(K);
+    let plan = io.plan();
     let mut i = 0;
     while i < n {
         let end = (i + L::N).min(n);
         let m = end - i;
-        let (p, nv) = io.stage::<L, K>(i, m, used, nrm, &mut st);
+        let (p, nv) = io.stage::<L, K>(&plan, i, m, used, nrm, &mut st);
         if m < L::N {
             for l in m..L::N {
                 st.ws[0][l] = 1.0;
