@@ -594,3 +594,86 @@ fn position_normal_window_keeps_the_padding_bit_for_bit() {
         }
     }
 }
+
+/// The position + normal window at every alignment of the buffer's start (float offsets 0
+/// to 7 into a 64-byte aligned allocation: 32-byte aligned, 16 bytes past, and the rest),
+/// stride 8 (records back to back, the AVX2 path's own code for each alignment) and 16: the
+/// SoA results bit for bit, the padding and the floats before and after the buffer bit for
+/// bit as they were (NaN payloads among them), serial and parallel, vectors whole and not.
+#[test]
+fn position_normal_window_at_every_alignment() {
+    #[repr(C, align(64))]
+    #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+    struct Line([f32; 16]);
+    let mut r = Rng(23);
+    let fill = |i: usize| -> f32 {
+        if i % 3 == 1 {
+            f32::from_bits(0x7f80_0001 + (i as u32 & 0x3f_ffff)) // NaNs with payloads
+        } else {
+            i as f32 + 0.5
+        }
+    };
+    for b in Backend::available() {
+        for e in [
+            Engine::new().serial().with_backend(b).unwrap(),
+            Engine::new().with_backend(b).unwrap(),
+        ] {
+            for (n, k, joints) in [(8, 4, 24), (40, 4, 64), (61, 2, 30), (1024, 4, 40)] {
+                let s = skin(&mut r, n, k, joints, false, false);
+                let m = mats(&mut r, joints, 3.0, false);
+                let lp = MatrixPalette::from_affines(&m);
+                let dp = DqPalette::from_affines(&m).unwrap();
+                for p in [P::L(&lp), P::D(&dp)] {
+                    let (sp, sn) = soa(&e, &s, &p);
+                    for (stride, po) in [(8, 0), (16, 0), (16, 8), (12, 4)] {
+                        let l = OutputLayout {
+                            stride,
+                            position: Some(po),
+                            normal: Some(po + 4),
+                            tangent: None,
+                        };
+                        for off in 0..8 {
+                            for extra in [0, 1] {
+                                let len = (n - 1) * stride + po + 7 + extra;
+                                let total = off + len + 16;
+                                let mut lines = vec![Line([0.0; 16]); total.div_ceil(16)];
+                                let all: &mut [f32] = bytemuck::cast_slice_mut(&mut lines);
+                                for (i, x) in all.iter_mut().enumerate() {
+                                    *x = fill(i);
+                                }
+                                into(&e, &s, &p, &mut all[off..off + len], &l).unwrap();
+                                let mut attr = vec![false; all.len()];
+                                for i in 0..n {
+                                    let v = off + i * stride + po;
+                                    let g = |o: usize| Vec3::new(all[o], all[o + 1], all[o + 2]);
+                                    let what = format!("{b} {l:?} n {n} off {off} +{extra}");
+                                    assert_eq!(
+                                        bits(g(v)),
+                                        bits(sp.get(i).unwrap()),
+                                        "{what}: pos {i}"
+                                    );
+                                    assert_eq!(
+                                        bits(g(v + 4)),
+                                        bits(sn.get(i).unwrap()),
+                                        "{what}: nrm {i}"
+                                    );
+                                    attr[v..v + 3].fill(true);
+                                    attr[v + 4..v + 7].fill(true);
+                                }
+                                for (i, x) in all.iter().enumerate() {
+                                    if !attr[i] {
+                                        assert_eq!(
+                                            x.to_bits(),
+                                            fill(i).to_bits(),
+                                            "{b} {l:?} n {n} off {off}: float {i} changed"
+                                        );
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}

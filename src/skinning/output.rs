@@ -127,6 +127,15 @@ pub(crate) trait Sink: Send + Sized {
         self.store3(at, stride, m, p);
         self.store3(at + 4 * Self::UNIT, stride, m, n);
     }
+    /// This buffer as a [`Window8`] for `n` vertices by `l` (a float buffer whose layout is
+    /// one: see there), else itself back.
+    fn window8<'s>(self, l: &OutputLayout, n: usize) -> Result<Window8<'s>, Self>
+    where
+        Self: 's,
+    {
+        let _ = (l, n);
+        Err(self)
+    }
 }
 
 impl Sink for &mut [f32] {
@@ -150,6 +159,20 @@ impl Sink for &mut [f32] {
     #[inline(always)]
     fn store3x2<L: Lanes>(&mut self, at: usize, stride: usize, m: usize, p: [L; 3], n: [L; 3]) {
         L::store_floats3x2(p, n, &mut self[at..], stride, m);
+    }
+    fn window8<'s>(self, l: &OutputLayout, n: usize) -> Result<Window8<'s>, Self>
+    where
+        Self: 's,
+    {
+        match Window8::offset(l) {
+            Some(at) => Ok(Window8 {
+                buf: self,
+                stride: l.stride,
+                at,
+                n,
+            }),
+            None => Err(self),
+        }
     }
 }
 
@@ -282,6 +305,84 @@ impl<S: Sink> Out for Strided<S> {
             for (c, x) in t.iter().enumerate() {
                 self.buf.set(base + o + c * u, *x);
             }
+        }
+    }
+}
+
+/// Skinned positions and normals into a float buffer whose layout puts the normal 4 floats
+/// after the position in one 8-float window inside the stride, without tangents (as
+/// [`OutputLayout::POSITION_NORMAL_8`]): [`Strided`] with the layout decided once a call, not
+/// a vector, so a kernel's store is the window store and nothing else.
+pub(crate) struct Window8<'a> {
+    buf: &'a mut [f32],
+    stride: usize,
+    /// The position's offset (the normal's is 4 more).
+    at: usize,
+    n: usize,
+}
+
+impl Window8<'_> {
+    /// The position's offset when `l` is such a window.
+    fn offset(l: &OutputLayout) -> Option<usize> {
+        match (l.position, l.normal, l.tangent) {
+            (Some(o), Some(q), None)
+                if q.checked_sub(o) == Some(4)
+                    && o.checked_add(8).is_some_and(|e| e <= l.stride) =>
+            {
+                Some(o)
+            }
+            _ => None,
+        }
+    }
+}
+
+impl Split for Window8<'_> {
+    #[inline]
+    fn split_at(self, mid: usize) -> (Self, Self) {
+        let mid = mid.min(self.n);
+        let cut = mid.saturating_mul(self.stride).min(self.buf.len());
+        let (a, b) = self.buf.split_at_mut(cut);
+        let (stride, at) = (self.stride, self.at);
+        (
+            Window8 {
+                buf: a,
+                stride,
+                at,
+                n: mid,
+            },
+            Window8 {
+                buf: b,
+                stride,
+                at,
+                n: self.n - mid,
+            },
+        )
+    }
+}
+
+impl Out for Window8<'_> {
+    #[inline(always)]
+    fn len(&self) -> usize {
+        self.n
+    }
+    #[inline(always)]
+    fn normals(&self) -> bool {
+        true
+    }
+    #[inline(always)]
+    fn tangents(&self) -> bool {
+        false
+    }
+    #[inline(always)]
+    fn put<L: Lanes>(&mut self, i: usize, end: usize, p: [L; 3], n: [L; 3], _t: [L; 4]) {
+        let at = i * self.stride + self.at;
+        L::store_floats3x2(p, n, &mut self.buf[at..], self.stride, end - i);
+    }
+    fn put_one(&mut self, i: usize, p: Vec3, n: Option<Vec3>, _t: Option<[f32; 4]>) {
+        let at = i * self.stride + self.at;
+        self.buf[at..at + 3].copy_from_slice(&p.to_array());
+        if let Some(n) = n {
+            self.buf[at + 4..at + 7].copy_from_slice(&n.to_array());
         }
     }
 }
@@ -471,10 +572,17 @@ impl Engine {
         }
         let k = skin.influences;
         let cost = cost(pal, l.stride * 4 / S::UNIT);
-        let o = Strided { buf: out, l: *l, n };
-        with_columns!(skin, |j, w| {
-            self.run(chunk(skin, j, w, o), n, cost, |c| Work { pal, k, chunk: c })
-        });
+        match out.window8(l, n) {
+            Ok(o) => with_columns!(skin, |j, w| {
+                self.run(chunk(skin, j, w, o), n, cost, |c| Work { pal, k, chunk: c })
+            }),
+            Err(out) => {
+                let o = Strided { buf: out, l: *l, n };
+                with_columns!(skin, |j, w| {
+                    self.run(chunk(skin, j, w, o), n, cost, |c| Work { pal, k, chunk: c })
+                });
+            }
+        }
     }
 }
 

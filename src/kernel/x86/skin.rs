@@ -37,7 +37,10 @@ impl SkinLanes for F32x8 {
     }
     /// One 32-byte read-modify-write a record (floats 3 and 7 loaded and stored back
     /// unchanged by a blend), for whole vectors whose last window ends inside `s`; else the
-    /// two 3-float stores.
+    /// two 3-float stores. Stride 8 (records back to back) has its own code: the stride a
+    /// constant, and, when the windows start 16 bytes past a 32-byte boundary (a `Vec<f32>`
+    /// from the system allocator often does), stores of 32-byte aligned halves of two
+    /// records, so no access crosses a cache line ([`store_pos_nrm8_shifted`]).
     #[inline(always)]
     fn store_floats3x2(p: [Self; 3], n: [Self; 3], s: &mut [f32], stride: usize, m: usize) {
         if m < 8 || stride < 8 || 7 * stride + 8 > s.len() {
@@ -47,10 +50,19 @@ impl SkinLanes for F32x8 {
             }
             return;
         }
+        let a = s.as_mut_ptr();
         // SAFETY: AVX present (module docs); record `l < 8` reads and writes floats
         // `l * stride..l * stride + 8`, inside `s` (checked above, `7 * stride` fits a
-        // slice length of floats).
-        unsafe { store_pos_nrm8(p, n, s.as_mut_ptr(), stride) }
+        // slice length of floats); with stride 8 those are the 64 floats from `a`.
+        unsafe {
+            if stride != 8 {
+                store_pos_nrm8(p, n, a, stride);
+            } else if a as usize % 32 == 16 {
+                store_pos_nrm8_shifted(p, n, a);
+            } else {
+                store_pos_nrm8(p, n, a, 8);
+            }
+        }
     }
     #[inline(always)]
     fn transpose_rows(rows: &[lanes::Row; lanes::MAX_LANES], hi: bool) -> [Self; 16] {
@@ -552,8 +564,16 @@ unsafe fn put3(p: *mut u8, x: __m128) {
     }
 }
 
+// ---- The position + normal window stores of `SkinLanes::store_floats3x2` (AVX2). ----
+
 /// [`SkinLanes::store_floats3x2`] of whole vectors: record `l`'s window `s + l * stride
 /// .. + 8` (floats) becomes `p` at 0..3 and `n` at 4..7, floats 3 and 7 as they were.
+///
+/// The 128-bit halves are paired first (`x` with `nx`: records 0..4 in one register,
+/// positions in its low half and normals in its high half, records 4..8 in another; 6
+/// lane-crossing shuffles), then a 3x4 transpose inside the halves gives each record's
+/// window (2 unpacks and 4 shuffles a group of four records): 18 shuffles, then a blend
+/// with the window's old floats 3 and 7 and one 32-byte store a record.
 ///
 /// # Safety
 /// AVX present; floats `s + l * stride .. + 8` readable and writable for `l < 8`.
@@ -562,19 +582,99 @@ unsafe fn store_pos_nrm8(p: [F32x8; 3], n: [F32x8; 3], s: *mut f32, stride: usiz
     // SAFETY: the caller's contract; each window is read and written as one unaligned
     // 32-byte vector.
     unsafe {
-        let (rp, rn) = (untranspose3_in_halves(p), untranspose3_in_halves(n));
+        let x0 = _mm256_permute2f128_ps::<0x20>(p[0].0, n[0].0);
+        let x1 = _mm256_permute2f128_ps::<0x31>(p[0].0, n[0].0);
+        let y0 = _mm256_permute2f128_ps::<0x20>(p[1].0, n[1].0);
+        let y1 = _mm256_permute2f128_ps::<0x31>(p[1].0, n[1].0);
+        let z0 = _mm256_permute2f128_ps::<0x20>(p[2].0, n[2].0);
+        let z1 = _mm256_permute2f128_ps::<0x31>(p[2].0, n[2].0);
+        let w0 = windows4(x0, y0, z0);
+        let w1 = windows4(x1, y1, z1);
         for q in 0..4 {
-            // Half j of rp[q] / rn[q]: record 4 j + q's position / normal (x, y, z, z).
-            let lo = _mm256_permute2f128_ps::<0x20>(rp[q], rn[q]);
-            let hi = _mm256_permute2f128_ps::<0x31>(rp[q], rn[q]);
-            for (r, v) in [(q, lo), (4 + q, hi)] {
-                let a = s.add(r * stride);
-                let old = _mm256_loadu_ps(a);
-                _mm256_storeu_ps(a, _mm256_blend_ps::<0b1000_1000>(v, old));
-            }
+            put_window(s.add(q * stride), w0[q]);
+            put_window(s.add((4 + q) * stride), w1[q]);
         }
     }
 }
+
+/// Stride 8 with `s` 16 bytes past a 32-byte boundary: the 32-byte aligned blocks between
+/// windows hold record `r`'s normal and record `r + 1`'s position, so the vector is written
+/// as record 0's position (16 bytes), seven aligned 32-byte blocks and record 7's normal
+/// (16 bytes), each a read-modify-write keeping floats 3 and 7 of every window: no access
+/// crosses a cache line (a split one costs about two).
+///
+/// # Safety
+/// AVX present; floats `s .. s + 64` readable and writable.
+#[inline(always)]
+unsafe fn store_pos_nrm8_shifted(p: [F32x8; 3], n: [F32x8; 3], s: *mut f32) {
+    // SAFETY: the caller's contract: every access is inside `s .. s + 64`.
+    unsafe {
+        // Half j of rp[q] / rn[q]: record 4 j + q's position / normal (x, y, z, z).
+        let (rp, rn) = (untranspose3_in_halves(p), untranspose3_in_halves(n));
+        put_half(s, _mm256_castps256_ps128(rp[0]));
+        for q in 0..3 {
+            // Records q and 4 + q: the normal, then the next record's position.
+            put_window(
+                s.add(8 * q + 4),
+                _mm256_permute2f128_ps::<0x20>(rn[q], rp[q + 1]),
+            );
+            put_window(
+                s.add(8 * (4 + q) + 4),
+                _mm256_permute2f128_ps::<0x31>(rn[q], rp[q + 1]),
+            );
+        }
+        put_window(s.add(28), _mm256_permute2f128_ps::<0x30>(rn[3], rp[0]));
+        put_half(s.add(60), _mm256_extractf128_ps::<1>(rn[3]));
+    }
+}
+
+/// Three vectors whose halves hold fields `x, y, z` of four records (lanes 0..4 of a half)
+/// to four registers of `x, y, z, z` a half (register `q`: record `q` of each half).
+///
+/// # Safety
+/// AVX present.
+#[inline]
+#[target_feature(enable = "avx")]
+unsafe fn windows4(x: __m256, y: __m256, z: __m256) -> [__m256; 4] {
+    // Register shuffles only (safe inside this AVX function).
+    let lo = _mm256_unpacklo_ps(x, y); // x0 y0 x1 y1
+    let hi = _mm256_unpackhi_ps(x, y); // x2 y2 x3 y3
+    [
+        _mm256_shuffle_ps::<0b00_00_01_00>(lo, z), // x0 y0 z0 z0
+        _mm256_shuffle_ps::<0b01_01_11_10>(lo, z), // x1 y1 z1 z1
+        _mm256_shuffle_ps::<0b10_10_01_00>(hi, z), // x2 y2 z2 z2
+        _mm256_shuffle_ps::<0b11_11_11_10>(hi, z), // x3 y3 z3 z3
+    ]
+}
+
+/// Floats 0..3 and 4..7 of `v` at `a`, floats 3 and 7 at `a` kept: one 32-byte load, blend
+/// and store.
+///
+/// # Safety
+/// AVX present; floats `a .. a + 8` readable and writable.
+#[inline(always)]
+unsafe fn put_window(a: *mut f32, v: __m256) {
+    // SAFETY: the caller's contract.
+    unsafe {
+        let old = _mm256_loadu_ps(a);
+        _mm256_storeu_ps(a, _mm256_blend_ps::<0b1000_1000>(v, old));
+    }
+}
+
+/// Floats 0..3 of `v` at `a`, float 3 at `a` kept: one 16-byte load, blend and store.
+///
+/// # Safety
+/// AVX present; floats `a .. a + 4` readable and writable.
+#[inline(always)]
+unsafe fn put_half(a: *mut f32, v: __m128) {
+    // SAFETY: the caller's contract.
+    unsafe {
+        let old = _mm_loadu_ps(a);
+        _mm_storeu_ps(a, _mm_blend_ps::<0b1000>(v, old));
+    }
+}
+
+// ---- End of the window stores. ----
 
 impl F32x16 {
     /// [`SkinLanes::load_words4`] once checked: a 128-bit load a record, four per register
