@@ -973,3 +973,65 @@ fn frame_batch_equals_the_step_by_step_calls_and_checks_first() {
         .iter()
         .all(|l| l.iter().any(|x| x.scale == Vec3::ZERO)));
 }
+
+/// A joint matrix that is a rotation to within a few f32 roundings (an inverse bind matrix as
+/// files store them) has a scale of exactly 1, so a rig without scales runs the unit-scale
+/// DQS kernel: the Fox's palettes in its animations, by the fast path and the matrix path,
+/// and palettes from such matrices; a real scale (1 + 1e-5) is kept.
+#[test]
+fn rotations_rounded_in_f32_have_unit_scale() {
+    let m = fox();
+    let sk = m.skeleton();
+    let mut local = vec![Trs::IDENTITY; sk.len()];
+    let mut fast = DqPalette::from_affines(&vec![Affine3A::IDENTITY; sk.palette_len()]).unwrap();
+    let mut slow = fast.clone();
+    let mut model = vec![Affine3A::IDENTITY; sk.len()];
+    for a in 0..m.animations().len() {
+        let mut c = m.cursor(a).unwrap();
+        for f in 0..20 {
+            m.sample_into(f as f32 * 0.1, &mut c, &mut local).unwrap();
+            fast.update_from_local(sk, &local).unwrap();
+            sk.local_to_model(&local, &mut model).unwrap();
+            slow.update_from_model(sk, &model).unwrap();
+            assert!(
+                fast.scales().iter().all(|&s| s == 1.0),
+                "{:?}",
+                fast.scales()
+            );
+            assert!(
+                slow.scales().iter().all(|&s| s == 1.0),
+                "{:?}",
+                slow.scales()
+            );
+        }
+    }
+    let mut r = Rng(5);
+    for round in 0..200 {
+        let axis = Vec3::new(
+            r.range(-1.0, 1.0) as f32,
+            r.range(-1.0, 1.0) as f32,
+            r.range(-1.0, 1.0) as f32,
+        )
+        .normalize_or(Vec3::X);
+        let q = Quat::from_axis_angle(axis, r.range(-3.0, 3.0) as f32);
+        let mut a = Affine3A::from_rotation_translation(q, Vec3::new(1.0, -2.0, 0.5));
+        // One or two roundings off in each column.
+        for c in [
+            &mut a.matrix3.x_axis,
+            &mut a.matrix3.y_axis,
+            &mut a.matrix3.z_axis,
+        ] {
+            let k = (r.next_u64() % 5) as i32 - 2;
+            *c *= 1.0 + k as f32 * f32::EPSILON;
+        }
+        let p = DqPalette::from_affines(&[a]).unwrap();
+        assert_eq!(p.scales(), &[1.0], "round {round}");
+        let scaled = a * Affine3A::from_scale(Vec3::splat(1.0 + 1e-5));
+        let p = DqPalette::from_affines(&[scaled]).unwrap();
+        assert!(
+            (p.scales()[0] - (1.0 + 1e-5)).abs() < 1e-6,
+            "round {round}: {:?}",
+            p.scales()
+        );
+    }
+}

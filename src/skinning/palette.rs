@@ -302,7 +302,8 @@ impl DqPalette {
         &self.dqs
     }
 
-    /// The joints' uniform scales.
+    /// The joints' uniform scales (exactly 1 for a joint whose matrix is a rotation to within
+    /// 4 f32 epsilons: a rig without scales blends as one of unit scales).
     #[must_use]
     pub fn scales(&self) -> &[f32] {
         &self.scales
@@ -400,7 +401,8 @@ fn coherent_by_columns(table: &[Row]) -> bool {
 }
 
 /// The nearest rotation of `m`'s 3x3 part and its uniform scale (the mean singular value),
-/// computed in f64 by Higham's iteration `X ← (X + X⁻ᵀ) / 2`, or why there is none.
+/// computed in f64 by Higham's iteration `X ← (X + X⁻ᵀ) / 2`, or why there is none. A scale
+/// within [`UNIT_SCALE_EPS`] f32 epsilons of 1 is returned as exactly 1 (see there).
 pub(crate) fn polar_rotation_scale(m: &Affine3A) -> Result<(Quat, f32), &'static str> {
     let a = DMat3::from_cols(
         m.matrix3.x_axis.as_dvec3(),
@@ -437,5 +439,17 @@ pub(crate) fn polar_rotation_scale(m: &Affine3A) -> Result<(Quat, f32), &'static
         return Err("non-uniform scale or shear");
     }
     let q = DQuat::from_mat3(&x).normalize();
-    Ok((q.as_quat(), s as f32))
+    let s = if (s - 1.0).abs() <= UNIT_SCALE_EPS * f64::from(f32::EPSILON) {
+        1.0
+    } else {
+        s as f32
+    };
+    Ok((q.as_quat(), s))
 }
+
+/// f32 epsilons within which [`polar_rotation_scale`] takes a scale as exactly 1: a rotation
+/// stored in f32 (an inverse bind matrix, a joint matrix) has columns of length 1 only to
+/// within a few epsilons, and a scale of `1 ± ε` would keep a whole palette off the unit-scale
+/// DQS kernel (two fields fewer to blend, no division a vertex) for a difference of one
+/// rounding in the skinned positions.
+const UNIT_SCALE_EPS: f64 = 4.0;
