@@ -599,7 +599,8 @@ fn position_normal_window_keeps_the_padding_bit_for_bit() {
 /// to 7 into a 64-byte aligned allocation: 32-byte aligned, 16 bytes past, and the rest),
 /// stride 8 (records back to back, the AVX2 path's own code for each alignment) and 16: the
 /// SoA results bit for bit, the padding and the floats before and after the buffer bit for
-/// bit as they were (NaN payloads among them), serial and parallel, vectors whole and not.
+/// bit as they were (NaN payloads among them), serial and split across cores, vectors whole
+/// and not.
 #[test]
 fn position_normal_window_at_every_alignment() {
     #[repr(C, align(64))]
@@ -614,9 +615,14 @@ fn position_normal_window_at_every_alignment() {
         }
     };
     for b in Backend::available() {
+        // Parallel from the first nanosecond: the vertices are split across cores.
         for e in [
             Engine::new().serial().with_backend(b).unwrap(),
-            Engine::new().with_backend(b).unwrap(),
+            Engine::new()
+                .with_backend(b)
+                .unwrap()
+                .parallel()
+                .with_parallel_threshold(std::time::Duration::ZERO),
         ] {
             for (n, k, joints) in [(8, 4, 24), (40, 4, 64), (61, 2, 30), (1024, 4, 40)] {
                 let s = skin(&mut r, n, k, joints, false, false);
