@@ -199,7 +199,8 @@ impl DqPalette {
 
     /// The palette of these joint matrices: each 3x3 part is split by the polar decomposition
     /// `A = R S` (R the nearest rotation); `S` must be `s I` (a uniform scale) within
-    /// [`JOINT_TOLERANCE`], `s` being the mean singular value.
+    /// [`JOINT_TOLERANCE`], `s` being the mean singular value (exactly 1 when within 4 f32
+    /// epsilons of 1: a rotation rounded to f32).
     ///
     /// Errors, naming the joint ([`Error::UnsupportedJoint`]): a reflection (`det A < 0`), a
     /// singular or non-finite matrix, a non-uniform scale or shear.
