@@ -43,7 +43,7 @@ impl SkinLanes for F32x8 {
     /// records, so no access crosses a cache line ([`store_pos_nrm8_shifted`]).
     #[inline(always)]
     fn store_floats3x2(p: [Self; 3], n: [Self; 3], s: &mut [f32], stride: usize, m: usize) {
-        if m < 8 || stride < 8 || 7 * stride + 8 > s.len() {
+        if m < 8 || stride < 8 || lanes::strided_span(8, stride, 8) > s.len() {
             if m > 0 {
                 Self::store_floats3(p, s, stride, m);
                 Self::store_floats3(n, &mut s[4..], stride, m);
@@ -78,14 +78,14 @@ impl SkinLanes for F32x8 {
     }
     #[inline(always)]
     fn load_words4(bytes: &[u8], stride: usize) -> [Self; 4] {
-        assert!(7 * stride + 16 <= bytes.len());
+        assert!(lanes::strided_span(8, stride, 16) <= bytes.len());
         // SAFETY: AVX2 present (module docs); record `l` reads bytes
         // `l * stride..l * stride + 16`, inside `bytes` (checked above).
         unsafe { Self::load_words4_raw(bytes.as_ptr(), stride) }
     }
     #[inline(always)]
     fn store_words3(v: [Self; 3], bytes: &mut [u8], stride: usize, m: usize) {
-        if m < 8 || 7 * stride + 12 > bytes.len() {
+        if m < 8 || lanes::strided_span(8, stride, 12) > bytes.len() {
             return lanes::store_words3_scalar(v, bytes, stride, m);
         }
         // SAFETY: AVX2 present (module docs); record `l < 8` writes bytes
@@ -94,7 +94,7 @@ impl SkinLanes for F32x8 {
     }
     #[inline(always)]
     fn store_floats3(v: [Self; 3], s: &mut [f32], stride: usize, m: usize) {
-        if m < 8 || 7 * stride + 3 > s.len() {
+        if m < 8 || lanes::strided_span(8, stride, 3) > s.len() {
             return lanes::scatter_strided(v, s, stride, m);
         }
         // SAFETY: AVX2 present (module docs); record `l < 8` writes floats
@@ -381,14 +381,14 @@ impl SkinLanes for F32x16 {
     }
     #[inline(always)]
     fn load_words4(bytes: &[u8], stride: usize) -> [Self; 4] {
-        assert!(15 * stride + 16 <= bytes.len());
+        assert!(lanes::strided_span(16, stride, 16) <= bytes.len());
         // SAFETY: AVX-512F present (module docs); record `l` reads bytes
         // `l * stride..l * stride + 16`, inside `bytes` (checked above).
         unsafe { Self::load_words4_raw(bytes.as_ptr(), stride) }
     }
     #[inline(always)]
     fn store_words3(v: [Self; 3], bytes: &mut [u8], stride: usize, m: usize) {
-        if m < 16 || 15 * stride + 12 > bytes.len() {
+        if m < 16 || lanes::strided_span(16, stride, 12) > bytes.len() {
             return lanes::store_words3_scalar(v, bytes, stride, m);
         }
         // SAFETY: AVX-512F present (module docs); record `l < 16` writes bytes
@@ -928,7 +928,11 @@ unsafe fn store_words6_raw(p: [F32x8; 3], n: [F32x8; 3], dst: *mut u8, stride: u
 fn check8<const K: usize>(
     (bytes, stride, vectors, joints, weights, lim): (&[u8], usize, usize, usize, usize, u8),
 ) -> usize {
-    assert!(vectors == 0 || (vectors * 8 - 1) * stride + joints.max(weights) + 16 <= bytes.len());
+    assert!(
+        vectors == 0
+            || lanes::strided_span(vectors.saturating_mul(8), stride, joints.max(weights) + 16)
+                <= bytes.len()
+    );
     let keep = if K == 4 {
         u32::MAX
     } else {
