@@ -155,14 +155,13 @@ impl Engine {
     /// The same engine, parallel with the automatic threshold (the default): 200 µs of
     /// estimated serial time, or twice the time rayon's workers recently took to join a
     /// call, whichever is larger (so calls stay serial while the workers sleep or the other
-    /// cores are busy, and split sooner while the workers are awake). A call that reaches
-    /// the threshold then runs the way that has been faster for calls of its kind (its cost
-    /// per element and the power of two of its length) in this process: the split and the
-    /// serial calls of each kind are timed, a split kept while it takes at most 1/0.95 of
-    /// the serial time, and every 4th to 128th call runs the other way to follow a machine
-    /// whose other cores turn busy or quiet. `DUALQUAT_ADAPTIVE_SPLIT=0` in the
-    /// environment (read once a process) turns that off: every call that reaches the
-    /// threshold splits.
+    /// cores are busy, and split sooner while the workers are awake). With
+    /// `DUALQUAT_ADAPTIVE_SPLIT=1` in the environment (read once a process; off by default:
+    /// on a quiet machine it cost the split calls 10-15 % of their gain in the throughput
+    /// summary), the split calls of each kind (cost per element, power of two of the length)
+    /// are timed; once they run slow next to the fastest one, a serial call is tried, and the
+    /// kind runs serially while that is faster than 0.95x the split calls, with a split call
+    /// every 4th to 128th call to see whether the machine has turned quiet.
     #[must_use]
     pub fn with_auto_parallel_threshold(self) -> Self {
         self.with_policy(true, None)

@@ -8,10 +8,10 @@
 //! and up to `threads - 1` rayon workers take blocks from one shared cursor. The caller
 //! never blocks waiting for a worker to wake up: it works from the first block on, and at
 //! the end waits only for blocks that a worker has already claimed (workers that wake up
-//! after the last block was claimed find nothing and leave). With the automatic threshold (and
-//! unless `DUALQUAT_ADAPTIVE_SPLIT=0`), a [`Chooser`] times the calls it would split, split
-//! and serial, per kind of call, and runs each the way that has been faster, probing the
-//! other way now and then (a machine whose other cores are busy loses by splitting). Because every element goes
+//! after the last block was claimed find nothing and leave). With the automatic threshold and
+//! `DUALQUAT_ADAPTIVE_SPLIT=1` (off by default, see [`chooser_on`]), a [`Chooser`] times the
+//! split calls of each kind and, once they turn slow, tries a serial call and runs the kind
+//! serially while that is faster, probing the split now and then. Because every element goes
 //! through the same operations wherever a block boundary falls, parallel output is
 //! bit-identical to serial output.
 //!
@@ -304,31 +304,22 @@ pub(crate) enum Way {
     Serial,
 }
 
-impl Way {
-    fn other(self) -> Way {
-        match self {
-            Way::Split => Way::Serial,
-            Way::Serial => Way::Split,
-        }
-    }
-}
-
-/// The automatic policy's chooser: for each kind of call (its cost per element and the
-/// power of two of its length) it keeps the running average of the nanoseconds per element
-/// that split calls and serial calls of that kind took, and runs a call the way that was
-/// faster, splitting unless the split calls were slower than [`KEEP_SPLIT`] of the serial
-/// ones. Every [`Arm::every`]-th call of a kind runs the other way (a probe, whose time
-/// replaces that way's average: it is as old as the last probe), so a machine
-/// whose other cores turn busy (a helper preempted while it holds a block, the caller's core
-/// shared with another process once a helper has taken the other one) or quiet again is
-/// followed; the interval doubles while the probes confirm the choice (from [`PROBE_MIN`]
-/// to [`PROBE_MAX`] calls) and drops back when one reverses it. A probe the wrong way costs
-/// one call, so on a quiet machine the serial probes cost at most about 1/[`PROBE_MAX`] of
-/// the gain, and under load the split probes at most a call's loss in [`PROBE_MAX`]. A kind
-/// starts split (the threshold's estimate says that pays), then measures one serial call.
-/// Measured on the calls themselves, not predicted from the team's blocks: under load the
-/// lost time is mostly not a wait for a helper but a caller that runs slower once its
-/// helper has displaced another process onto its core (ARCHITECTURE.md).
+/// The automatic policy's chooser: calls split (the threshold's estimate says that pays)
+/// unless the split calls of their kind (cost per element and power of two of the length)
+/// have turned slow and a serial call of the kind has then measured faster. Per kind it keeps
+/// the running average (weight [`NEW_WEIGHT`]) of the split calls' nanoseconds per element
+/// and the fastest split call seen. While the average stays within [`TROUBLE`] of the fastest
+/// (a quiet machine), nothing else runs: no serial call, no cost. Past it (a helper preempted
+/// while it holds a block; the caller's core shared with another process once a helper has
+/// taken the other one), the next call runs serially as a probe; if it was faster than
+/// [`KEEP_SPLIT`] of the split average, the kind goes serial, else a serial probe waits
+/// [`Arm::every`] calls. While serial, every [`Arm::every`]-th call splits as a probe, and
+/// the kind splits again once a probe is within 1/[`KEEP_SPLIT`] of the serial average. The
+/// interval doubles from [`PROBE_MIN`] to [`PROBE_MAX`] calls while the probes confirm the
+/// way and drops back when one reverses it, so a busy machine costs one split call in
+/// [`PROBE_MAX`] and a quiet one nothing. Measured on the calls themselves, not predicted from
+/// the team's blocks: under load the lost time is mostly a caller slowed by its own core
+/// being shared, not a wait for a helper (ARCHITECTURE.md).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Chooser {
     arms: [Arm; ARMS],
@@ -341,15 +332,17 @@ pub(crate) struct Chooser {
 struct Arm {
     /// The kind ([`kind`]); 0: a free slot.
     key: u64,
-    /// Running averages (weight [`NEW_WEIGHT`]) of nanoseconds per element, split and
-    /// serial; NaN until measured.
+    /// Nanoseconds per element: the running average of the split calls, the fastest split
+    /// call, the last serial call (a probe, or the running average while serial); NaN until
+    /// measured.
     split: f64,
+    best: f64,
     serial: f64,
     /// The way chosen now.
     way: Way,
-    /// Calls of this kind since the last probe.
+    /// Calls of this kind since the last probe (or since trouble was last ruled out).
     since: u32,
-    /// A probe every this many calls.
+    /// Calls between probes.
     every: u32,
 }
 
@@ -357,11 +350,17 @@ impl Arm {
     const FREE: Arm = Arm {
         key: 0,
         split: f64::NAN,
+        best: f64::NAN,
         serial: f64::NAN,
         way: Way::Split,
         since: 0,
         every: PROBE_MIN,
     };
+
+    /// Split calls run slow next to the fastest one (a busy machine, or noise).
+    fn troubled(&self) -> bool {
+        self.split > TROUBLE * self.best
+    }
 }
 
 /// Kinds of call the chooser tells apart at once (a frame loop's calls are a few dozen).
@@ -369,9 +368,12 @@ const ARMS: usize = 32;
 /// A split call is kept while it takes at most 1/0.95 of the serial time (the target: never
 /// below 0.95x serial).
 const KEEP_SPLIT: f64 = 0.95;
-/// The weight of a new time in an average: a few calls the wrong way turn the choice.
+/// The split average past this many times the fastest split call is trouble: the next call
+/// is a serial probe.
+const TROUBLE: f64 = 1.25;
+/// The weight of a new time in an average.
 const NEW_WEIGHT: f64 = 0.25;
-/// The probe interval, from a probe that reversed the choice to one confirmed many times.
+/// The probe interval, from a probe that reversed the way to one confirmed many times.
 const PROBE_MIN: u32 = 4;
 const PROBE_MAX: u32 = 128;
 
@@ -405,17 +407,12 @@ impl Chooser {
     /// The way the next call of kind `key` runs.
     pub(crate) fn choose(&mut self, key: u64) -> Way {
         let a = self.arm(key);
-        if a.split.is_nan() {
-            return Way::Split;
+        a.since = a.since.saturating_add(1);
+        match a.way {
+            Way::Split if a.troubled() && a.since >= a.every => Way::Serial,
+            Way::Serial if a.since >= a.every => Way::Split,
+            way => way,
         }
-        if a.serial.is_nan() {
-            return Way::Serial;
-        }
-        a.since += 1;
-        if a.since >= a.every {
-            return a.way.other();
-        }
-        a.way
     }
 
     /// Learns that a call of kind `key` ran `way` at `ns` nanoseconds an element.
@@ -424,36 +421,38 @@ impl Chooser {
             return;
         }
         let a = self.arm(key);
-        let known = !a.split.is_nan() && !a.serial.is_nan();
-        let probe = known && way != a.way;
-        let avg = match way {
-            Way::Split => &mut a.split,
-            Way::Serial => &mut a.serial,
-        };
-        // A probe's time replaces its way's average, which is as old as the last probe.
-        *avg = if avg.is_nan() || probe {
-            ns
-        } else {
-            *avg + NEW_WEIGHT * (ns - *avg)
-        };
-        if a.split.is_nan() || a.serial.is_nan() {
+        let probe = way != a.way;
+        match way {
+            Way::Split => {
+                // A probe's time replaces the average, as old as the way's last call.
+                a.split = if a.split.is_nan() || probe {
+                    ns
+                } else {
+                    a.split + NEW_WEIGHT * (ns - a.split)
+                };
+                a.best = if a.best.is_nan() { ns } else { a.best.min(ns) };
+            }
+            Way::Serial => {
+                a.serial = if a.serial.is_nan() || probe {
+                    ns
+                } else {
+                    a.serial + NEW_WEIGHT * (ns - a.serial)
+                };
+            }
+        }
+        if !probe {
             return;
         }
-        let best = if KEEP_SPLIT * a.split <= a.serial {
-            Way::Split
+        // A probe: the way it took wins if it beat the other by the margin.
+        let split_wins = KEEP_SPLIT * a.split <= a.serial;
+        let reversed = split_wins == (a.way == Way::Serial);
+        if reversed {
+            a.way = way;
+            a.every = PROBE_MIN;
         } else {
-            Way::Serial
-        };
-        if probe {
-            // It confirms the choice or reverses it.
-            a.since = 0;
-            a.every = if best == a.way {
-                (2 * a.every).min(PROBE_MAX)
-            } else {
-                PROBE_MIN
-            };
+            a.every = (2 * a.every).min(PROBE_MAX);
         }
-        a.way = best;
+        a.since = 0;
     }
 
     /// The way chosen now for kind `key`, if it is known.
@@ -463,11 +462,14 @@ impl Chooser {
     }
 }
 
-/// Whether the [`Chooser`] runs (the automatic threshold only): unless
-/// `DUALQUAT_ADAPTIVE_SPLIT=0` (read once a process).
+/// Whether the [`Chooser`] runs (the automatic threshold only): where
+/// `DUALQUAT_ADAPTIVE_SPLIT=1` (read once a process). Off by default: on the quiet 2-core
+/// machine the throughput summary's 2e6 rows split 10-15 % less well with it on (same
+/// binary, alternately, 2026-12-22 11:15), and under load it held `aos` near 1.0x serial
+/// (0.67-0.98x without) but not `oop` or `strided4` (ARCHITECTURE.md, BENCHMARKS.md).
 fn chooser_on() -> bool {
     static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *ON.get_or_init(|| std::env::var_os("DUALQUAT_ADAPTIVE_SPLIT").is_none_or(|v| v != "0"))
+    *ON.get_or_init(|| std::env::var_os("DUALQUAT_ADAPTIVE_SPLIT").is_some_and(|v| v == "1"))
 }
 
 /// The process's chooser (every automatic engine shares it: the helpers and the cores are
@@ -1192,13 +1194,17 @@ mod team {
             assert!(data.iter().all(|&v| v == 1.0), "every element once");
             assert_eq!(o.mine + by_others, data.len());
             assert!(o.wall_ns >= 50e6, "the caller waited for the held block");
-            let mut c = Chooser::NEW;
-            let key = 1 << 63;
+            // A quiet split call of the same kind first (1 ms), then this one: the split
+            // average is far past the fastest, and the fourth call after is a serial probe;
+            // a serial call in 1 ms beats the split average, so the kind goes serial.
+            let (mut c, key, len) = (Chooser::NEW, 1 << 63, data.len() as f64);
             assert_eq!(c.choose(key), Way::Split);
-            c.record(key, Way::Split, o.wall_ns / data.len() as f64);
-            assert_eq!(c.choose(key), Way::Serial, "one serial call measured");
-            // A serial call of 1024 elements in 1 ms: far faster than the 50 ms split one.
-            c.record(key, Way::Serial, 1e6 / data.len() as f64);
+            c.record(key, Way::Split, 1e6 / len);
+            assert_eq!(c.choose(key), Way::Split);
+            c.record(key, Way::Split, o.wall_ns / len);
+            assert_eq!(c.choose(key), Way::Split);
+            assert_eq!(c.choose(key), Way::Serial, "the probe, four calls on");
+            c.record(key, Way::Serial, 1e6 / len);
             assert_eq!(c.way(key), Some(Way::Serial));
             assert_eq!(c.choose(key), Way::Serial);
         }
@@ -1221,54 +1227,51 @@ mod team {
             splits
         }
 
-        /// The chooser's arithmetic: a new kind splits once and runs serially once, then
-        /// goes the faster way, probing the other way every `every` calls, the interval
-        /// doubling from 4 to 128 while the probes confirm the choice and back to 4 when one
-        /// reverses it (a probe's time replaces its way's average); a split call within 1/0.95 of the serial time is kept; kinds are
-        /// apart; a time that is not finite teaches nothing.
+        /// The chooser's arithmetic, every count worked out by hand from its rules: a quiet
+        /// machine (split calls as fast as the fastest) never runs a serial call; split
+        /// calls turned slow bring a serial probe, which keeps the split while it is still
+        /// faster (the interval doubling) and turns the kind serial once it is not; while
+        /// serial, split probes every 4, 8, ... 128 calls; a probe that finds the split fast
+        /// again turns it back; one slow split call on a quiet machine costs one serial
+        /// probe; kinds are apart and the oldest is forgotten; times that are not finite
+        /// teach nothing.
         #[test]
-        fn the_chooser_follows_the_faster_way_and_probes() {
+        fn the_chooser_splits_unless_split_calls_turn_slow() {
             let (a, b) = (kind(Cost { bytes: 24, ns: 1.0 }, 1 << 20), 1 << 63 | 7);
             assert_ne!(a, kind(Cost { bytes: 24, ns: 1.0 }, 1 << 21));
             assert_ne!(a, kind(Cost { bytes: 32, ns: 1.0 }, 1 << 20));
             assert_eq!(a, kind(Cost { bytes: 24, ns: 1.0 }, (1 << 21) - 1));
             let mut c = Chooser::NEW;
-            // Split twice as fast: of the first 2 + 4 + 8 + ... calls, the serial ones are
-            // the measurement and the probes at 4, 8, 16, 32, 64, 128, 128, ...
-            assert_eq!(drive(&mut c, a, 2, 1.0, 2.0), 1);
-            assert_eq!(c.way(a), Some(Way::Split));
-            let probes = [4, 8, 16, 32, 64, 128, 128];
-            let calls: u32 = probes.iter().sum();
-            let splits = drive(&mut c, a, calls as usize, 1.0, 2.0);
-            assert_eq!(splits, calls as usize - probes.len());
-            // Another kind knows nothing of it.
-            assert_eq!(c.choose(b), Way::Split);
-            // The machine turns busy: the split calls take 4x the serial time. One of them
-            // moves the average a quarter of the way, which turns the choice.
-            assert_eq!(drive(&mut c, a, 1, 8.0, 2.0), 1);
+            // Quiet: split twice as fast as serial, and no serial call at all.
+            assert_eq!(drive(&mut c, a, 1000, 1.0, 2.0), 1000);
+            assert_eq!(c.choose(b), Way::Split, "another kind knows nothing of it");
+            // Busy: split calls take 4 (serial 2). The first moves the average to 1.75
+            // (trouble), the next call is a serial probe, which the split average still
+            // beats (0.95 x 1.75 <= 2); seven split calls later (the interval doubled to
+            // 8) the average is 3.70 and the next probe turns the kind serial.
+            assert_eq!(drive(&mut c, a, 10, 4.0, 2.0), 8);
             assert_eq!(c.way(a), Some(Way::Serial));
-            // The probe interval stays (128): one split probe in the next 127 calls, which
-            // confirms serial, and one in the 128 after it.
-            assert_eq!(drive(&mut c, a, 127, 8.0, 2.0), 1);
+            // Serial: one split probe after 4, 8, 16, 32, 64, 128 and 128 calls, each
+            // confirming serial.
+            let calls = 4 + 8 + 16 + 32 + 64 + 128 + 128;
+            assert_eq!(drive(&mut c, a, calls, 4.0, 2.0), 7);
             assert_eq!(c.way(a), Some(Way::Serial));
-            // Quiet again: the next probe (its time replaces the old average) reverses the
-            // choice, and the interval drops back to 4.
+            // Quiet again: the next probe (128 calls on) finds the split fast and turns the
+            // kind back; from then on, nothing but split calls.
             assert_eq!(drive(&mut c, a, 128, 1.0, 2.0), 1);
             assert_eq!(c.way(a), Some(Way::Split));
-            assert_eq!(drive(&mut c, a, 4, 1.0, 2.0), 3);
-            // Split at 2.05 against 2.0 serial (within 1/0.95): kept once learnt.
-            let mut c = Chooser::NEW;
-            drive(&mut c, a, 2, 2.05, 2.0);
+            assert_eq!(drive(&mut c, a, 100, 1.0, 2.0), 100);
+            // One slow split call (3) on the quiet machine: one serial probe, which the
+            // split wins; then the average falls back below the trouble line.
+            assert_eq!(drive(&mut c, a, 1, 3.0, 2.0), 1);
+            assert_eq!(drive(&mut c, a, 10, 1.0, 2.0), 9);
+            assert_eq!(drive(&mut c, a, 100, 1.0, 2.0), 100);
             assert_eq!(c.way(a), Some(Way::Split));
-            // 2.2 against 2.0: serial.
-            let mut c = Chooser::NEW;
-            drive(&mut c, a, 2, 2.2, 2.0);
-            assert_eq!(c.way(a), Some(Way::Serial));
             // Not finite: nothing learnt.
             let mut c = Chooser::NEW;
             c.record(a, Way::Split, f64::NAN);
             c.record(a, Way::Split, f64::INFINITY);
-            assert_eq!(c.choose(a), Way::Split);
+            assert_eq!(drive(&mut c, a, 100, 1.0, 2.0), 100);
             // More kinds than slots: the oldest is forgotten, the chooser keeps working.
             for k in 0..(2 * ARMS as u64) {
                 drive(&mut c, 1 << 63 | k, 3, 1.0, 2.0);

@@ -619,51 +619,9 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MO
             }
         }
         if signed {
-            // Kavan's sign alignment for the whole vector, in one pass over the slots (no
-            // slot's real parts kept past its own step): the pivot is the first slot with
-            // w > 0; each later slot's weight is negated where its real part has a negative
-            // dot with the pivot's (a select). A slot before the pivot has weight 0 and
-            // keeps it (its sign changes nothing: `+0 ± 0 = +0` in the first FMA, `x ± 0 = x`
-            // after), and the pivot's own dot is `|q|² > 0`: the results of aligning every
-            // slot against the pivot, bit for bit.
-            // Explicit loops (no `array::from_fn` closures): everything here must inline
-            // into the backend's `#[target_feature]` function.
-            let zero = L::zero();
-            let mut pivot = L::gather_real(table, &st, 0);
-            // The pivot's weight so far (0 in lanes where no slot had w > 0 yet).
-            let mut pw = L::load(&st.ws[0]);
-            pw.store(&mut st.sws[0]);
-            for s in 1..K {
-                let q = L::gather_real(table, &st, s);
-                let w = L::load(&st.ws[s]);
-                let d = q[3].mul_add(
-                    pivot[3],
-                    q[2].mul_add(pivot[2], q[1].mul_add(pivot[1], q[0].mul(pivot[0]))),
-                );
-                // Lanes whose pivot is not found yet keep the weight (it is 0, or this
-                // slot is the pivot) and take this slot's real part as the pivot so far.
-                let found = zero.lt(pw);
-                let flip = L::select(found, d, zero).lt(zero);
-                L::select(flip, w.neg(), w).store(&mut st.sws[s]);
-                if s + 1 < K {
-                    for f in 0..4 {
-                        pivot[f] = L::select(found, pivot[f], q[f]);
-                    }
-                    pw = L::select(found, pw, w);
-                }
-            }
+            align_signs::<L, K>(table, &mut st);
         }
-        let f = match (cols, signed, hi) {
-            (Some(cols), _, _) if L::LOOKUP_JOINTS > 0 => match joints {
-                0..=16 => blend_columns::<L, K, 1>(cols, joints, fields, signed, &st),
-                17..=32 => blend_columns::<L, K, 2>(cols, joints, fields, signed, &st),
-                _ => blend_columns::<L, K, 4>(cols, joints, fields, signed, &st),
-            },
-            (_, false, true) => L::blend_fields::<K, true, false>(table, &st, &mut rows),
-            (_, false, false) => L::blend_fields::<K, false, false>(table, &st, &mut rows),
-            (_, true, true) => L::blend_fields::<K, true, true>(table, &st, &mut rows),
-            (_, true, false) => L::blend_fields::<K, false, true>(table, &st, &mut rows),
-        };
+        let f = blend::<L, K>(table, cols, joints, fields, (signed, hi), &st, &mut rows);
         let p = [
             ld(c.pos[0], i, end),
             ld(c.pos[1], i, end),
@@ -690,6 +648,75 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MO
         };
         c.out.put::<L>(i, end, p, nv, [t3[0], t3[1], t3[2], tv[3]]);
         i = end;
+    }
+}
+
+/// Kavan's sign alignment of one staged vector: `st.sws` from `st.ws` and the rows' real
+/// parts (the signed kernels of [`walk`] and [`walk_src`]).
+#[allow(
+    clippy::needless_range_loop,
+    reason = "slot- and lane-indexed parallel arrays"
+)]
+#[inline(always)]
+fn align_signs<L: Lanes, const K: usize>(table: &[Row], st: &mut Staged) {
+    // Kavan's sign alignment for the whole vector, in one pass over the slots (no
+    // slot's real parts kept past its own step): the pivot is the first slot with
+    // w > 0; each later slot's weight is negated where its real part has a negative
+    // dot with the pivot's (a select). A slot before the pivot has weight 0 and
+    // keeps it (its sign changes nothing: `+0 ± 0 = +0` in the first FMA, `x ± 0 = x`
+    // after), and the pivot's own dot is `|q|² > 0`: the results of aligning every
+    // slot against the pivot, bit for bit.
+    // Explicit loops (no `array::from_fn` closures): everything here must inline
+    // into the backend's `#[target_feature]` function.
+    let zero = L::zero();
+    let mut pivot = L::gather_real(table, st, 0);
+    // The pivot's weight so far (0 in lanes where no slot had w > 0 yet).
+    let mut pw = L::load(&st.ws[0]);
+    pw.store(&mut st.sws[0]);
+    for s in 1..K {
+        let q = L::gather_real(table, st, s);
+        let w = L::load(&st.ws[s]);
+        let d = q[3].mul_add(
+            pivot[3],
+            q[2].mul_add(pivot[2], q[1].mul_add(pivot[1], q[0].mul(pivot[0]))),
+        );
+        // Lanes whose pivot is not found yet keep the weight (it is 0, or this
+        // slot is the pivot) and take this slot's real part as the pivot so far.
+        let found = zero.lt(pw);
+        let flip = L::select(found, d, zero).lt(zero);
+        L::select(flip, w.neg(), w).store(&mut st.sws[s]);
+        if s + 1 < K {
+            for f in 0..4 {
+                pivot[f] = L::select(found, pivot[f], q[f]);
+            }
+            pw = L::select(found, pw, w);
+        }
+    }
+}
+
+/// The blended fields of one staged vector ([`walk`] and [`walk_src`]): by field from the
+/// columns where the backend looks joints up in registers, else by row; `(signed, hi)`: the
+/// sign-aligned weights, and the fields past 8.
+#[inline(always)]
+fn blend<L: Lanes, const K: usize>(
+    table: &[Row],
+    cols: Option<&Columns>,
+    joints: usize,
+    fields: usize,
+    (signed, hi): (bool, bool),
+    st: &Staged,
+    rows: &mut [Row; MAX_LANES],
+) -> [L; ROW] {
+    match (cols, signed, hi) {
+        (Some(cols), _, _) if L::LOOKUP_JOINTS > 0 => match joints {
+            0..=16 => blend_columns::<L, K, 1>(cols, joints, fields, signed, st),
+            17..=32 => blend_columns::<L, K, 2>(cols, joints, fields, signed, st),
+            _ => blend_columns::<L, K, 4>(cols, joints, fields, signed, st),
+        },
+        (_, false, true) => L::blend_fields::<K, true, false>(table, st, rows),
+        (_, false, false) => L::blend_fields::<K, false, false>(table, st, rows),
+        (_, true, true) => L::blend_fields::<K, true, true>(table, st, rows),
+        (_, true, false) => L::blend_fields::<K, false, true>(table, st, rows),
     }
 }
 
@@ -994,40 +1021,9 @@ fn walk_src<L: Lanes, S: VertexSource, const K: usize, const MODE: u8>(
             }
         }
         if signed {
-            // `walk`'s sign alignment, unchanged.
-            let zero = L::zero();
-            let mut pivot = L::gather_real(table, &st, 0);
-            let mut pw = L::load(&st.ws[0]);
-            pw.store(&mut st.sws[0]);
-            for s in 1..K {
-                let q = L::gather_real(table, &st, s);
-                let w = L::load(&st.ws[s]);
-                let d = q[3].mul_add(
-                    pivot[3],
-                    q[2].mul_add(pivot[2], q[1].mul_add(pivot[1], q[0].mul(pivot[0]))),
-                );
-                let found = zero.lt(pw);
-                let flip = L::select(found, d, zero).lt(zero);
-                L::select(flip, w.neg(), w).store(&mut st.sws[s]);
-                if s + 1 < K {
-                    for f in 0..4 {
-                        pivot[f] = L::select(found, pivot[f], q[f]);
-                    }
-                    pw = L::select(found, pw, w);
-                }
-            }
+            align_signs::<L, K>(table, &mut st);
         }
-        let f = match (cols, signed, hi) {
-            (Some(cols), _, _) if L::LOOKUP_JOINTS > 0 => match joints {
-                0..=16 => blend_columns::<L, K, 1>(cols, joints, fields, signed, &st),
-                17..=32 => blend_columns::<L, K, 2>(cols, joints, fields, signed, &st),
-                _ => blend_columns::<L, K, 4>(cols, joints, fields, signed, &st),
-            },
-            (_, false, true) => L::blend_fields::<K, true, false>(table, &st, &mut rows),
-            (_, false, false) => L::blend_fields::<K, false, false>(table, &st, &mut rows),
-            (_, true, true) => L::blend_fields::<K, true, true>(table, &st, &mut rows),
-            (_, true, false) => L::blend_fields::<K, false, true>(table, &st, &mut rows),
-        };
+        let f = blend::<L, K>(table, cols, joints, fields, (signed, hi), &st, &mut rows);
         let z = [L::zero(); 3];
         let (p, nv, _) = if MODE == LBS {
             lbs_vector(&f, rigid, p, nv, z, nrm, false)
