@@ -435,6 +435,64 @@ impl<I: JointIndex, W: WeightElem, O: Out> Work<'_, I, W, O> {
     }
 }
 
+/// What [`drive`] and [`drive_src`] take from the palette: its rows, its columns where the
+/// backend looks joints up in registers, the last joint (offsets `joint * ROW` in `u32`) and
+/// the kernel's mode.
+#[inline(always)]
+fn kernel_plan<L: Lanes>(pal: Pal<'_>) -> (&[Row], Option<&Columns>, u32, u8) {
+    let (table, joints, cols) = match pal {
+        Pal::Lbs(p) => (&p.table[..], p.len(), p.cols.as_deref()),
+        Pal::Dqs(p, t) => (t.rows, p.len(), t.cols),
+    };
+    // Palettes small enough for the backend's register lookup are read by field, without
+    // rows or transposes (the same operations in the same order: the same results).
+    let cols = cols.filter(|_| joints <= L::LOOKUP_JOINTS);
+    // The engine checked the palette covers the skin; clamping keeps every row inside the
+    // table whatever the indices, and the table has a row per joint.
+    assert!(joints > 0 && table.len() == joints);
+    // Element offsets `joint * ROW` are u32: a palette has far fewer than 2^28 joints.
+    let last = u32::try_from(joints - 1)
+        .ok()
+        .filter(|&j| j <= u32::MAX / ROW as u32)
+        .expect("palette too large for 32-bit row offsets");
+    // DQS needs Kavan's sign alignment only where the palette is not coherent (some pair of
+    // its canonical joints is not in one hemisphere, see `DqPalette`); a coherent palette
+    // blends with the weights as stored, which gives the same motion (module docs).
+    // The kernel's mode is a constant of its loop: LBS (12 fields), DQS of unit scales (8
+    // fields) and DQS with scales (10 fields), each DQS as stored or sign-aligned.
+    let mode = match pal {
+        Pal::Lbs(_) => LBS,
+        Pal::Dqs(p, t) if !p.unit_scale && t.signed => DQS_SCALED_SIGNED,
+        Pal::Dqs(p, _) if !p.unit_scale => DQS_SCALED,
+        Pal::Dqs(_, t) if t.signed => DQS_SIGNED,
+        Pal::Dqs(..) => DQS,
+    };
+    (table, cols, last, mode)
+}
+
+/// `$go!(K, MODE)` for the kernel that slot count `$k` and mode `$mode` run: one kernel per
+/// slot count 1, 2, 4 and 8 (3 slots run the 4-slot kernel, 5 to 7 the 8-slot one), and one
+/// slot never aligns signs.
+macro_rules! by_kernel {
+    ($k:expr, $mode:expr, $go:ident) => {
+        by_kernel!(@ $k, $mode, $go; 2 => 2, 3 | 4 => 4, _ => SLOTS)
+    };
+    (@ $k:expr, $mode:expr, $go:ident; $($kp:pat => $kk:expr),*) => {
+        match ($k, $mode) {
+            (1, LBS) => $go!(1, LBS),
+            (1, DQS | DQS_SIGNED) => $go!(1, DQS),
+            (1, _) => $go!(1, DQS_SCALED),
+            $(
+                ($kp, LBS) => $go!($kk, LBS),
+                ($kp, DQS) => $go!($kk, DQS),
+                ($kp, DQS_SIGNED) => $go!($kk, DQS_SIGNED),
+                ($kp, DQS_SCALED) => $go!($kk, DQS_SCALED),
+                ($kp, _) => $go!($kk, DQS_SCALED_SIGNED),
+            )*
+        }
+    };
+}
+
 /// Walks the chunk a vector at a time (the last one partial, its padding lanes joint 0 with
 /// weight 1): the blended fields of every lane by the backend's register lookup
 /// ([`blend_columns`], palettes of up to [`Lanes::LOOKUP_JOINTS`] joints) or by rows
@@ -452,21 +510,7 @@ fn drive<L: Lanes, I: JointIndex, W: WeightElem, O: Out>(
     }
     let nrm = c.out.normals() && c.nrm.is_some();
     let tan = c.out.tangents() && c.tan.is_some();
-    let (table, joints, cols) = match pal {
-        Pal::Lbs(p) => (&p.table[..], p.len(), p.cols.as_deref()),
-        Pal::Dqs(p, t) => (t.rows, p.len(), t.cols),
-    };
-    // Palettes small enough for the backend's register lookup are read by field, without
-    // rows or transposes (the same operations in the same order: the same results).
-    let cols = cols.filter(|_| joints <= L::LOOKUP_JOINTS);
-    // The engine checked the palette covers the skin; clamping keeps every row inside the
-    // table whatever the indices, and the table has a row per joint.
-    assert!(joints > 0 && table.len() == joints);
-    // Element offsets `joint * ROW` are u32: a palette has far fewer than 2^28 joints.
-    let last = u32::try_from(joints - 1)
-        .ok()
-        .filter(|&j| j <= u32::MAX / ROW as u32)
-        .expect("palette too large for 32-bit row offsets");
+    let (table, cols, last, mode) = kernel_plan::<L>(pal);
     for s in c.pos.iter().chain(c.nrm.iter().flatten()) {
         assert!(s.len() >= n);
     }
@@ -476,18 +520,6 @@ fn drive<L: Lanes, I: JointIndex, W: WeightElem, O: Out>(
     for s in 0..k {
         assert!(c.idx[s].len() >= n && c.w[s].len() >= n);
     }
-    // DQS needs Kavan's sign alignment only where the palette is not coherent (some pair of
-    // its canonical joints is not in one hemisphere, see `DqPalette`); a coherent palette
-    // blends with the weights as stored, which gives the same motion (module docs).
-    // The kernel's mode is a constant of its loop: LBS (12 fields), DQS of unit scales (8
-    // fields) and DQS with scales (10 fields), each DQS as stored or sign-aligned.
-    let mode = match pal {
-        Pal::Lbs(_) => LBS,
-        Pal::Dqs(p, t) if !p.unit_scale && t.signed => DQS_SCALED_SIGNED,
-        Pal::Dqs(p, _) if !p.unit_scale => DQS_SCALED,
-        Pal::Dqs(_, t) if t.signed => DQS_SIGNED,
-        Pal::Dqs(..) => DQS,
-    };
     // One kernel per slot count 1, 2, 4 and 8: 3 slots run the 4-slot kernel and 5 to 7
     // the 8-slot one, with the slots past `k` on joint 0 at weight 0 (FMAs of zero, which
     // change no bit: an accumulator that starts at +0 is never -0, and `x + ±0 = x`; fewer
@@ -499,23 +531,7 @@ fn drive<L: Lanes, I: JointIndex, W: WeightElem, O: Out>(
             L::enter(Walk::<'_, '_, '_, I, W, O, $kk, $m> { a, c: &mut c, n })
         };
     }
-    macro_rules! walks {
-        ($($k:pat => $kk:expr),*) => {
-            match (k, mode) {
-                (1, LBS) => go!(1, LBS),
-                (1, DQS | DQS_SIGNED) => go!(1, DQS),
-                (1, _) => go!(1, DQS_SCALED),
-                $(
-                    ($k, LBS) => go!($kk, LBS),
-                    ($k, DQS) => go!($kk, DQS),
-                    ($k, DQS_SIGNED) => go!($kk, DQS_SIGNED),
-                    ($k, DQS_SCALED) => go!($kk, DQS_SCALED),
-                    ($k, _) => go!($kk, DQS_SCALED_SIGNED),
-                )*
-            }
-        };
-    }
-    walks!(2 => 2, 3 | 4 => 4, _ => SLOTS);
+    by_kernel!(k, mode, go);
 }
 
 /// One kernel of [`drive`]: [`walk`] with its slot count and mode.
@@ -925,46 +941,14 @@ pub(crate) fn drive_src<L: Lanes, S: VertexSource>(pal: Pal<'_>, k: usize, io: &
         return;
     }
     let nrm = io.normals();
-    let (table, joints, cols) = match pal {
-        Pal::Lbs(p) => (&p.table[..], p.len(), p.cols.as_deref()),
-        Pal::Dqs(p, t) => (t.rows, p.len(), t.cols),
-    };
-    let cols = cols.filter(|_| joints <= L::LOOKUP_JOINTS);
-    assert!(joints > 0 && table.len() == joints);
-    let last = u32::try_from(joints - 1)
-        .ok()
-        .filter(|&j| j <= u32::MAX / ROW as u32)
-        .expect("palette too large for 32-bit row offsets");
-    let mode = match pal {
-        Pal::Lbs(_) => LBS,
-        Pal::Dqs(p, t) if !p.unit_scale && t.signed => DQS_SCALED_SIGNED,
-        Pal::Dqs(p, _) if !p.unit_scale => DQS_SCALED,
-        Pal::Dqs(_, t) if t.signed => DQS_SIGNED,
-        Pal::Dqs(..) => DQS,
-    };
+    let (table, cols, last, mode) = kernel_plan::<L>(pal);
     let a = (pal, table, cols, last, (nrm, false), k);
     macro_rules! go {
         ($kk:expr, $m:expr) => {
             L::enter(WalkSrc::<'_, '_, S, $kk, $m> { a, io, n })
         };
     }
-    macro_rules! walks {
-        ($($k:pat => $kk:expr),*) => {
-            match (k, mode) {
-                (1, LBS) => go!(1, LBS),
-                (1, DQS | DQS_SIGNED) => go!(1, DQS),
-                (1, _) => go!(1, DQS_SCALED),
-                $(
-                    ($k, LBS) => go!($kk, LBS),
-                    ($k, DQS) => go!($kk, DQS),
-                    ($k, DQS_SIGNED) => go!($kk, DQS_SIGNED),
-                    ($k, DQS_SCALED) => go!($kk, DQS_SCALED),
-                    ($k, _) => go!($kk, DQS_SCALED_SIGNED),
-                )*
-            }
-        };
-    }
-    walks!(2 => 2, 3 | 4 => 4, _ => SLOTS);
+    by_kernel!(k, mode, go);
 }
 
 /// One kernel of [`drive_src`]: [`walk_src`] with its slot count and mode.
