@@ -71,6 +71,23 @@ fn oracle(joints: &[[u8; 4]], weights: &[[f32; 4]], palette_len: usize) -> Optio
     None
 }
 
+/// The call (DQS or LBS) on a copy of `buf` with [`LAYOUT`]: its result and the copy.
+fn skin_copy(
+    e: &Engine,
+    buf: &[u8],
+    n: usize,
+    dqs: bool,
+    (lp, dp): (&MatrixPalette, &DqPalette),
+) -> (Result<(), Error>, Vec<u8>) {
+    let mut b = buf.to_vec();
+    let r = if dqs {
+        e.skin_dqs_interleaved(&mut b, &LAYOUT, n, dp)
+    } else {
+        e.skin_lbs_interleaved(&mut b, &LAYOUT, n, lp)
+    };
+    (r, b)
+}
+
 fn same(got: &Result<(), Error>, want: &Option<Error>) -> bool {
     match (got, want) {
         (Ok(()), None) => true,
@@ -142,12 +159,7 @@ fn interleaved_validation_matches_the_rules_at_every_lane() {
             for b in Backend::available() {
                 let e = Engine::new().serial().with_backend(b).unwrap();
                 for dqs in [false, true] {
-                    let mut got_buf = buf.clone();
-                    let got = if dqs {
-                        e.skin_dqs_interleaved(&mut got_buf, &LAYOUT, n, &dp)
-                    } else {
-                        e.skin_lbs_interleaved(&mut got_buf, &LAYOUT, n, &lp)
-                    };
+                    let (got, got_buf) = skin_copy(&e, &buf, n, dqs, (&lp, &dp));
                     assert!(
                         same(&got, &want),
                         "{b:?} n {n} vertex {at} {cj:?} {cw:?}: {got:?}, want {want:?}"
@@ -214,12 +226,7 @@ fn interleaved_validation_long_buffers_first_error_and_subnormal_sums() {
                     .with_parallel_threshold(std::time::Duration::ZERO);
                 for e in [&serial, &team] {
                     for dqs in [false, true] {
-                        let mut got_buf = buf.clone();
-                        let got = if dqs {
-                            e.skin_dqs_interleaved(&mut got_buf, &LAYOUT, n, &dp)
-                        } else {
-                            e.skin_lbs_interleaved(&mut got_buf, &LAYOUT, n, &lp)
-                        };
+                        let (got, got_buf) = skin_copy(e, &buf, n, dqs, (&lp, &dp));
                         assert!(
                             same(&got, &want),
                             "{b:?} n {n} {case:?}: {got:?}, want {want:?}"
