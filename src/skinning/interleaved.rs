@@ -270,24 +270,6 @@ fn words<L: Lanes>(buf: &[u8], at: usize, stride: usize, c: usize, size: usize) 
     ]
 }
 
-/// [`words`], or with `fast` (a whole vector whose 16-byte reads are known to stay inside
-/// `buf`) the backend's record load straight away.
-#[inline(always)]
-fn words_at<L: Lanes>(
-    fast: bool,
-    buf: &[u8],
-    at: usize,
-    stride: usize,
-    c: usize,
-    size: usize,
-) -> [L; 4] {
-    if fast {
-        L::load_words4(&buf[at..], stride)
-    } else {
-        words::<L>(buf, at, stride, c, size)
-    }
-}
-
 /// The joints and weights (as `f32`, not yet flushed) of `c` vertices from vertex `first`,
 /// slot-major: `idx[s][lane]`, `w[s][lane]` for `s < influences`, lanes past `c` zero.
 #[allow(
@@ -720,6 +702,9 @@ struct InPlace<'a> {
     /// The leading vertices whose 16-byte reads of every field stay inside the buffer: a
     /// vector of them is read by the record loads with no further test.
     fit: usize,
+    /// The largest field offset plus 16: the bytes a vector's reads span past its first
+    /// record's last one (0 where `fit` is 0).
+    reach: usize,
 }
 
 impl<'a> InPlace<'a> {
@@ -731,9 +716,9 @@ impl<'a> InPlace<'a> {
             .flatten()
             .max()
             .and_then(|o| o.checked_add(16));
-        let fit = match reach.and_then(|r| buf.len().checked_sub(r)) {
-            Some(room) if l.stride > 0 => (room / l.stride).saturating_add(1).min(n),
-            _ => 0,
+        let (fit, reach) = match reach.and_then(|r| Some((r, buf.len().checked_sub(r)?))) {
+            Some((r, room)) if l.stride > 0 => ((room / l.stride).saturating_add(1).min(n), r),
+            _ => (0, 0),
         };
         InPlace {
             out: Strided {
@@ -749,7 +734,46 @@ impl<'a> InPlace<'a> {
                 && l.normal.and_then(|o| o.checked_add(12)) == Some(l.joints),
             out6: l.out_normal == l.out_position.checked_add(12),
             fit,
+            reach,
         }
+    }
+}
+
+impl InPlace<'_> {
+    /// The bytes the record loads of vertices `i..i + m` read (each field's 16 bytes a
+    /// record), when they are a whole vector below `fit`: `base = i * stride` on, as long as
+    /// every such vector's (so the record loads' own bounds checks are the same every
+    /// vector, and leave the loop); `None` otherwise.
+    #[inline(always)]
+    fn records<L: Lanes>(&self, i: usize, m: usize) -> Option<&[u8]> {
+        if m == L::N && i + L::N <= self.fit {
+            // Vertex `i + N - 1 < fit` reads up to byte `(i + N - 1) * stride + reach`, at
+            // most the buffer's length (`fit`): no sum here overflows.
+            let (base, stride) = (i * self.l.stride, self.l.stride);
+            Some(&self.out.buf[base..base + (L::N - 1) * stride + self.reach])
+        } else {
+            None
+        }
+    }
+}
+
+/// Words 0..4 of the records of vertices `i..i + m` from field offset `off` (`size` bytes of
+/// the field, inside each record by the layout check): from `rec` (the vector's
+/// [`InPlace::records`]) by the backend's record load, else as [`words`] from `buf`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn field_words<L: Lanes>(
+    rec: Option<&[u8]>,
+    buf: &[u8],
+    i: usize,
+    m: usize,
+    stride: usize,
+    off: usize,
+    size: usize,
+) -> [L; 4] {
+    match rec {
+        Some(r) => L::load_words4(&r[off..], stride),
+        None => words::<L>(buf, i * stride + off, stride, m, size),
     }
 }
 
@@ -763,6 +787,7 @@ impl Split for InPlace<'_> {
             j_after_nrm,
             out6,
             fit: _,
+            reach: _,
         } = self;
         let (a, b) = out.split_at(mid);
         let part = |out| InPlace {
@@ -773,6 +798,7 @@ impl Split for InPlace<'_> {
             j_after_nrm,
             out6,
             fit: 0,
+            reach: 0,
         };
         // (A part's reach is not worked out again: 0 reads every vector through the checked
         // path. The calls split the `Verts`, never an `InPlace`.)
@@ -814,7 +840,6 @@ struct Plan {
     jbytes: usize,
     j_after_pos: bool,
     j_after_nrm: bool,
-    fit: usize,
 }
 
 impl VertexSource for InPlace<'_> {
@@ -826,7 +851,6 @@ impl VertexSource for InPlace<'_> {
             jbytes: self.jbytes,
             j_after_pos: self.j_after_pos,
             j_after_nrm: self.j_after_nrm,
-            fit: self.fit,
         }
     }
     #[allow(
@@ -847,54 +871,50 @@ impl VertexSource for InPlace<'_> {
         // the slots used (at most 4: the layout's).
         let k = k.min(4);
         let l = &plan.l;
-        let buf: &[u8] = &self.out.buf[..];
-        let (stride, base, jb) = (l.stride, i * l.stride, plan.jbytes);
-        let fast = m == L::N && i + L::N <= plan.fit;
+        let jb = plan.jbytes;
+        let (rec, buf, stride) = (self.records::<L>(i, m), &self.out.buf[..], l.stride);
         let psize = if plan.j_after_pos { 12 + jb } else { 12 };
-        let pw = words_at::<L>(fast, buf, base + l.position, stride, m, psize);
+        let pw = field_words::<L>(rec, buf, i, m, stride, l.position, psize);
         let mut jw = [pw[3], L::zero()];
         let mut nv = [L::zero(); 3];
         if let (true, Some(o)) = (nrm, l.normal) {
             let nsize = if plan.j_after_nrm { 12 + jb } else { 12 };
-            let q = words_at::<L>(fast, buf, base + o, stride, m, nsize);
+            let q = field_words::<L>(rec, buf, i, m, stride, o, nsize);
             nv = [q[0], q[1], q[2]];
             if plan.j_after_nrm {
                 jw[0] = q[3];
             }
         }
         if !plan.j_after_pos && !plan.j_after_nrm {
-            let q = words_at::<L>(fast, buf, base + l.joints, stride, m, jb);
+            let q = field_words::<L>(rec, buf, i, m, stride, l.joints, jb);
             jw = [q[0], q[1]];
         }
-        let mut raw = [[0.0f32; MAX_LANES]; 2];
-        jw[0].store(&mut raw[0]);
         match l.joint_format {
             IndexFormat::U8 => {
                 for s in 0..K.min(4) {
                     if s < k {
-                        st.stage_offsets_bits(s, L::N, &raw[0], 8 * s as u32, 0xff);
+                        L::stage_offsets_word(st, s, jw[0], 8 * s as u32, 0xff);
                     }
                 }
             }
             IndexFormat::U16 => {
-                jw[1].store(&mut raw[1]);
                 for s in 0..K.min(4) {
                     if s < k {
                         let shift = 16 * (s % 2) as u32;
-                        st.stage_offsets_bits(s, L::N, &raw[s / 2], shift, 0xffff);
+                        L::stage_offsets_word(st, s, jw[s / 2], shift, 0xffff);
                     }
                 }
             }
         }
-        let ww = words_at::<L>(fast, buf, base + l.weights, stride, m, l.weight_bytes() * k);
+        let mut raw = [[0.0f32; MAX_LANES]; 2];
+        let ww = field_words::<L>(rec, buf, i, m, stride, l.weights, l.weight_bytes() * k);
         match l.weight_format {
             WeightFormat::F32 => {
                 // Weights below `f32::MIN_POSITIVE` as 0, as a `Skin` stores them (they are
-                // not negative: checked), by a select.
-                let tiny = L::splat(f32::MIN_POSITIVE);
+                // not negative: checked).
                 for s in 0..K.min(4) {
                     if s < k {
-                        L::select(ww[s].lt(tiny), L::zero(), ww[s]).store(&mut st.ws[s]);
+                        ww[s].flush_tiny().store(&mut st.ws[s]);
                     }
                 }
             }

@@ -83,6 +83,13 @@ impl Staged {
 
 // ---- Staging from record words (the interleaved path) -------------------------------------
 impl Staged {
+    /// Slot `s`'s offsets to be written whole (a backend's
+    /// [`SkinLanes::stage_offsets_word`]), and the joint they clamp to: each lane written must
+    /// be at most `last * ROW` ([`max`](Self::max)), which the gathers rely on.
+    #[inline(always)]
+    pub(crate) fn offsets_slot_mut(&mut self, s: usize) -> (&mut [u32; MAX_LANES], u32) {
+        (&mut self.offs[s], self.last)
+    }
     /// Lanes `0..n` of slot `s`'s offsets from the bit patterns of `words` (32-bit words of
     /// vertex records, moved as `f32`): joint `(bits >> shift) & mask`, clamped to `last`,
     /// times `ROW`. With `n` a constant (`L::N`), a fixed-length loop LLVM turns into a few
@@ -391,6 +398,31 @@ pub(crate) trait SkinLanes: Copy {
         0
     }
     // ---- (end of the record checks of the interleaved path) -------------------------------
+    // ---- Record staging of the interleaved path ---------------------------------------------
+    /// Slot `s`'s offsets from one word a lane (the bits of `words`, as
+    /// [`load_words4`](Self::load_words4) gives them): `min((bits >> shift) & mask, last) *
+    /// ROW`, what [`Staged::stage_offsets_bits`] stages from the same words. This version:
+    /// through a stack copy; the x86 ones: four integer vector operations.
+    #[inline(always)]
+    fn stage_offsets_word(st: &mut Staged, s: usize, words: Self, shift: u32, mask: u32)
+    where
+        Self: Lanes,
+    {
+        let mut raw = [0.0f32; MAX_LANES];
+        words.store(&mut raw);
+        st.stage_offsets_bits(s, Self::N, &raw, shift, mask);
+    }
+    /// `self`, lanes below `f32::MIN_POSITIVE` as `+0` (weights, which are not negative, as a
+    /// [`Skin`](crate::skinning::Skin) stores them): `select(self < MIN_POSITIVE, 0, self)`
+    /// bit for bit. The x86 versions: a compare and an and-not.
+    #[inline(always)]
+    fn flush_tiny(self) -> Self
+    where
+        Self: Lanes,
+    {
+        Self::select(self.lt(Self::splat(f32::MIN_POSITIVE)), Self::zero(), self)
+    }
+    // ---- (end of the record staging of the interleaved path) --------------------------------
 }
 
 /// [`SkinLanes::store_words3`] one float at a time through a stack buffer.

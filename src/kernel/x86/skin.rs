@@ -273,6 +273,33 @@ impl SkinLanes for F32x8 {
         }
     }
     // ---- (end of the record checks of the interleaved path) -------------------------------
+    // ---- Record staging of the interleaved path ---------------------------------------------
+    #[inline(always)]
+    fn stage_offsets_word(st: &mut Staged, s: usize, words: Self, shift: u32, mask: u32) {
+        let (o, last) = st.offsets_slot_mut(s);
+        // SAFETY: AVX2 present (module docs); the store writes lanes 0..8 of the slot's
+        // 16-lane row. Each lane is `min(j, last) * ROW`, at most `last * ROW` (`Staged::new`
+        // keeps that in an `i32`, so neither the product nor the unsigned minimum wraps).
+        unsafe {
+            let v = _mm256_castps_si256(words.0);
+            let j = _mm256_and_si256(
+                _mm256_srl_epi32(v, _mm_cvtsi32_si128(shift as i32)),
+                _mm256_set1_epi32(mask as i32),
+            );
+            let j = _mm256_min_epu32(j, _mm256_set1_epi32(last as i32));
+            let off = _mm256_mullo_epi32(j, _mm256_set1_epi32(ROW as i32));
+            _mm256_storeu_si256(o.as_mut_ptr().cast(), off);
+        }
+    }
+    #[inline(always)]
+    fn flush_tiny(self) -> Self {
+        // SAFETY: AVX present (module docs).
+        unsafe {
+            let tiny = _mm256_cmp_ps::<_CMP_LT_OQ>(self.0, _mm256_set1_ps(f32::MIN_POSITIVE));
+            Self(_mm256_andnot_ps(tiny, self.0))
+        }
+    }
+    // ---- (end of the record staging of the interleaved path) --------------------------------
 }
 
 /// The table's first float once `st`'s largest offset is checked to be a row of it (every
