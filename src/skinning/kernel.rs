@@ -517,7 +517,8 @@ fn drive<L: Lanes, I: JointIndex, W: WeightElem, O: Out>(
     for s in c.tan.iter().flatten() {
         assert!(s.len() >= n);
     }
-    for s in 0..k {
+    // Every slot (those past `k` repeat a used one): the kernels cut each to `n`.
+    for s in 0..SLOTS {
         assert!(c.idx[s].len() >= n && c.w[s].len() >= n);
     }
     // One kernel per slot count 1, 2, 4 and 8: 3 slots run the 4-slot kernel and 5 to 7
@@ -609,8 +610,23 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MO
     // their offsets are staged from the chunk's repeated slot (whole vectors: a constant
     // slot count, so the slot loop unrolls).
     let used = k.min(K);
-    // The columns as locals (not reloaded through `c` every vector).
-    let (idx, wts) = (c.idx, c.w);
+    // The columns as locals (not reloaded through `c` every vector), each cut to exactly
+    // `n` (`drive` checked they hold that many): a vector's `i..end` (`end <= n`) then needs
+    // no bounds test of its own.
+    let (mut idx, mut wts) = (c.idx, c.w);
+    for s in 0..K {
+        idx[s] = &idx[s][..n];
+        wts[s] = &wts[s][..n];
+    }
+    let pos = [&c.pos[0][..n], &c.pos[1][..n], &c.pos[2][..n]];
+    let nrm_in = match c.nrm {
+        Some(s) if nrm => Some([&s[0][..n], &s[1][..n], &s[2][..n]]),
+        _ => None,
+    };
+    let tan_in = match c.tan {
+        Some(s) if tan => Some([&s[0][..n], &s[1][..n], &s[2][..n], &s[3][..n]]),
+        _ => None,
+    };
     let mut i = 0;
     while i < n {
         let end = (i + L::N).min(n);
@@ -627,7 +643,7 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MO
             // vertex: no lane computes on garbage or divides by zero).
             st.clear();
             for s in 0..used {
-                let (ix, wx) = (&c.idx[s][i..end], &c.w[s][i..end]);
+                let (ix, wx) = (&idx[s][i..end], &wts[s][i..end]);
                 for l in 0..m {
                     st.set_offset(s, l, ix[l].into());
                     st.ws[s][l] = wx[l].to_f32();
@@ -638,17 +654,13 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MO
             align_signs::<L, K>(table, &mut st);
         }
         let f = blend::<L, K>(table, cols, joints, fields, (signed, hi), &st, &mut rows);
-        let p = [
-            ld(c.pos[0], i, end),
-            ld(c.pos[1], i, end),
-            ld(c.pos[2], i, end),
-        ];
-        let nv = match (nrm, c.nrm) {
-            (true, Some(s)) => [ld(s[0], i, end), ld(s[1], i, end), ld(s[2], i, end)],
+        let p = [ld(pos[0], i, end), ld(pos[1], i, end), ld(pos[2], i, end)];
+        let nv = match nrm_in {
+            Some(s) => [ld(s[0], i, end), ld(s[1], i, end), ld(s[2], i, end)],
             _ => [L::zero(); 3],
         };
-        let tv = match (tan, c.tan) {
-            (true, Some(s)) => [
+        let tv = match tan_in {
+            Some(s) => [
                 ld(s[0], i, end),
                 ld(s[1], i, end),
                 ld(s[2], i, end),
