@@ -231,3 +231,122 @@ fn sign_alignment_follows_a_later_pivot() {
         }
     }
 }
+
+/// The 4- and 8-slot kernels blend only the slots a vector uses (every lane's later weights
+/// zero: most glTF vertices have one or two influences). Each lane is its own vertex, so a
+/// vertex must get the same bits whether its vector skips slots or not: against the same skin
+/// with the other half of the vertices given every slot a weight (no vector of it skips), and
+/// the vertices of at most 2 (or 4) influences against a 2- (or 4-) influence skin of them,
+/// for LBS, coherent and spread DQS, on every backend, whole vectors and tails. An LBS palette
+/// with a NaN joint that only zero weights name keeps its NaN (no skipping on a non-finite
+/// palette: `0 · NaN` is NaN in the whole blend).
+#[test]
+fn slots_of_zero_weight_in_a_whole_vector_are_skipped_without_changing_a_bit() {
+    let mut r = Rng(77);
+    let coherent = palette(&mut r, 64, 0.5);
+    let spread = palette(&mut r, 64, 3.1);
+    let mut poisoned = coherent.clone();
+    poisoned[63] = Affine3A::from_translation(Vec3::new(f32::NAN, 0.0, 0.0));
+    let lp = MatrixPalette::from_affines(&coherent);
+    let lnan = MatrixPalette::from_affines(&poisoned);
+    let dc = DqPalette::from_affines(&coherent).unwrap();
+    let ds = DqPalette::from_affines(&spread).unwrap();
+    // Influences a vertex uses: per vector of 8, all 1-2, or one lane with up to `wide`.
+    let uses = |i: usize, wide: usize| -> usize {
+        match (i / 8) % 4 {
+            0 | 2 => 1 + i % 2,
+            1 if i % 8 == 5 => 3 + (i / 32) % 2,
+            3 if i % 8 == 2 => wide,
+            _ => 1 + (i / 3) % 2,
+        }
+    };
+    let mut case = 0;
+    for wide in [4usize, 8] {
+        for n in [7usize, 8, 21, 64, 203] {
+            let (u16_idx, unorm) = (case % 2 == 1, case % 3 == 2);
+            case += 1;
+            let pos: Vec<Vec3> = (0..n).map(|_| v3(&mut r, 3.0)).collect();
+            let (mut jj, mut ww) = influences(&mut r, n, 8, 63);
+            let (fj, fw) = influences(&mut r, n, 8, 63);
+            let c: Vec<usize> = (0..n).map(|i| uses(i, wide)).collect();
+            for i in 0..n {
+                // A zero first weight (a later DQS pivot) only where a second one follows.
+                if c[i] == 1 {
+                    ww[i][0] = 1.0;
+                }
+                let sum: f32 = ww[i][..c[i]].iter().sum();
+                for s in 0..8 {
+                    ww[i][s] = if s < c[i] { ww[i][s] / sum } else { 0.0 };
+                }
+                if i % 2 == 0 {
+                    jj[i][wide - 1] = 63; // the NaN joint (at weight 0 unless c[i] == wide)
+                }
+            }
+            // Half `h` of the vertices given `wide` non-zero weights (`fw`), the rest as is.
+            let filled = |h: usize| -> (Vec<[u16; 8]>, Vec<[f32; 8]>) {
+                let (mut j, mut w) = (jj.clone(), ww.clone());
+                for i in (h..n).step_by(2) {
+                    let sum: f32 = fw[i][..wide].iter().sum::<f32>() + 0.05 * wide as f32;
+                    for s in 0..8 {
+                        w[i][s] = if s < wide {
+                            (fw[i][s] + 0.05) / sum
+                        } else {
+                            0.0
+                        };
+                    }
+                    j[i] = fj[i];
+                }
+                (j, w)
+            };
+            let a = skin(&pos, &jj, &ww, wide, u16_idx, unorm);
+            let fewer: Vec<(usize, Skin)> = [2usize, 4]
+                .into_iter()
+                .filter(|&k| k < wide)
+                .map(|k| (k, skin(&pos, &jj, &ww, k, u16_idx, unorm)))
+                .collect();
+            let halves: Vec<Skin> = (0..2)
+                .map(|h| {
+                    let (j, w) = filled(h);
+                    skin(&pos, &j, &w, wide, u16_idx, unorm)
+                })
+                .collect();
+            for be in Backend::available() {
+                let e = Engine::new().serial().with_backend(be).unwrap();
+                let pals: [(&str, Option<&MatrixPalette>, Option<&DqPalette>); 4] = [
+                    ("lbs", Some(&lp), None),
+                    ("lbs nan", Some(&lnan), None),
+                    ("dqs", None, Some(&dc)),
+                    ("spread", None, Some(&ds)),
+                ];
+                for (name, l, d) in pals {
+                    let what = format!("{name} {be} wide {wide} n {n} u16 {u16_idx} unorm {unorm}");
+                    let got = run(&e, &a, l, d);
+                    // Vertex i's 3 position words, then (after 3 n) its 3 normal words.
+                    let vertex = |v: &[u32], i: usize| {
+                        [&v[3 * i..3 * i + 3], &v[3 * (n + i)..3 * (n + i) + 3]].concat()
+                    };
+                    let nan = name == "lbs nan";
+                    for (h, other) in halves.iter().enumerate() {
+                        let want = run(&e, other, l, d);
+                        for i in (0..n).filter(|i| i % 2 != h) {
+                            assert_eq!(vertex(&got, i), vertex(&want, i), "{what} vertex {i}");
+                            if nan && i % 2 == 0 {
+                                assert!(f32::from_bits(got[3 * i]).is_nan(), "{what} vertex {i}");
+                            }
+                        }
+                    }
+                    for (k, s) in &fewer {
+                        let want = run(&e, s, l, d);
+                        for i in (0..n).filter(|&i| c[i] <= *k && !nan) {
+                            assert_eq!(
+                                vertex(&got, i),
+                                vertex(&want, i),
+                                "{what} vs {k} vertex {i}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+}

@@ -602,6 +602,7 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MO
         _ => 8,
     };
     let rigid = matches!(pal, Pal::Lbs(p) if p.rigid);
+    let skip = skips_zero_slots(pal, signed);
     let mut rows = [Row([0.0f32; ROW]); MAX_LANES];
     let mut st = Staged::new(last);
     let joints = last as usize + 1;
@@ -637,7 +638,16 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MO
         if signed {
             align_signs::<L, K>(table, &mut st);
         }
-        let f = blend::<L, K>(table, cols, joints, fields, (signed, hi), &st, &mut rows);
+        let f = blend_used::<L, K>(
+            skip,
+            table,
+            cols,
+            joints,
+            fields,
+            (signed, hi),
+            &st,
+            &mut rows,
+        );
         let p = [
             ld(c.pos[0], i, end),
             ld(c.pos[1], i, end),
@@ -708,6 +718,62 @@ fn align_signs<L: Lanes, const K: usize>(table: &[Row], st: &mut Staged) {
             pw = L::select(found, pw, w);
         }
     }
+}
+
+/// Whether [`blend_used`] may skip a vector's slots of zero weight: the palette's rows are
+/// all finite (a DQ palette's always are; `0 · inf` would be NaN), and no sign alignment
+/// (its pivot search reads every slot; the sign-aligning kernels keep their slots).
+#[inline(always)]
+fn skips_zero_slots(pal: Pal<'_>, signed: bool) -> bool {
+    !signed
+        && match pal {
+            Pal::Lbs(p) => p.finite,
+            Pal::Dqs(..) => true,
+        }
+}
+
+/// [`blend`] over the slots one vector uses: with `skip`, the 4- and 8-slot kernels blend
+/// only slots 0..2 (or 0..4) of a vector whose later slots have weight ±0 in every lane (a
+/// glTF skin's vertices mostly have one or two influences: 85 % of the Fox's vectors). The
+/// same bits as the whole blend: an FMA `r · (±0) + acc` with `r` finite is `acc` exactly
+/// (the accumulators start at +0 and are never -0, as for the padding slots of `drive`).
+#[allow(
+    clippy::too_many_arguments,
+    reason = "blend's arguments and the skip flag"
+)]
+#[inline(always)]
+fn blend_used<L: Lanes, const K: usize>(
+    skip: bool,
+    table: &[Row],
+    cols: Option<&Columns>,
+    joints: usize,
+    fields: usize,
+    sh: (bool, bool),
+    st: &Staged,
+    rows: &mut [Row; MAX_LANES],
+) -> [L; ROW] {
+    if skip && K > 2 {
+        if zero_from::<L, K>(st, 2) {
+            return blend::<L, 2>(table, cols, joints, fields, sh, st, rows);
+        }
+        if K > 4 && zero_from::<L, K>(st, 4) {
+            return blend::<L, 4>(table, cols, joints, fields, sh, st, rows);
+        }
+    }
+    blend::<L, K>(table, cols, joints, fields, sh, st, rows)
+}
+
+/// Whether every lane of slots `from..K` has weight ±0 (its bits without the sign all 0:
+/// one OR over the lanes, which LLVM vectorises).
+#[inline(always)]
+fn zero_from<L: Lanes, const K: usize>(st: &Staged, from: usize) -> bool {
+    let mut bits = 0u32;
+    for s in from..K {
+        for x in &st.ws[s][..L::N] {
+            bits |= x.to_bits() << 1;
+        }
+    }
+    bits == 0
 }
 
 /// The blended fields of one staged vector ([`walk`] and [`walk_src`]): by field from the
@@ -989,6 +1055,7 @@ fn walk_src<L: Lanes, S: VertexSource, const K: usize, const MODE: u8>(
         _ => 8,
     };
     let rigid = matches!(pal, Pal::Lbs(p) if p.rigid);
+    let skip = skips_zero_slots(pal, signed);
     let mut rows = [Row([0.0f32; ROW]); MAX_LANES];
     let mut st = Staged::new(last);
     let joints = last as usize + 1;
@@ -1007,7 +1074,16 @@ fn walk_src<L: Lanes, S: VertexSource, const K: usize, const MODE: u8>(
         if signed {
             align_signs::<L, K>(table, &mut st);
         }
-        let f = blend::<L, K>(table, cols, joints, fields, (signed, hi), &st, &mut rows);
+        let f = blend_used::<L, K>(
+            skip,
+            table,
+            cols,
+            joints,
+            fields,
+            (signed, hi),
+            &st,
+            &mut rows,
+        );
         let z = [L::zero(); 3];
         let (p, nv, _) = if MODE == LBS {
             lbs_vector(&f, rigid, p, nv, z, nrm, false)

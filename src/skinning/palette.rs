@@ -34,6 +34,9 @@ pub struct MatrixPalette {
     /// The table by field, for palettes of up to [`COLUMN_JOINTS`] joints.
     pub(crate) cols: Option<Box<Columns>>,
     pub(crate) rigid: bool,
+    /// Every matrix finite: a kernel may then skip a vector's slots whose weights are all
+    /// zero (`0 · x` adds no bit to a blend only where `x` is finite).
+    pub(crate) finite: bool,
     /// Model space of the last `update_from_local` (kept, so later updates allocate
     /// nothing).
     pub(crate) model: Vec<Affine3A>,
@@ -48,6 +51,7 @@ impl MatrixPalette {
             table: Vec::new(),
             cols: None,
             rigid: true,
+            finite: true,
             model: Vec::new(),
         };
         p.update_from_affines(mats);
@@ -77,6 +81,7 @@ impl MatrixPalette {
     /// The columns and the rigidity test, once every joint is set.
     pub(crate) fn finish(&mut self) {
         self.rigid = self.mats.iter().all(is_rotation);
+        self.finite = self.mats.iter().all(Affine3A::is_finite);
         fill_columns(&mut self.cols, &self.table);
     }
 
