@@ -64,6 +64,55 @@ struct Channel {
     interpolation: Interpolation,
     times: Vec<f32>,
     values: Values,
+    /// A linear rotation channel's key pairs, prepared at load ([`Arc::of`]): empty for the
+    /// other channels.
+    arcs: Vec<Arc>,
+}
+
+/// What [`slerp_shortest`] computes from the two keys of one interval of a linear rotation
+/// channel alone (the normalised keys, the second's sign, their angle), made once at load so
+/// a sample computes only what depends on the time: the same operations on the same values,
+/// so the same bits.
+#[derive(Clone, Copy, Debug)]
+struct Arc {
+    /// The first key, normalised.
+    a: Quat,
+    /// The second key, normalised and on `a`'s side.
+    b: Quat,
+    /// `a · b` (at most 1) above 0.9995: a normalised lerp.
+    lerp: bool,
+    /// The angle `acos(a · b)` and its sine (when not `lerp`).
+    th: f32,
+    s: f32,
+}
+
+impl Arc {
+    /// The interval from key `a` to key `b` (as stored: normalised here).
+    fn of(a: Quat, b: Quat) -> Arc {
+        let (a, b) = (a.normalize(), b.normalize());
+        let b = if a.dot(b) < 0.0 { -b } else { b };
+        let d = a.dot(b).min(1.0);
+        let lerp = d > 0.9995;
+        let th = if lerp { 0.0 } else { d.acos() };
+        Arc {
+            a,
+            b,
+            lerp,
+            th,
+            s: th.sin(),
+        }
+    }
+
+    /// [`slerp_shortest`] of the interval's keys at `u`.
+    #[inline]
+    fn at(&self, u: f32) -> Quat {
+        let (a, b, th, s) = (self.a, self.b, self.th, self.s);
+        if self.lerp {
+            return a.lerp(b, u).normalize();
+        }
+        let (wa, wb) = (((1.0 - u) * th).sin() / s, (u * th).sin() / s);
+        Quat::from_vec4(glam::Vec4::from(a) * wa + glam::Vec4::from(b) * wb).normalize()
+    }
 }
 
 /// An animation of the model: its name and channels.
@@ -521,6 +570,12 @@ impl Model {
                     )));
                 }
                 let node = c.target().node().index();
+                let arcs = match &values {
+                    Values::Quat(v) if interpolation == Interpolation::Linear => {
+                        v.windows(2).map(|w| Arc::of(w[0], w[1])).collect()
+                    }
+                    _ => Vec::new(),
+                };
                 channels.push(Channel {
                     node,
                     joint: skel_of.get(node).copied().flatten(),
@@ -528,6 +583,7 @@ impl Model {
                     interpolation,
                     times,
                     values,
+                    arcs,
                 });
             }
             animations.push(Animation {
@@ -874,10 +930,8 @@ impl Model {
                         continue;
                     }
                     for m in it.meshes.iter_mut() {
-                        // Checked above: cannot fail.
-                        if let Err(e) = it.palette.skin_into(&one, m.skin, m.out, layout) {
-                            keep_first(&first_err, part.start + k, e);
-                        }
+                        // Checked above (`output::check`): the call without its checks.
+                        it.palette.skin_checked(&one, m.skin, m.out, layout);
                     }
                 }
             },
@@ -1056,7 +1110,11 @@ fn sample_at(c: &Channel, t: f32, k: usize, trs: &mut Trs) {
                     Quat::from_vec4(r).normalize()
                 }
                 Interpolation::Step => v[k].normalize(),
-                Interpolation::Linear => slerp_shortest(v[k].normalize(), v[k1].normalize(), u),
+                // Keys k and k + 1 as prepared at load; the last key alone as before.
+                Interpolation::Linear => match c.arcs.get(k).filter(|_| k1 == k + 1) {
+                    Some(arc) => arc.at(u),
+                    None => slerp_shortest(v[k].normalize(), v[k1].normalize(), u),
+                },
             };
             trs.rotation = q;
         }

@@ -373,9 +373,20 @@ impl Out for Window8<'_> {
     fn tangents(&self) -> bool {
         false
     }
+    /// A whole vector into records back to back (stride 8, the common case) takes the
+    /// window store with the stride and the lane count as constants and a slice of exactly
+    /// its records' floats, so the store's own checks fold away and one comparison a vector
+    /// remains (the last record's float 7 may lie past the buffer: that vector, and a partial
+    /// one, take the general call).
     #[inline(always)]
     fn put<L: Lanes>(&mut self, i: usize, end: usize, p: [L; 3], n: [L; 3], _t: [L; 4]) {
         let at = i * self.stride + self.at;
+        if self.stride == 8 && end - i == L::N {
+            if let Some(w) = self.buf.get_mut(at..at + 8 * L::N) {
+                L::store_floats3x2(p, n, w, 8, L::N);
+                return;
+            }
+        }
         L::store_floats3x2(p, n, &mut self.buf[at..], self.stride, end - i);
     }
     fn put_one(&mut self, i: usize, p: Vec3, n: Option<Vec3>, _t: Option<[f32; 4]>) {
@@ -609,8 +620,9 @@ impl<P: Sync> Split for Items<'_, '_, P> {
     }
 }
 
-/// A palette of a batch item: its joints, its per-vertex cost, and one checked call.
-trait AsPal: Sync {
+/// A palette of a batch item: its joints, its per-vertex cost, and one call whose checks
+/// ([`check`]) have passed (also the frame batches' skinning, `pose::FromLocal`).
+pub(crate) trait AsPal: Sync {
     fn len(&self) -> usize;
     fn cost(&self, stride_bytes: usize) -> Cost;
     fn skin_checked(&self, e: &Engine, skin: &Skin, out: &mut [f32], l: &OutputLayout);

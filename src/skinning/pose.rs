@@ -558,39 +558,42 @@ pub(crate) trait FromLocal: Send + Sync {
     const VERTEX_COST: crate::par::Cost;
     /// `update_from_local`.
     fn update(&mut self, skeleton: &Skeleton, local: &[Trs]) -> Result<(), Error>;
-    /// `skin_lbs_into` / `skin_dqs_into` by this palette, on `engine`.
+    /// `skin_lbs_into` / `skin_dqs_into` by this palette, on `engine`, once the call's checks
+    /// (`output::check` of the skin, the palette's length, the layout and the buffer) have
+    /// passed: the frame batches check every mesh before anything runs, so the kernels'
+    /// calls skip the second check.
     #[cfg_attr(not(feature = "gltf"), allow(dead_code))]
-    fn skin_into(
+    fn skin_checked(
         &self,
         engine: &crate::Engine,
         skin: &crate::skinning::Skin,
         out: &mut [f32],
         layout: &crate::skinning::OutputLayout,
-    ) -> Result<(), Error>;
+    );
 }
 
 macro_rules! from_local {
-    ($palette:ty, $cost:ident, $skin_into:ident) => {
+    ($palette:ty, $cost:ident) => {
         impl FromLocal for $palette {
             const VERTEX_COST: crate::par::Cost = super::engine::$cost;
             fn update(&mut self, skeleton: &Skeleton, local: &[Trs]) -> Result<(), Error> {
                 self.update_from_local(skeleton, local)
             }
-            fn skin_into(
+            fn skin_checked(
                 &self,
                 engine: &crate::Engine,
                 skin: &crate::skinning::Skin,
                 out: &mut [f32],
                 layout: &crate::skinning::OutputLayout,
-            ) -> Result<(), Error> {
-                engine.$skin_into(skin, self, out, layout)
+            ) {
+                super::output::AsPal::skin_checked(self, engine, skin, out, layout);
             }
         }
     };
 }
 
-from_local!(DqPalette, DQS_COST, skin_dqs_into);
-from_local!(MatrixPalette, LBS_COST, skin_lbs_into);
+from_local!(DqPalette, DQS_COST);
+from_local!(MatrixPalette, LBS_COST);
 
 /// What one palette update costs the parallel decision, per skeleton joint (measured on the
 /// AMD EPYC: about 40 ns a joint for the DQ fast path, sampling not included).
