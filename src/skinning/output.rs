@@ -373,20 +373,9 @@ impl Out for Window8<'_> {
     fn tangents(&self) -> bool {
         false
     }
-    /// A whole vector into records back to back (stride 8, the common case) takes the
-    /// window store with the stride and the lane count as constants and a slice of exactly
-    /// its records' floats, so the store's own checks fold away and one comparison a vector
-    /// remains (the last record's float 7 may lie past the buffer: that vector, and a partial
-    /// one, take the general call).
     #[inline(always)]
     fn put<L: Lanes>(&mut self, i: usize, end: usize, p: [L; 3], n: [L; 3], _t: [L; 4]) {
         let at = i * self.stride + self.at;
-        if self.stride == 8 && end - i == L::N {
-            if let Some(w) = self.buf.get_mut(at..at + 8 * L::N) {
-                L::store_floats3x2(p, n, w, 8, L::N);
-                return;
-            }
-        }
         L::store_floats3x2(p, n, &mut self.buf[at..], self.stride, end - i);
     }
     fn put_one(&mut self, i: usize, p: Vec3, n: Option<Vec3>, _t: Option<[f32; 4]>) {
