@@ -609,8 +609,9 @@ impl<P: Sync> Split for Items<'_, '_, P> {
     }
 }
 
-/// A palette of a batch item: its joints, its per-vertex cost, and one checked call.
-trait AsPal: Sync {
+/// A palette of a batch item: its joints, its per-vertex cost, and one call whose checks
+/// ([`check`]) have passed (also the frame batches' skinning, `pose::FromLocal`).
+pub(crate) trait AsPal: Sync {
     fn len(&self) -> usize;
     fn cost(&self, stride_bytes: usize) -> Cost;
     fn skin_checked(&self, e: &Engine, skin: &Skin, out: &mut [f32], l: &OutputLayout);
