@@ -14,7 +14,8 @@ use super::palette::COHERENT_MIN_DOT;
 use super::palette::{DqPalette, MatrixPalette};
 use super::reference::{self, Influences};
 use crate::kernel::lanes::{
-    Columns, Lanes, Row, SkinKernel, Staged, COLUMN_JOINTS, MAX_LANES, ROW, SLOTS,
+    Columns, Lanes, Row, SignTable, SkinKernel, Staged, COLUMN_JOINTS, MAX_LANES, ROW, SIGN_JOINTS,
+    SLOTS,
 };
 use crate::kernel::Workload;
 use crate::par::Split;
@@ -605,6 +606,7 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MO
     let mut rows = [Row([0.0f32; ROW]); MAX_LANES];
     let mut st = Staged::new(last);
     let joints = last as usize + 1;
+    let flips = sign_table::<L>(signed, table, n);
     // Slots `k..K` (3 slots in the 4-slot kernel, 5 to 7 in the 8-slot one) stay weight 0;
     // their offsets are staged from the chunk's repeated slot (whole vectors: a constant
     // slot count, so the slot loop unrolls).
@@ -635,7 +637,10 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MO
             }
         }
         if signed {
-            align_signs::<L, K>(table, &mut st);
+            match &flips {
+                Some(t) => L::align_signs_table::<K>(t, &mut st),
+                None => align_signs::<L, K>(table, &mut st),
+            }
         }
         let f = blend::<L, K>(table, cols, joints, fields, (signed, hi), &st, &mut rows);
         let p = [
@@ -664,6 +669,26 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MO
         };
         c.out.put::<L>(i, end, p, nv, [t3[0], t3[1], t3[2], tv[3]]);
         i = end;
+    }
+}
+
+/// Vertices a signed kernel needs for each of the [`SignTable`]'s `J²` entries to pay for
+/// it: the table is built when `n * SIGN_TABLE_VERTICES >= J²` (see [`sign_table`]).
+const SIGN_TABLE_VERTICES: usize = 4;
+
+/// The sign table of a signed kernel's palette (`table`), where the backend aligns signs by
+/// one ([`SkinLanes::SIGN_TABLE`](crate::kernel::lanes::SkinLanes::SIGN_TABLE)), the palette has
+/// at most [`SIGN_JOINTS`] joints and the kernel's `n` vertices pay for its `J²` dots (once
+/// a kernel call, that is a part of an engine call; [`SIGN_TABLE_VERTICES`]). Both ways give
+/// the same weights bit for bit (`SignTable`), so the choice never changes a result.
+#[inline(always)]
+fn sign_table<L: Lanes>(signed: bool, table: &[Row], n: usize) -> Option<SignTable> {
+    let j = table.len();
+    // An `if`, not `bool::then`: no closure between the backend's entry and the kernel.
+    if signed && L::SIGN_TABLE && j <= SIGN_JOINTS && n * SIGN_TABLE_VERTICES >= j * j {
+        Some(SignTable::new::<L>(table))
+    } else {
+        None
     }
 }
 
@@ -992,6 +1017,7 @@ fn walk_src<L: Lanes, S: VertexSource, const K: usize, const MODE: u8>(
     let mut rows = [Row([0.0f32; ROW]); MAX_LANES];
     let mut st = Staged::new(last);
     let joints = last as usize + 1;
+    let flips = sign_table::<L>(signed, table, n);
     let used = k.min(K);
     let plan = io.plan();
     let mut i = 0;
@@ -1005,7 +1031,10 @@ fn walk_src<L: Lanes, S: VertexSource, const K: usize, const MODE: u8>(
             }
         }
         if signed {
-            align_signs::<L, K>(table, &mut st);
+            match &flips {
+                Some(t) => L::align_signs_table::<K>(t, &mut st),
+                None => align_signs::<L, K>(table, &mut st),
+            }
         }
         let f = blend::<L, K>(table, cols, joints, fields, (signed, hi), &st, &mut rows);
         let z = [L::zero(); 3];
@@ -1332,5 +1361,259 @@ mod tests {
             }
         }
         assert!(spread > 0, "{spread}");
+    }
+
+    /// Kavan's alignment by the sign table ([`super::SignTable`]) against the dot version
+    /// ([`super::align_signs`]), bit for bit, lane by lane, on every backend and slot count:
+    /// random real parts (not unit: the table takes whatever the rows hold) with a NaN, an
+    /// infinite, a zero (dots of `±0`), a subnormal, a huge (products overflow) and a negated
+    /// joint; joints staged past the palette (clamped); zero and `-0` weights before the
+    /// pivot, vertices of all-zero weights. And each flip against an f64 dot where the f32
+    /// one cannot round across 0.
+    #[test]
+    fn sign_table_equals_the_dot_alignment() {
+        use crate::kernel::lanes::{Lanes, Row, Staged, MAX_LANES, ROW, SLOTS};
+        use crate::kernel::{Isa, Workload};
+
+        type Sws = [[f32; MAX_LANES]; SLOTS];
+        struct Both<'a, const K: usize> {
+            table: &'a [Row],
+            st: &'a [Staged],
+            out: &'a mut Vec<(Sws, Sws, usize)>,
+        }
+        impl<const K: usize> Both<'_, K> {
+            fn go<L: Lanes>(self) {
+                let t = super::SignTable::new::<L>(self.table);
+                for st in self.st {
+                    let (mut a, mut b) = (st.clone(), st.clone());
+                    super::align_signs::<L, K>(self.table, &mut a);
+                    L::align_signs_table::<K>(&t, &mut b);
+                    self.out.push((a.sws, b.sws, L::N));
+                }
+            }
+        }
+        impl<const K: usize> Workload for Both<'_, K> {
+            fn reference(self) {
+                self.go::<glam::Vec4>();
+            }
+            #[inline(always)]
+            fn simd<L: Lanes>(self) {
+                self.go::<L>();
+            }
+        }
+        fn check<const K: usize>(b: Backend, table: &[Row], st: &[Staged], exact: &[bool]) {
+            let mut out = Vec::new();
+            Isa::new(b).unwrap().run(Both::<K> {
+                table,
+                st,
+                out: &mut out,
+            });
+            let j = table.len();
+            let re = |k: usize| {
+                table[k].0[..4]
+                    .iter()
+                    .map(|&x| f64::from(x))
+                    .collect::<Vec<_>>()
+            };
+            let mut flips = 0;
+            for ((a, t, n), st) in out.iter().zip(st) {
+                for l in 0..*n {
+                    let mut pivot = None;
+                    for s in 0..K {
+                        let what = format!("{b} J {j} K {K} slot {s} lane {l}");
+                        assert_eq!(a[s][l].to_bits(), t[s][l].to_bits(), "{what}");
+                        let k = (st.offs()[s][l] as usize / ROW).min(j - 1);
+                        let w = st.ws[s][l];
+                        let flipped = a[s][l].to_bits() != w.to_bits();
+                        if let Some(p) = pivot {
+                            // Where the f64 dot is clear of 0 (and the rows finite and not
+                            // huge), it says what the kernel did.
+                            let (x, y) = (re(p), re(k));
+                            let d: f64 = (0..4).map(|f| x[f] * y[f]).sum();
+                            if exact[p] && exact[k] && d.abs() > 1e-4 {
+                                assert_eq!(flipped, d < 0.0, "{what}: dot {d}");
+                            }
+                            flips += usize::from(flipped);
+                        } else {
+                            assert!(!flipped, "{what}");
+                        }
+                        if pivot.is_none() && 0.0 < w {
+                            pivot = Some(k);
+                        }
+                    }
+                }
+            }
+            assert!(K == 1 || j < 5 || flips > 0, "{b} J {j} K {K}: no flips");
+        }
+
+        let mut s = 31u64;
+        for joints in [1usize, 2, 5, 16, 17, 33, 63, 64] {
+            let mut table: Vec<Row> = (0..joints)
+                .map(|_| {
+                    let mut r = Row([0.0; ROW]);
+                    for x in &mut r.0[..8] {
+                        *x = lcg(&mut s);
+                    }
+                    r
+                })
+                .collect();
+            // `exact`: the f64 check applies (finite, not huge, not subnormal).
+            let mut exact = vec![true; joints];
+            let specials: [[f32; 4]; 6] = [
+                [f32::NAN, 0.5, -0.5, 0.1],
+                [f32::INFINITY, -0.2, 0.3, 0.4],
+                [0.0, -0.0, 0.0, -0.0],
+                [1e-40, -1e-39, 3e-41, 0.0],
+                [3e38, -3e38, 3e38, 1.0],
+                [-0.25, 0.5, 0.75, -1.0],
+            ];
+            for (k, sp) in specials.iter().enumerate() {
+                let j = 1 + 3 * k;
+                if j < joints {
+                    table[j].0[..4].copy_from_slice(sp);
+                    exact[j] = k == 5;
+                }
+            }
+            if joints > 20 {
+                // A joint and its negation.
+                let q = table[16].0;
+                for f in 0..4 {
+                    table[19].0[f] = -q[f];
+                }
+            }
+            let mut st = Vec::new();
+            for v in 0..40 {
+                let mut x = Staged::new(joints as u32 - 1);
+                for sl in 0..SLOTS {
+                    for l in 0..MAX_LANES {
+                        // Joints up to 3 past the palette: clamped to its last.
+                        let j = ((lcg(&mut s) + 1.0) * 0.5 * (joints + 3) as f32) as u32;
+                        x.set_offset(sl, l, j);
+                        let r = lcg(&mut s);
+                        x.ws[sl][l] = match v % 4 {
+                            // All-zero vertices in every other lane.
+                            0 if l % 2 == 0 => 0.0,
+                            // Zero and -0 weights (before the pivot, often).
+                            1 if r < -0.3 => -0.0,
+                            _ if r < 0.0 => 0.0,
+                            _ => r,
+                        };
+                    }
+                }
+                st.push(x);
+            }
+            for b in Backend::available() {
+                check::<1>(b, &table, &st, &exact);
+                check::<2>(b, &table, &st, &exact);
+                check::<4>(b, &table, &st, &exact);
+                check::<{ SLOTS }>(b, &table, &st, &exact);
+            }
+        }
+    }
+
+    /// `skin_dqs_aligned` (the per-vertex alignment on the palette's own table), positions
+    /// then normals.
+    fn aligned(e: &Engine, skin: &Skin, dp: &DqPalette) -> Vec<Vec3> {
+        let (mut p, mut n) = (Points::zeros(skin.len()), Points::zeros(skin.len()));
+        e.skin_dqs_aligned(skin, dp, &mut p, Some(&mut n)).unwrap();
+        let mut v = p.to_vec3s();
+        v.extend(n.to_vec3s());
+        v
+    }
+
+    /// The signed kernel with the sign table (a call of many vertices) against the dot
+    /// version (calls of a few vertices, below the table's threshold), bit for bit, on
+    /// random spread palettes: every backend, 2, 4 and 8 slots, serial and split.
+    #[test]
+    fn sign_table_calls_equal_small_calls() {
+        let mut s = 7u64;
+        for (joints, n, k) in [(64usize, 4100usize, 4usize), (20, 1003, 2), (33, 2000, 8)] {
+            let (full, _) = setup(joints, 3.0);
+            let mats: Vec<Affine3A> = (0..joints)
+                .map(|_| {
+                    let axis =
+                        Vec3::new(lcg(&mut s), lcg(&mut s), lcg(&mut s)).normalize_or(Vec3::X);
+                    Affine3A::from_rotation_translation(
+                        Quat::from_axis_angle(axis, 3.0 * lcg(&mut s)),
+                        Vec3::new(lcg(&mut s), lcg(&mut s), lcg(&mut s)),
+                    )
+                })
+                .collect();
+            let dqs: Vec<DualQuat> = DqPalette::from_affines(&mats)
+                .unwrap()
+                .dual_quats()
+                .iter()
+                .map(|&d| if lcg(&mut s) < 0.0 { -d } else { d })
+                .collect();
+            let dp = DqPalette::from_dual_quats(&dqs).unwrap();
+            assert!(!dp.is_coherent());
+            let pos: Vec<Vec3> = (0..n)
+                .map(|i| full.positions().get(i % full.len()).unwrap() * 1.5)
+                .collect();
+            let mut jj = vec![[0u8; 4]; n];
+            let mut jj1 = vec![[0u8; 4]; n];
+            let mut ww = vec![[0f32; 4]; n];
+            let mut ww1 = vec![[0f32; 4]; n];
+            for i in 0..n {
+                for sl in 0..k {
+                    let j = ((lcg(&mut s) + 1.0) * 0.5 * joints as f32) as usize % joints;
+                    // Zero weights (a later pivot) in some slots.
+                    let w = if (i + sl) % 5 == 0 {
+                        0.0
+                    } else {
+                        lcg(&mut s).abs() + 0.01
+                    };
+                    if sl < 4 {
+                        (jj[i][sl], ww[i][sl]) = (j as u8, w);
+                    } else {
+                        (jj1[i][sl - 4], ww1[i][sl - 4]) = (j as u8, w);
+                    }
+                }
+                if ww[i].iter().chain(&ww1[i]).all(|&w| w == 0.0) {
+                    ww[i][k - 1] = 1.0;
+                }
+            }
+            let build = |r: core::ops::Range<usize>| {
+                let mut b = Skin::builder(&pos[r.clone()])
+                    .normals(&pos[r.clone()])
+                    .influences(k)
+                    .joints_u8(&jj[r.clone()])
+                    .weights_f32(&ww[r.clone()]);
+                if k > 4 {
+                    b = b.joints1_u8(&jj1[r.clone()]).weights1_f32(&ww1[r]);
+                }
+                b.build(joints).unwrap()
+            };
+            let skin = build(0..n);
+            let rows = &dp.table[..];
+            assert!(super::sign_table::<glam::Vec4>(true, rows, n).is_some());
+            for b in Backend::available() {
+                for e in [Engine::new().serial(), Engine::new().parallel()] {
+                    let e = e.with_backend(b).unwrap();
+                    let got = aligned(&e, &skin, &dp);
+                    let (mut p, mut q) = (Vec::new(), Vec::new());
+                    let mut i = 0;
+                    while i < n {
+                        let m = (1 + i % 13).min(n - i);
+                        assert!(super::sign_table::<glam::Vec4>(true, rows, m).is_none());
+                        let v = aligned(&e, &build(i..i + m), &dp);
+                        p.extend_from_slice(&v[..m]);
+                        q.extend_from_slice(&v[m..]);
+                        i += m;
+                    }
+                    p.extend(q);
+                    assert_eq!(got.len(), p.len());
+                    for (x, (a, c)) in got.iter().zip(&p).enumerate() {
+                        assert_eq!(
+                            a.to_array().map(f32::to_bits),
+                            c.to_array().map(f32::to_bits),
+                            "{b:?} J {joints} k {k} vertex {x}"
+                        );
+                    }
+                }
+                let r = crate::skinning::validate::skin_dqs(b, &skin, &dp).unwrap();
+                assert!(r.max_scaled <= 32.0 * f32::EPSILON, "{b:?} {joints}: {r}");
+            }
+        }
     }
 }

@@ -19,6 +19,7 @@ pub(crate) const SLOTS: usize = 8;
 /// (so a backend that reads rows unchecked needs one comparison of `max` with its table a
 /// vector, not one a lane). Cache-line aligned, so a vector store of a slot's lanes is never
 /// split across lines and the per-lane loads that follow are forwarded from it.
+#[derive(Clone)]
 #[repr(C, align(64))]
 pub(crate) struct Staged {
     offs: [[u32; MAX_LANES]; SLOTS],
@@ -106,6 +107,95 @@ impl Staged {
     }
 }
 // ---- (end of staging from record words) ----------------------------------------------------
+
+// ---- Kavan's sign alignment by a table of joint pairs ---------------------------------------
+/// Joints up to which the signed DQS kernels may align signs by a [`SignTable`] (one lookup a
+/// lane and slot) instead of gathering every slot's real parts and taking its dot with the
+/// pivot's.
+pub(crate) const SIGN_JOINTS: usize = 64;
+
+/// Kavan's flip of every ordered pair of a small palette's joints, for one kernel call:
+/// entry `(a << shift) | b` is `-0.0` where the real part of joint `b` has a negative dot with
+/// joint `a`'s (`a` the pivot), `+0.0` otherwise (a sign bit to XOR into `b`'s weight). The
+/// dot is the signed kernels' own, at the same lane type, the same operations in the same
+/// order with joint `b` in the slot's place and `a` in the pivot's
+/// (`q3 p3 + (q2 p2 + (q1 p1 + q0 p0))` by `mul_add`, `mul` innermost), so each entry
+/// says what the per-vertex dot says, bit for bit, NaN (never `< 0`) and `±0` included.
+/// Rows are `1 << shift` entries apart (the palette's length rounded up to a power of two,
+/// at least 16, so a vector of up to 16 lanes stores inside its row). The entries are
+/// private and written only by [`fill`](Self::fill), so every index from joints below
+/// [`joints`](Self::joints) is inside the table (what the x86 versions check once a vector).
+#[repr(C, align(64))]
+pub(crate) struct SignTable {
+    signs: [f32; SIGN_JOINTS * SIGN_JOINTS],
+    shift: u32,
+    joints: u32,
+}
+
+impl SignTable {
+    /// The table of `table`'s joints (at most [`SIGN_JOINTS`] rows, at least one; panics
+    /// otherwise), computed at lane type `L`: `J` rows of `J` rounded up to `L::N` dots.
+    #[inline(always)]
+    pub(crate) fn new<L: Lanes>(table: &[Row]) -> Self {
+        let joints = table.len();
+        assert!(joints > 0 && joints <= SIGN_JOINTS && L::N <= 16);
+        let shift = joints.next_power_of_two().max(16).trailing_zeros();
+        let mut t = Self {
+            signs: [0.0; SIGN_JOINTS * SIGN_JOINTS],
+            shift,
+            joints: joints as u32,
+        };
+        // The real parts by field (joints past the palette's zero: their entries are never
+        // read).
+        let mut re = [[0.0f32; SIGN_JOINTS]; 4];
+        for (j, r) in table.iter().enumerate() {
+            for f in 0..4 {
+                re[f][j] = r.0[f];
+            }
+        }
+        let (zero, neg) = (L::zero(), L::splat(-0.0));
+        for (a, ra) in table.iter().enumerate() {
+            let p = [
+                L::splat(ra.0[0]),
+                L::splat(ra.0[1]),
+                L::splat(ra.0[2]),
+                L::splat(ra.0[3]),
+            ];
+            let row = &mut t.signs[a << shift..(a + 1) << shift];
+            let mut b = 0;
+            while b < joints {
+                let q = [
+                    L::load(&re[0][b..]),
+                    L::load(&re[1][b..]),
+                    L::load(&re[2][b..]),
+                    L::load(&re[3][b..]),
+                ];
+                // `align_signs`'s dot: `q` the slot's real part, `p` the pivot's.
+                let d = q[3].mul_add(p[3], q[2].mul_add(p[2], q[1].mul_add(p[1], q[0].mul(p[0]))));
+                L::select(d.lt(zero), neg, zero).store(&mut row[b..]);
+                b += L::N;
+            }
+        }
+        t
+    }
+    /// Entries from joint `a` (the pivot) start at `a << shift`.
+    #[inline(always)]
+    pub(crate) fn shift(&self) -> u32 {
+        self.shift
+    }
+    /// The palette's joints: every index `(a << shift) | b` with `a, b` below this is an
+    /// entry of the table.
+    #[inline(always)]
+    pub(crate) fn joints(&self) -> u32 {
+        self.joints
+    }
+    /// The entries (`SIGN_JOINTS²` floats; those past the palette's rows are `+0.0`).
+    #[inline(always)]
+    pub(crate) fn signs(&self) -> &[f32; SIGN_JOINTS * SIGN_JOINTS] {
+        &self.signs
+    }
+}
+// ---- (end of the sign table) ----------------------------------------------------------------
 
 /// One skinning kernel (a slot count and mode of `skinning::kernel`'s walk), run by
 /// [`SkinLanes::enter`] at the lane type that enters it.
@@ -227,6 +317,45 @@ pub(crate) trait SkinLanes: Copy {
             *v = Self::load(&b);
         }
         out
+    }
+    /// Whether the signed DQS kernels use [`align_signs_table`](Self::align_signs_table) on
+    /// palettes of up to [`SIGN_JOINTS`] joints (true here and on AVX2; AVX-512 keeps its
+    /// hardware gathers of the real parts: a table version is unmeasured there).
+    const SIGN_TABLE: bool = true;
+    /// Kavan's sign alignment of one staged vector by a [`SignTable`] of the palette the
+    /// offsets of `st` index: `st.sws` from `st.ws`, the values the dot version
+    /// (`skinning::kernel`'s `align_signs`) gives, bit for bit. Per lane, the pivot is the
+    /// first slot with `0 < w`; every later slot's weight is negated (its sign bit flipped)
+    /// where the table's entry (pivot joint, slot joint) is `-0.0`; the pivot and the slots
+    /// before it keep theirs. Every joint of `st` must be below `t.joints()` (a panic
+    /// otherwise). This version: one lane at a time.
+    #[allow(
+        clippy::needless_range_loop,
+        reason = "slot- and lane-indexed parallel arrays"
+    )]
+    #[inline(always)]
+    fn align_signs_table<const K: usize>(t: &SignTable, st: &mut Staged)
+    where
+        Self: Lanes,
+    {
+        let (signs, shift, joints) = (t.signs(), t.shift(), t.joints() as usize);
+        for l in 0..Self::N {
+            // The pivot's joint, once a slot with `0 < w` was seen.
+            let mut pivot: Option<usize> = None;
+            for s in 0..K {
+                let j = st.offs[s][l] as usize / ROW;
+                assert!(j < joints);
+                let w = st.ws[s][l];
+                let flip = match pivot {
+                    Some(a) => signs[(a << shift) | j].is_sign_negative(),
+                    None => false,
+                };
+                st.sws[s][l] = if flip { -w } else { w };
+                if pivot.is_none() && 0.0 < w {
+                    pivot = Some(j);
+                }
+            }
+        }
     }
     /// Joints up to which this backend's [`lookup`](Self::lookup) runs from registers (by
     /// permutes); 0 when it has no such lookup and the kernels blend rows instead.

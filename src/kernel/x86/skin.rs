@@ -9,7 +9,7 @@ use core::arch::x86::*;
 use core::arch::x86_64::*;
 
 use super::{F32x16, F32x8};
-use crate::kernel::lanes::{self, Lanes, SkinKernel, SkinLanes, Staged, ROW, SLOTS};
+use crate::kernel::lanes::{self, Lanes, SignTable, SkinKernel, SkinLanes, Staged, ROW, SLOTS};
 
 /// Joints up to which the AVX2 skinning kernels read the palette by field from registers
 /// ([`SkinLanes::lookup`]) rather than blending rows: 0, rows always. The lookup costs `2 T`
@@ -75,6 +75,13 @@ impl SkinLanes for F32x8 {
     #[inline(always)]
     fn gather_real(table: &[lanes::Row], st: &Staged, s: usize) -> [Self; 4] {
         Self::gather_real_rows(table, st, s)
+    }
+    /// Per slot one `vgatherdps` of the table's sign entries (index `pivot << shift | joint`
+    /// from the staged offsets, the pivot's joint kept by integer blends), ANDed with the
+    /// "pivot found" mask and XORed into the weight: no real parts, no dots.
+    #[inline(always)]
+    fn align_signs_table<const K: usize>(t: &SignTable, st: &mut Staged) {
+        Self::align_signs_gather::<K>(t, st);
     }
     #[inline(always)]
     fn load_words4(bytes: &[u8], stride: usize) -> [Self; 4] {
@@ -404,6 +411,9 @@ impl SkinLanes for F32x16 {
     fn gather_real(table: &[lanes::Row], st: &Staged, s: usize) -> [Self; 4] {
         Self::gather_real_hw(table, st, s)
     }
+    /// AVX-512 keeps its hardware gathers of the real parts: the table version
+    /// (`SkinLanes::align_signs_table`) has not been measured on an AVX-512 machine.
+    const SIGN_TABLE: bool = false;
     const LOOKUP_JOINTS: usize = lanes::COLUMN_JOINTS;
     #[inline(always)]
     fn lookup<const K: usize, const T: usize>(
@@ -518,6 +528,51 @@ impl F32x8 {
                 halves(base, o[2], o[6]),
                 halves(base, o[3], o[7]),
             ])
+        }
+    }
+
+    /// [`SkinLanes::align_signs_table`] for 8 lanes: the dot version's selects as bit
+    /// operations (`select(flip, -w, w)` is `w ^ (flip & -0.0)`, `neg` being that XOR).
+    #[inline(always)]
+    fn align_signs_gather<const K: usize>(t: &SignTable, st: &mut Staged) {
+        // Every staged joint is at most `st.max() / ROW`; below `t.joints()`, every index
+        // `(a << shift) | b` of two of them is an entry of the table (`SignTable`'s rows
+        // are `1 << shift >= joints` entries apart, `joints << shift` at most its length).
+        assert!(st.max() / (ROW as u32) < t.joints());
+        let signs = t.signs();
+        assert!((t.joints() as usize) << t.shift() <= signs.len());
+        let base = signs.as_ptr();
+        // SAFETY: AVX2 present (module docs); every gather index is `(a << shift) | b` with
+        // `a, b` staged joints (offsets / ROW, both below `t.joints()`, checked above), so
+        // below `joints << shift <= signs.len()` (checked): every lane reads inside `signs`.
+        // The loads and stores are of `st`'s own arrays of at least 8 lanes.
+        unsafe {
+            let sh = _mm_cvtsi32_si128(t.shift() as i32);
+            let zero = _mm256_setzero_ps();
+            let mut pw = _mm256_loadu_ps(st.ws[0].as_ptr());
+            _mm256_storeu_ps(st.sws[0].as_mut_ptr(), pw);
+            // Joints: offsets / ROW (a shift by 4).
+            const { assert!(ROW == 16) };
+            let mut pj = _mm256_srli_epi32::<4>(_mm256_loadu_si256(st.offs()[0].as_ptr().cast()));
+            for s in 1..K {
+                let j = _mm256_srli_epi32::<4>(_mm256_loadu_si256(st.offs()[s].as_ptr().cast()));
+                let w = _mm256_loadu_ps(st.ws[s].as_ptr());
+                // Lanes whose pivot is found (a slot before this one had `0 < w`).
+                let found = _mm256_cmp_ps::<_CMP_LT_OQ>(zero, pw);
+                let idx = _mm256_or_si256(_mm256_sll_epi32(pj, sh), j);
+                let sg = _mm256_i32gather_ps::<4>(base, idx);
+                let flip = _mm256_and_ps(sg, found);
+                _mm256_storeu_ps(st.sws[s].as_mut_ptr(), _mm256_xor_ps(w, flip));
+                if s + 1 < K {
+                    // Lanes not found yet take this slot as the pivot so far.
+                    pj = _mm256_castps_si256(_mm256_blendv_ps(
+                        _mm256_castsi256_ps(j),
+                        _mm256_castsi256_ps(pj),
+                        found,
+                    ));
+                    pw = _mm256_blendv_ps(w, pw, found);
+                }
+            }
         }
     }
 
