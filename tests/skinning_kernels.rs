@@ -231,3 +231,67 @@ fn sign_alignment_follows_a_later_pivot() {
         }
     }
 }
+
+/// A spread palette of 64 joints (rotations up to ±3.1 rad, random signs) on 3000 vertices
+/// of 4 influences, every third with a zero first weight: a call large enough for the sign
+/// table (the kernels' pair table of Kavan's flips), against the f64 Kavan blend, every
+/// backend, serial and split; and the same vertices skinned 7 at a time (too few for the
+/// table: the per-vertex dots), bit for bit.
+#[test]
+fn sign_table_call_follows_kavan() {
+    let mut r = Rng(4242);
+    let mats = palette(&mut r, 64, 3.1);
+    let dqs: Vec<DualQuat> = DqPalette::from_affines(&mats)
+        .unwrap()
+        .dual_quats()
+        .iter()
+        .map(|&d| if r.next_u64() % 2 == 0 { -d } else { d })
+        .collect();
+    let pal = DqPalette::from_dual_quats(&dqs).unwrap();
+    assert!(!pal.is_coherent());
+    let n = 3000;
+    let pos: Vec<Vec3> = (0..n).map(|_| v3(&mut r, 2.0)).collect();
+    let (jj, ww) = influences(&mut r, n, 4, 64);
+    let whole = skin(&pos, &jj, &ww, 4, false, false);
+    for be in Backend::available() {
+        for e in [Engine::new().serial(), Engine::new().parallel()] {
+            let e = e.with_backend(be).unwrap();
+            let got = run(&e, &whole, None, Some(&pal));
+            let mut p = Vec::new();
+            let mut q = Vec::new();
+            for c in (0..n).step_by(7) {
+                let m = 7.min(n - c);
+                let part = skin(
+                    &pos[c..c + m],
+                    &jj[c..c + m],
+                    &ww[c..c + m],
+                    4,
+                    false,
+                    false,
+                );
+                let v = run(&e, &part, None, Some(&pal));
+                p.extend_from_slice(&v[..3 * m]);
+                q.extend_from_slice(&v[3 * m..]);
+            }
+            p.extend(q);
+            assert!(
+                got == p,
+                "{be}: the whole call and the 7-vertex calls differ"
+            );
+            for i in 0..n {
+                let j: Vec<usize> = jj[i][..4].iter().map(|&x| usize::from(x)).collect();
+                let want = kavan(pal.dual_quats(), &j, &ww[i][..4], pos[i]);
+                let got = Vec3::new(
+                    f32::from_bits(got[3 * i]),
+                    f32::from_bits(got[3 * i + 1]),
+                    f32::from_bits(got[3 * i + 2]),
+                )
+                .as_dvec3();
+                assert!(
+                    (got - want).abs().max_element() < 5e-5,
+                    "{be} vertex {i}: {got} vs {want}"
+                );
+            }
+        }
+    }
+}

@@ -606,7 +606,7 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MO
     let mut rows = [Row([0.0f32; ROW]); MAX_LANES];
     let mut st = Staged::new(last);
     let joints = last as usize + 1;
-    let flips = sign_table::<L>(signed, table, n);
+    let flips = sign_table::<L>(signed, table, n, K);
     // Slots `k..K` (3 slots in the 4-slot kernel, 5 to 7 in the 8-slot one) stay weight 0;
     // their offsets are staged from the chunk's repeated slot (whole vectors: a constant
     // slot count, so the slot loop unrolls).
@@ -672,20 +672,22 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MO
     }
 }
 
-/// Vertices a signed kernel needs for each of the [`SignTable`]'s `J²` entries to pay for
-/// it: the table is built when `n * SIGN_TABLE_VERTICES >= J²` (see [`sign_table`]).
-const SIGN_TABLE_VERTICES: usize = 4;
-
 /// The sign table of a signed kernel's palette (`table`), where the backend aligns signs by
 /// one ([`SkinLanes::SIGN_TABLE`](crate::kernel::lanes::SkinLanes::SIGN_TABLE)), the palette has
-/// at most [`SIGN_JOINTS`] joints and the kernel's `n` vertices pay for its `J²` dots (once
-/// a kernel call, that is a part of an engine call; [`SIGN_TABLE_VERTICES`]). Both ways give
-/// the same weights bit for bit (`SignTable`), so the choice never changes a result.
+/// at most [`SIGN_JOINTS`] joints and the kernel's `n` vertices of `k` slots pay for its
+/// `J²` dots (once a kernel call, that is a part of an engine call). Both ways give the same
+/// weights bit for bit (`SignTable`), so the choice never changes a result.
+///
+/// The rule, from instruction counts (callgrind, AVX2, 64 joints): building the table costs
+/// ~2.3 instructions an entry (a 15-instruction loop per 8 entries, and a row's set-up) and
+/// zeroes 16 KiB; a lookup saves ~4 instructions a vertex and slot after the first, so it
+/// pays from `4 n (k - 1) >= 3 J² + 1024` (64 joints, 4 slots: ~1100 vertices).
 #[inline(always)]
-fn sign_table<L: Lanes>(signed: bool, table: &[Row], n: usize) -> Option<SignTable> {
+fn sign_table<L: Lanes>(signed: bool, table: &[Row], n: usize, k: usize) -> Option<SignTable> {
     let j = table.len();
+    let pays = 4 * n * k.saturating_sub(1) >= 3 * j * j + 1024;
     // An `if`, not `bool::then`: no closure between the backend's entry and the kernel.
-    if signed && L::SIGN_TABLE && j <= SIGN_JOINTS && n * SIGN_TABLE_VERTICES >= j * j {
+    if signed && L::SIGN_TABLE && j <= SIGN_JOINTS && pays {
         Some(SignTable::new::<L>(table))
     } else {
         None
@@ -1017,7 +1019,7 @@ fn walk_src<L: Lanes, S: VertexSource, const K: usize, const MODE: u8>(
     let mut rows = [Row([0.0f32; ROW]); MAX_LANES];
     let mut st = Staged::new(last);
     let joints = last as usize + 1;
-    let flips = sign_table::<L>(signed, table, n);
+    let flips = sign_table::<L>(signed, table, n, K);
     let used = k.min(K);
     let plan = io.plan();
     let mut i = 0;
@@ -1586,7 +1588,9 @@ mod tests {
             };
             let skin = build(0..n);
             let rows = &dp.table[..];
-            assert!(super::sign_table::<glam::Vec4>(true, rows, n).is_some());
+            assert!(
+                super::sign_table::<glam::Vec4>(true, rows, n, k.next_power_of_two()).is_some()
+            );
             for b in Backend::available() {
                 for e in [Engine::new().serial(), Engine::new().parallel()] {
                     let e = e.with_backend(b).unwrap();
@@ -1595,7 +1599,7 @@ mod tests {
                     let mut i = 0;
                     while i < n {
                         let m = (1 + i % 13).min(n - i);
-                        assert!(super::sign_table::<glam::Vec4>(true, rows, m).is_none());
+                        assert!(super::sign_table::<glam::Vec4>(true, rows, m, 8).is_none());
                         let v = aligned(&e, &build(i..i + m), &dp);
                         p.extend_from_slice(&v[..m]);
                         q.extend_from_slice(&v[m..]);

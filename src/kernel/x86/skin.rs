@@ -545,17 +545,26 @@ impl F32x8 {
         // SAFETY: AVX2 present (module docs); every gather index is `(a << shift) | b` with
         // `a, b` staged joints (offsets / ROW, both below `t.joints()`, checked above), so
         // below `joints << shift <= signs.len()` (checked): every lane reads inside `signs`.
-        // The loads and stores are of `st`'s own arrays of at least 8 lanes.
+        // The loads and stores are of `st`'s own arrays of at least 8 lanes; the offset
+        // loads read slot `s < K <= SLOTS` of `st.offs` (the `asm!` returns its pointer
+        // unchanged: it emits nothing), a `[u32; 16]` at a multiple of 64 bytes into the
+        // 64-byte aligned `Staged` (aligned for `__m256i`).
         unsafe {
             let sh = _mm_cvtsi32_si128(t.shift() as i32);
             let zero = _mm256_setzero_ps();
             let mut pw = _mm256_loadu_ps(st.ws[0].as_ptr());
             _mm256_storeu_ps(st.sws[0].as_mut_ptr(), pw);
-            // Joints: offsets / ROW (a shift by 4).
+            // Joints: offsets / ROW (a shift by 4). The offsets are read through a pointer
+            // LLVM cannot see is `st.offs` (an empty `asm!` passes it through): with plain
+            // (or volatile) loads of `st.offs` it took the blend's per-lane offsets
+            // (`blend_fields8`'s scalar loads) out of these registers instead, by 16
+            // `vpextrd`, spills and reloads a vector (~4.5 instructions a vertex).
             const { assert!(ROW == 16) };
-            let mut pj = _mm256_srli_epi32::<4>(_mm256_loadu_si256(st.offs()[0].as_ptr().cast()));
+            let mut offs = st.offs().as_ptr();
+            core::arch::asm!("/* {0} */", inout(reg) offs, options(pure, nomem, nostack, preserves_flags));
+            let mut pj = _mm256_srli_epi32::<4>(_mm256_load_si256(offs.cast::<__m256i>()));
             for s in 1..K {
-                let j = _mm256_srli_epi32::<4>(_mm256_loadu_si256(st.offs()[s].as_ptr().cast()));
+                let j = _mm256_srli_epi32::<4>(_mm256_load_si256(offs.add(s).cast::<__m256i>()));
                 let w = _mm256_loadu_ps(st.ws[s].as_ptr());
                 // Lanes whose pivot is found (a slot before this one had `0 < w`).
                 let found = _mm256_cmp_ps::<_CMP_LT_OQ>(zero, pw);
