@@ -245,7 +245,7 @@ fn sign_table_call_follows_kavan() {
         .unwrap()
         .dual_quats()
         .iter()
-        .map(|&d| if r.next_u64() % 2 == 0 { -d } else { d })
+        .map(|&d| if r.next_u64().is_multiple_of(2) { -d } else { d })
         .collect();
     let pal = DqPalette::from_dual_quats(&dqs).unwrap();
     assert!(!pal.is_coherent());

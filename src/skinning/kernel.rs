@@ -1479,8 +1479,8 @@ mod tests {
             if joints > 20 {
                 // A joint and its negation.
                 let q = table[16].0;
-                for f in 0..4 {
-                    table[19].0[f] = -q[f];
+                for (x, &y) in table[19].0[..4].iter_mut().zip(&q) {
+                    *x = -y;
                 }
             }
             let mut st = Vec::new();

@@ -149,8 +149,8 @@ impl SignTable {
         // read).
         let mut re = [[0.0f32; SIGN_JOINTS]; 4];
         for (j, r) in table.iter().enumerate() {
-            for f in 0..4 {
-                re[f][j] = r.0[f];
+            for (f, col) in re.iter_mut().enumerate() {
+                col[j] = r.0[f];
             }
         }
         let (zero, neg) = (L::zero(), L::splat(-0.0));

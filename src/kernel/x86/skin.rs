@@ -560,8 +560,11 @@ impl F32x8 {
             // (`blend_fields8`'s scalar loads) out of these registers instead, by 16
             // `vpextrd`, spills and reloads a vector (~4.5 instructions a vertex).
             const { assert!(ROW == 16) };
-            let mut offs = st.offs().as_ptr();
-            core::arch::asm!("/* {0} */", inout(reg) offs, options(pure, nomem, nostack, preserves_flags));
+            // (An address as `usize` through the `asm!`, which reads no memory; back to a
+            // pointer by `as`, which takes the exposed provenance of `st.offs`.)
+            let mut a = st.offs().as_ptr() as usize;
+            core::arch::asm!("/* {0} */", inout(reg) a, options(pure, nomem, nostack, preserves_flags));
+            let offs = a as *const [u32; lanes::MAX_LANES];
             let mut pj = _mm256_srli_epi32::<4>(_mm256_load_si256(offs.cast::<__m256i>()));
             for s in 1..K {
                 let j = _mm256_srli_epi32::<4>(_mm256_load_si256(offs.add(s).cast::<__m256i>()));
