@@ -232,7 +232,7 @@ fn sign_alignment_follows_a_later_pivot() {
     }
 }
 
-/// A spread palette of 64 joints (rotations up to ±3.1 rad, random signs) on 3000 vertices
+/// A spread palette of 64 joints (rotations up to ±3.1 rad, random signs) on 12000 vertices
 /// of 4 influences, every third with a zero first weight: a call large enough for the sign
 /// table (the kernels' pair table of Kavan's flips), against the f64 Kavan blend, every
 /// backend, serial and split; and the same vertices skinned 7 at a time (too few for the
@@ -245,11 +245,17 @@ fn sign_table_call_follows_kavan() {
         .unwrap()
         .dual_quats()
         .iter()
-        .map(|&d| if r.next_u64().is_multiple_of(2) { -d } else { d })
+        .map(|&d| {
+            if r.next_u64().is_multiple_of(2) {
+                -d
+            } else {
+                d
+            }
+        })
         .collect();
     let pal = DqPalette::from_dual_quats(&dqs).unwrap();
     assert!(!pal.is_coherent());
-    let n = 3000;
+    let n = 12000;
     let pos: Vec<Vec3> = (0..n).map(|_| v3(&mut r, 2.0)).collect();
     let (jj, ww) = influences(&mut r, n, 4, 64);
     let whole = skin(&pos, &jj, &ww, 4, false, false);

@@ -606,7 +606,15 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MO
     let mut rows = [Row([0.0f32; ROW]); MAX_LANES];
     let mut st = Staged::new(last);
     let joints = last as usize + 1;
-    let flips = sign_table::<L>(signed, table, n, K);
+    // The sign table where it pays, on this kernel's stack (built in place: `tbl` is
+    // only written in the branch that borrows it).
+    let tbl;
+    let flips = if sign_table_pays::<L>(signed, table.len(), n, K) {
+        tbl = SignTable::new::<L>(table);
+        Some(&tbl)
+    } else {
+        None
+    };
     // Slots `k..K` (3 slots in the 4-slot kernel, 5 to 7 in the 8-slot one) stay weight 0;
     // their offsets are staged from the chunk's repeated slot (whole vectors: a constant
     // slot count, so the slot loop unrolls).
@@ -637,7 +645,7 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MO
             }
         }
         if signed {
-            match &flips {
+            match flips {
                 Some(t) => L::align_signs_table::<K>(t, &mut st),
                 None => align_signs::<L, K>(table, &mut st),
             }
@@ -672,26 +680,21 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MO
     }
 }
 
-/// The sign table of a signed kernel's palette (`table`), where the backend aligns signs by
-/// one ([`SkinLanes::SIGN_TABLE`](crate::kernel::lanes::SkinLanes::SIGN_TABLE)), the palette has
-/// at most [`SIGN_JOINTS`] joints and the kernel's `n` vertices of `k` slots pay for its
-/// `J²` dots (once a kernel call, that is a part of an engine call). Both ways give the same
-/// weights bit for bit (`SignTable`), so the choice never changes a result.
+/// Whether a signed kernel call over `n` vertices of `k` slots builds the [`SignTable`] of
+/// its palette of `j` joints: where the backend aligns signs by one
+/// ([`SkinLanes::SIGN_TABLE`](crate::kernel::lanes::SkinLanes::SIGN_TABLE)), the palette has
+/// at most [`SIGN_JOINTS`] joints and the lookups pay for the table (once a kernel call,
+/// that is a part of an engine call). Both ways give the same weights bit for bit
+/// (`SignTable`), so the choice never changes a result.
 ///
-/// The rule, from instruction counts (callgrind, AVX2, 64 joints): building the table costs
-/// ~2.3 instructions an entry (a 15-instruction loop per 8 entries, and a row's set-up) and
-/// zeroes 16 KiB; a lookup saves ~4 instructions a vertex and slot after the first, so it
-/// pays from `4 n (k - 1) >= 3 J² + 1024` (64 joints, 4 slots: ~1100 vertices).
+/// The rule, `n (k - 1) >= 3 J² + 2048`, from the AMD EPYC (Zen 3, AVX2, 64 joints, 4
+/// slots): a lookup saved ~9 instructions a vertex (71 -> 62) but, its gathers being slow,
+/// only ~0.35 ns of ~7.9 (about a cycle a vertex, a third of one a slot); the table costs
+/// ~2.3 instructions (~1 cycle) an entry plus zeroing its 16 KiB (~500 cycles). 64 joints:
+/// from ~4800 vertices of 4 slots; 16 joints: ~1000.
 #[inline(always)]
-fn sign_table<L: Lanes>(signed: bool, table: &[Row], n: usize, k: usize) -> Option<SignTable> {
-    let j = table.len();
-    let pays = 4 * n * k.saturating_sub(1) >= 3 * j * j + 1024;
-    // An `if`, not `bool::then`: no closure between the backend's entry and the kernel.
-    if signed && L::SIGN_TABLE && j <= SIGN_JOINTS && pays {
-        Some(SignTable::new::<L>(table))
-    } else {
-        None
-    }
+fn sign_table_pays<L: Lanes>(signed: bool, j: usize, n: usize, k: usize) -> bool {
+    signed && L::SIGN_TABLE && j <= SIGN_JOINTS && n * k.saturating_sub(1) >= 3 * j * j + 2048
 }
 
 /// Kavan's sign alignment of one staged vector: `st.sws` from `st.ws` and the rows' real
@@ -1019,7 +1022,15 @@ fn walk_src<L: Lanes, S: VertexSource, const K: usize, const MODE: u8>(
     let mut rows = [Row([0.0f32; ROW]); MAX_LANES];
     let mut st = Staged::new(last);
     let joints = last as usize + 1;
-    let flips = sign_table::<L>(signed, table, n, K);
+    // The sign table where it pays, on this kernel's stack (built in place: `tbl` is
+    // only written in the branch that borrows it).
+    let tbl;
+    let flips = if sign_table_pays::<L>(signed, table.len(), n, K) {
+        tbl = SignTable::new::<L>(table);
+        Some(&tbl)
+    } else {
+        None
+    };
     let used = k.min(K);
     let plan = io.plan();
     let mut i = 0;
@@ -1033,7 +1044,7 @@ fn walk_src<L: Lanes, S: VertexSource, const K: usize, const MODE: u8>(
             }
         }
         if signed {
-            match &flips {
+            match flips {
                 Some(t) => L::align_signs_table::<K>(t, &mut st),
                 None => align_signs::<L, K>(table, &mut st),
             }
@@ -1529,7 +1540,7 @@ mod tests {
     #[test]
     fn sign_table_calls_equal_small_calls() {
         let mut s = 7u64;
-        for (joints, n, k) in [(64usize, 4100usize, 4usize), (20, 1003, 2), (33, 2000, 8)] {
+        for (joints, n, k) in [(64usize, 5003usize, 4usize), (20, 3500, 2), (33, 2000, 8)] {
             let (full, _) = setup(joints, 3.0);
             let mats: Vec<Affine3A> = (0..joints)
                 .map(|_| {
@@ -1588,9 +1599,12 @@ mod tests {
             };
             let skin = build(0..n);
             let rows = &dp.table[..];
-            assert!(
-                super::sign_table::<glam::Vec4>(true, rows, n, k.next_power_of_two()).is_some()
-            );
+            assert!(super::sign_table_pays::<glam::Vec4>(
+                true,
+                rows.len(),
+                n,
+                k.next_power_of_two()
+            ));
             for b in Backend::available() {
                 for e in [Engine::new().serial(), Engine::new().parallel()] {
                     let e = e.with_backend(b).unwrap();
@@ -1599,7 +1613,12 @@ mod tests {
                     let mut i = 0;
                     while i < n {
                         let m = (1 + i % 13).min(n - i);
-                        assert!(super::sign_table::<glam::Vec4>(true, rows, m, 8).is_none());
+                        assert!(!super::sign_table_pays::<glam::Vec4>(
+                            true,
+                            rows.len(),
+                            m,
+                            8
+                        ));
                         let v = aligned(&e, &build(i..i + m), &dp);
                         p.extend_from_slice(&v[..m]);
                         q.extend_from_slice(&v[m..]);
