@@ -661,20 +661,12 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MO
                 }
             }
         }
-        if signed {
-            match flips {
-                Some(t) => L::align_signs_table::<K>(t, &mut st),
-                None => align_signs::<L, K>(table, &mut st),
-            }
-        }
-        let f = blend_used::<L, K>(
+        let f = aligned_blend::<L, K>(
+            flips,
             skip,
-            table,
-            cols,
-            joints,
-            fields,
+            (table, cols, joints, fields),
             (signed, hi),
-            &st,
+            &mut st,
             &mut rows,
         );
         let p = [ld(pos[0], i, end), ld(pos[1], i, end), ld(pos[2], i, end)];
@@ -772,6 +764,27 @@ fn skips_zero_slots(pal: Pal<'_>, signed: bool) -> bool {
             Pal::Lbs(p) => p.finite,
             Pal::Dqs(..) => true,
         }
+}
+
+/// One staged vector's blended fields ([`walk`] and [`walk_src`]): in the signed kernels
+/// Kavan's alignment first (by the call's sign table where it built one, else by the dots),
+/// then [`blend_used`]; `(table, cols, joints, fields)` and `(signed, hi)` as [`blend`]'s.
+#[inline(always)]
+fn aligned_blend<L: Lanes, const K: usize>(
+    flips: Option<&SignTable>,
+    skip: bool,
+    (table, cols, joints, fields): (&[Row], Option<&Columns>, usize, usize),
+    (signed, hi): (bool, bool),
+    st: &mut Staged,
+    rows: &mut [Row; MAX_LANES],
+) -> [L; ROW] {
+    if signed {
+        match flips {
+            Some(t) => L::align_signs_table::<K>(t, st),
+            None => align_signs::<L, K>(table, st),
+        }
+    }
+    blend_used::<L, K>(skip, table, cols, joints, fields, (signed, hi), st, rows)
 }
 
 /// [`blend`] over the slots one vector uses: with `skip`, the 4- and 8-slot kernels blend
@@ -1122,20 +1135,12 @@ fn walk_src<L: Lanes, S: VertexSource, const K: usize, const MODE: u8>(
                 st.ws[0][l] = 1.0;
             }
         }
-        if signed {
-            match flips {
-                Some(t) => L::align_signs_table::<K>(t, &mut st),
-                None => align_signs::<L, K>(table, &mut st),
-            }
-        }
-        let f = blend_used::<L, K>(
+        let f = aligned_blend::<L, K>(
+            flips,
             skip,
-            table,
-            cols,
-            joints,
-            fields,
+            (table, cols, joints, fields),
             (signed, hi),
-            &st,
+            &mut st,
             &mut rows,
         );
         let z = [L::zero(); 3];
