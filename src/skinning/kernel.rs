@@ -595,19 +595,10 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MO
 ) {
     // Fields 8.. (LBS's third row, DQS's scale and weight sum) blended and transposed only
     // where they are read.
-    let scaled = MODE == DQS_SCALED || MODE == DQS_SCALED_SIGNED;
-    let hi = MODE == LBS || scaled;
-    let signed = MODE == DQS_SIGNED || MODE == DQS_SCALED_SIGNED;
-    let fields = match MODE {
-        LBS => 12,
-        _ if scaled => 10,
-        _ => 8,
-    };
+    let (scaled, hi, signed, fields) = mode_shape(MODE);
     let rigid = matches!(pal, Pal::Lbs(p) if p.rigid);
-    let skip = skips_zero_slots(pal, signed);
     let mut rows = [Row([0.0f32; ROW]); MAX_LANES];
     let mut st = Staged::new(last);
-    let joints = last as usize + 1;
     // The sign table where it pays, on this kernel's stack (built in place: `tbl` is
     // only written in the branch that borrows it).
     let tbl;
@@ -616,6 +607,12 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MO
         Some(&tbl)
     } else {
         None
+    };
+    let bl = Blender {
+        flips,
+        skip: skips_zero_slots(pal, signed),
+        tab: (table, cols, last as usize + 1, fields),
+        sh: (signed, hi),
     };
     // Slots `k..K` (3 slots in the 4-slot kernel, 5 to 7 in the 8-slot one) stay weight 0;
     // their offsets are staged from the chunk's repeated slot (whole vectors: a constant
@@ -661,14 +658,7 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MO
                 }
             }
         }
-        let f = aligned_blend::<L, K>(
-            flips,
-            skip,
-            (table, cols, joints, fields),
-            (signed, hi),
-            &mut st,
-            &mut rows,
-        );
+        let f = bl.blend::<L, K>(&mut st, &mut rows);
         let p = [ld(pos[0], i, end), ld(pos[1], i, end), ld(pos[2], i, end)];
         let nv = match nrm_in {
             Some(s) => [ld(s[0], i, end), ld(s[1], i, end), ld(s[2], i, end)],
@@ -766,25 +756,50 @@ fn skips_zero_slots(pal: Pal<'_>, signed: bool) -> bool {
         }
 }
 
-/// One staged vector's blended fields ([`walk`] and [`walk_src`]): in the signed kernels
-/// Kavan's alignment first (by the call's sign table where it built one, else by the dots),
-/// then [`blend_used`]; `(table, cols, joints, fields)` and `(signed, hi)` as [`blend`]'s.
+/// `(scaled, hi, signed, fields)` of a kernel mode: DQS with scales, fields past 8 read,
+/// Kavan's sign alignment, the fields blended (LBS 12, scaled DQS 10, DQS 8).
 #[inline(always)]
-fn aligned_blend<L: Lanes, const K: usize>(
-    flips: Option<&SignTable>,
+const fn mode_shape(mode: u8) -> (bool, bool, bool, usize) {
+    let scaled = mode == DQS_SCALED || mode == DQS_SCALED_SIGNED;
+    let signed = mode == DQS_SIGNED || mode == DQS_SCALED_SIGNED;
+    let fields = if mode == LBS {
+        12
+    } else if scaled {
+        10
+    } else {
+        8
+    };
+    (scaled, mode == LBS || scaled, signed, fields)
+}
+
+/// How [`walk`] and [`walk_src`] get one staged vector's blended fields: the call's sign
+/// table (if it built one), whether vectors may skip slots of zero weight
+/// ([`skips_zero_slots`]), `(table, cols, joints, fields)` and `(signed, hi)` as [`blend`]'s.
+struct Blender<'a> {
+    flips: Option<&'a SignTable>,
     skip: bool,
-    (table, cols, joints, fields): (&[Row], Option<&Columns>, usize, usize),
-    (signed, hi): (bool, bool),
-    st: &mut Staged,
-    rows: &mut [Row; MAX_LANES],
-) -> [L; ROW] {
-    if signed {
-        match flips {
-            Some(t) => L::align_signs_table::<K>(t, st),
-            None => align_signs::<L, K>(table, st),
+    tab: (&'a [Row], Option<&'a Columns>, usize, usize),
+    sh: (bool, bool),
+}
+
+impl Blender<'_> {
+    /// In the signed kernels Kavan's alignment first (by the sign table where there is
+    /// one, else by the dots), then [`blend_used`].
+    #[inline(always)]
+    fn blend<L: Lanes, const K: usize>(
+        &self,
+        st: &mut Staged,
+        rows: &mut [Row; MAX_LANES],
+    ) -> [L; ROW] {
+        let (table, cols, joints, fields) = self.tab;
+        if self.sh.0 {
+            match self.flips {
+                Some(t) => L::align_signs_table::<K>(t, st),
+                None => align_signs::<L, K>(table, st),
+            }
         }
+        blend_used::<L, K>(self.skip, table, cols, joints, fields, self.sh, st, rows)
     }
-    blend_used::<L, K>(skip, table, cols, joints, fields, (signed, hi), st, rows)
 }
 
 /// [`blend`] over the slots one vector uses: with `skip`, the 4- and 8-slot kernels blend
@@ -1101,19 +1116,10 @@ fn walk_src<L: Lanes, S: VertexSource, const K: usize, const MODE: u8>(
     io: &mut S,
     n: usize,
 ) {
-    let scaled = MODE == DQS_SCALED || MODE == DQS_SCALED_SIGNED;
-    let hi = MODE == LBS || scaled;
-    let signed = MODE == DQS_SIGNED || MODE == DQS_SCALED_SIGNED;
-    let fields = match MODE {
-        LBS => 12,
-        _ if scaled => 10,
-        _ => 8,
-    };
+    let (scaled, hi, signed, fields) = mode_shape(MODE);
     let rigid = matches!(pal, Pal::Lbs(p) if p.rigid);
-    let skip = skips_zero_slots(pal, signed);
     let mut rows = [Row([0.0f32; ROW]); MAX_LANES];
     let mut st = Staged::new(last);
-    let joints = last as usize + 1;
     // The sign table where it pays, on this kernel's stack (built in place: `tbl` is
     // only written in the branch that borrows it).
     let tbl;
@@ -1122,6 +1128,12 @@ fn walk_src<L: Lanes, S: VertexSource, const K: usize, const MODE: u8>(
         Some(&tbl)
     } else {
         None
+    };
+    let bl = Blender {
+        flips,
+        skip: skips_zero_slots(pal, signed),
+        tab: (table, cols, last as usize + 1, fields),
+        sh: (signed, hi),
     };
     let used = k.min(K);
     let plan = io.plan();
@@ -1135,14 +1147,7 @@ fn walk_src<L: Lanes, S: VertexSource, const K: usize, const MODE: u8>(
                 st.ws[0][l] = 1.0;
             }
         }
-        let f = aligned_blend::<L, K>(
-            flips,
-            skip,
-            (table, cols, joints, fields),
-            (signed, hi),
-            &mut st,
-            &mut rows,
-        );
+        let f = bl.blend::<L, K>(&mut st, &mut rows);
         let z = [L::zero(); 3];
         let (p, nv, _) = if MODE == LBS {
             lbs_vector(&f, rigid, p, nv, z, nrm, false)
