@@ -572,6 +572,29 @@ fn ld<L: Lanes>(s: &[f32], i: usize, end: usize) -> L {
     }
 }
 
+/// `let $bl = Blender { .. }` for a kernel call of `$n` vertices at lane type `$L` with
+/// `$K` slots, its sign table (where [`sign_table_pays`]) on the calling kernel's stack:
+/// built in place, the local being written only in the branch that borrows it (a macro, so
+/// the table lives in the caller's frame, as [`walk`] and [`walk_src`] need).
+macro_rules! blender {
+    ($bl:ident, $L:ty, $K:expr, $n:expr, ($pal:expr, $table:expr, $cols:expr, $last:expr),
+     ($signed:expr, $hi:expr, $fields:expr)) => {
+        let tbl;
+        let flips = if sign_table_pays::<$L>($signed, $table.len(), $n, $K) {
+            tbl = SignTable::new::<$L>($table);
+            Some(&tbl)
+        } else {
+            None
+        };
+        let $bl = Blender {
+            flips,
+            skip: skips_zero_slots($pal, $signed),
+            tab: ($table, $cols, $last as usize + 1, $fields),
+            sh: ($signed, $hi),
+        };
+    };
+}
+
 /// What [`walk`] reads besides the chunk: the palette, its table and columns, the last
 /// joint, whether normals and tangents are written, and the slots used.
 type WalkArgs<'a> = (
@@ -599,21 +622,7 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MO
     let rigid = matches!(pal, Pal::Lbs(p) if p.rigid);
     let mut rows = [Row([0.0f32; ROW]); MAX_LANES];
     let mut st = Staged::new(last);
-    // The sign table where it pays, on this kernel's stack (built in place: `tbl` is
-    // only written in the branch that borrows it).
-    let tbl;
-    let flips = if sign_table_pays::<L>(signed, table.len(), n, K) {
-        tbl = SignTable::new::<L>(table);
-        Some(&tbl)
-    } else {
-        None
-    };
-    let bl = Blender {
-        flips,
-        skip: skips_zero_slots(pal, signed),
-        tab: (table, cols, last as usize + 1, fields),
-        sh: (signed, hi),
-    };
+    blender!(bl, L, K, n, (pal, table, cols, last), (signed, hi, fields));
     // Slots `k..K` (3 slots in the 4-slot kernel, 5 to 7 in the 8-slot one) stay weight 0;
     // their offsets are staged from the chunk's repeated slot (whole vectors: a constant
     // slot count, so the slot loop unrolls).
@@ -1120,21 +1129,7 @@ fn walk_src<L: Lanes, S: VertexSource, const K: usize, const MODE: u8>(
     let rigid = matches!(pal, Pal::Lbs(p) if p.rigid);
     let mut rows = [Row([0.0f32; ROW]); MAX_LANES];
     let mut st = Staged::new(last);
-    // The sign table where it pays, on this kernel's stack (built in place: `tbl` is
-    // only written in the branch that borrows it).
-    let tbl;
-    let flips = if sign_table_pays::<L>(signed, table.len(), n, K) {
-        tbl = SignTable::new::<L>(table);
-        Some(&tbl)
-    } else {
-        None
-    };
-    let bl = Blender {
-        flips,
-        skip: skips_zero_slots(pal, signed),
-        tab: (table, cols, last as usize + 1, fields),
-        sh: (signed, hi),
-    };
+    blender!(bl, L, K, n, (pal, table, cols, last), (signed, hi, fields));
     let used = k.min(K);
     let plan = io.plan();
     let mut i = 0;
