@@ -18,7 +18,7 @@ use super::kernel::{with_dq_table, Chunk, Out, Pal, Work};
 use super::palette::{DqPalette, MatrixPalette};
 use super::skin::{JointIndices, Skin, Weights};
 use crate::error::Error;
-use crate::kernel::lanes::{Lanes, MAX_LANES};
+use crate::kernel::lanes::{Lanes, WindowPlan, MAX_LANES};
 use crate::par::{Cost, Split};
 use crate::Engine;
 use glam::Vec3;
@@ -164,10 +164,11 @@ impl Sink for &mut [f32] {
     where
         Self: 's,
     {
-        match Window8::offset(l) {
-            Some(at) => Ok(Window8 {
+        let first = |at: usize| self.as_ptr() as usize + at.saturating_mul(4);
+        match Window8::offset(l).and_then(|at| Some((at, WindowPlan::new(l.stride, first(at))?))) {
+            Some((at, plan)) => Ok(Window8 {
                 buf: self,
-                stride: l.stride,
+                plan,
                 at,
                 n,
             }),
@@ -315,7 +316,8 @@ impl<S: Sink> Out for Strided<S> {
 /// a vector, so a kernel's store is the window store and nothing else.
 pub(crate) struct Window8<'a> {
     buf: &'a mut [f32],
-    stride: usize,
+    /// The stride and the store, chosen once a call.
+    plan: WindowPlan,
     /// The position's offset (the normal's is 4 more).
     at: usize,
     n: usize,
@@ -340,19 +342,19 @@ impl Split for Window8<'_> {
     #[inline]
     fn split_at(self, mid: usize) -> (Self, Self) {
         let mid = mid.min(self.n);
-        let cut = mid.saturating_mul(self.stride).min(self.buf.len());
+        let cut = mid.saturating_mul(self.plan.stride()).min(self.buf.len());
         let (a, b) = self.buf.split_at_mut(cut);
-        let (stride, at) = (self.stride, self.at);
+        let (plan, at) = (self.plan, self.at);
         (
             Window8 {
                 buf: a,
-                stride,
+                plan,
                 at,
                 n: mid,
             },
             Window8 {
                 buf: b,
-                stride,
+                plan,
                 at,
                 n: self.n - mid,
             },
@@ -375,11 +377,11 @@ impl Out for Window8<'_> {
     }
     #[inline(always)]
     fn put<L: Lanes>(&mut self, i: usize, end: usize, p: [L; 3], n: [L; 3], _t: [L; 4]) {
-        let at = i * self.stride + self.at;
-        L::store_floats3x2(p, n, &mut self.buf[at..], self.stride, end - i);
+        let at = i * self.plan.stride() + self.at;
+        L::store_window8(p, n, &mut self.buf[at..], end - i, &self.plan);
     }
     fn put_one(&mut self, i: usize, p: Vec3, n: Option<Vec3>, _t: Option<[f32; 4]>) {
-        let at = i * self.stride + self.at;
+        let at = i * self.plan.stride() + self.at;
         self.buf[at..at + 3].copy_from_slice(&p.to_array());
         if let Some(n) = n {
             self.buf[at + 4..at + 7].copy_from_slice(&n.to_array());

@@ -115,6 +115,68 @@ impl Staged {
 }
 // ---- (end of staging from record words) ----------------------------------------------------
 
+// ---- Position + normal windows, planned once a call -----------------------------------------
+/// How a call's 8-float position + normal windows are stored (see
+/// [`SkinLanes::store_window8`]): the stride, the span of a whole vector's windows, and which
+/// store fits the buffer's alignment, decided once a call rather than once a vector. Its
+/// fields are private and set only by [`new`](Self::new), so `span` is always
+/// `7 * stride + 8` and the stride-8 modes always have stride 8 (what the AVX2 store relies
+/// on after one comparison of `span` with the slice's length).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct WindowPlan {
+    stride: usize,
+    span: usize,
+    mode: WindowMode,
+}
+
+/// [`WindowPlan`]'s choice of store.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum WindowMode {
+    /// Records of 8 floats back to back, the windows 32-byte aligned (or at any address
+    /// other than 16 bytes past a 32-byte boundary).
+    Stride8,
+    /// Records of 8 floats back to back, the windows 16 bytes past a 32-byte boundary (a
+    /// `Vec<f32>` from the system allocator often is): the aligned halves of two records.
+    Stride8Shifted,
+    /// Any stride of at least 8 floats.
+    Any,
+}
+
+impl WindowPlan {
+    /// The plan for windows `stride` floats apart (at least 8) whose first window starts at
+    /// address `first` (only its alignment is used: any address is sound); `None` when the
+    /// stride is below 8 or a vector's span overflows.
+    #[inline]
+    pub(crate) fn new(stride: usize, first: usize) -> Option<Self> {
+        if stride < 8 {
+            return None;
+        }
+        let span = stride.checked_mul(7)?.checked_add(8)?;
+        let mode = match (stride, first % 32) {
+            (8, 16) => WindowMode::Stride8Shifted,
+            (8, _) => WindowMode::Stride8,
+            _ => WindowMode::Any,
+        };
+        Some(Self { stride, span, mode })
+    }
+    /// Floats from one window to the next.
+    #[inline(always)]
+    pub(crate) fn stride(&self) -> usize {
+        self.stride
+    }
+    /// Floats a whole vector's windows span: `7 * stride + 8`.
+    #[inline(always)]
+    pub(crate) fn span(&self) -> usize {
+        self.span
+    }
+    /// The store chosen for the buffer's stride and alignment.
+    #[inline(always)]
+    pub(crate) fn mode(&self) -> WindowMode {
+        self.mode
+    }
+}
+// ---- (end of position + normal windows) ------------------------------------------------------
+
 // ---- Kavan's sign alignment by a table of joint pairs ---------------------------------------
 /// Joints up to which the signed DQS kernels may align signs by a [`SignTable`] (one lookup a
 /// lane and slot) instead of gathering every slot's real parts and taking its dot with the
@@ -483,6 +545,19 @@ pub(crate) trait SkinLanes: Copy {
         }
         Self::store_floats3(p, s, stride, m);
         Self::store_floats3(n, &mut s[4..], stride, m);
+    }
+    /// [`store_floats3x2`](Self::store_floats3x2) into the windows a [`WindowPlan`] checked
+    /// once a call: lanes `0..m` of `p` as `s[l * plan.stride()..][..3]` and of `n` 4 floats
+    /// on, floats 3 and 7 of each window as they were. Panics unless `m == 0` or
+    /// `(m - 1) * plan.stride() + 7 <= s.len()`. This version: `store_floats3x2`; the AVX2
+    /// one tests only `m` and the plan's span for a whole vector, then takes the store the
+    /// plan chose (stride 8, aligned or 16 bytes past a 32-byte boundary, or any stride).
+    #[inline(always)]
+    fn store_window8(p: [Self; 3], n: [Self; 3], s: &mut [f32], m: usize, plan: &WindowPlan)
+    where
+        Self: Lanes,
+    {
+        Self::store_floats3x2(p, n, s, plan.stride(), m);
     }
     // ---- Record stores of the interleaved path ----------------------------------------------
     /// A position and a normal as six consecutive little-endian `f32`s a record: lanes `0..m`

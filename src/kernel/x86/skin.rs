@@ -9,7 +9,9 @@ use core::arch::x86::*;
 use core::arch::x86_64::*;
 
 use super::{F32x16, F32x8};
-use crate::kernel::lanes::{self, Lanes, SignTable, SkinKernel, SkinLanes, Staged, ROW, SLOTS};
+use crate::kernel::lanes::{
+    self, Lanes, SignTable, SkinKernel, SkinLanes, Staged, WindowMode, WindowPlan, ROW, SLOTS,
+};
 
 /// Joints up to which the AVX2 skinning kernels read the palette by field from registers
 /// ([`SkinLanes::lookup`]) rather than blending rows: 0, rows always. The lookup costs `2 T`
@@ -61,6 +63,31 @@ impl SkinLanes for F32x8 {
                 store_pos_nrm8_shifted(p, n, a);
             } else {
                 store_pos_nrm8(p, n, a, 8);
+            }
+        }
+    }
+    /// One comparison of `m` and one of the plan's span with `s` for a whole vector, then the
+    /// store the plan chose ([`store_pos_nrm8`] or [`store_pos_nrm8_shifted`]); else the two
+    /// 3-float stores.
+    #[inline(always)]
+    fn store_window8(p: [Self; 3], n: [Self; 3], s: &mut [f32], m: usize, plan: &WindowPlan) {
+        if m < 8 || plan.span() > s.len() {
+            if m > 0 {
+                Self::store_floats3(p, s, plan.stride(), m);
+                Self::store_floats3(n, &mut s[4..], plan.stride(), m);
+            }
+            return;
+        }
+        let a = s.as_mut_ptr();
+        // SAFETY: AVX present (module docs); record `l < 8` reads and writes floats
+        // `l * stride..l * stride + 8`, inside `s`: the plan's span `7 * stride + 8` is at
+        // most `s.len()` (checked above; `WindowPlan::new` sets it so), and its stride-8
+        // modes have stride 8 (the same 64 floats from `a`).
+        unsafe {
+            match plan.mode() {
+                WindowMode::Stride8Shifted => store_pos_nrm8_shifted(p, n, a),
+                WindowMode::Stride8 => store_pos_nrm8(p, n, a, 8),
+                WindowMode::Any => store_pos_nrm8(p, n, a, plan.stride()),
             }
         }
     }
