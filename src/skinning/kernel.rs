@@ -93,6 +93,44 @@ pub(crate) trait Out: Split {
     fn put<L: Lanes>(&mut self, i: usize, end: usize, p: [L; 3], n: [L; 3], t: [L; 4]);
     /// Vertex `i` of the results, from the oracle.
     fn put_one(&mut self, i: usize, p: Vec3, n: Option<Vec3>, t: Option<[f32; 4]>);
+    /// What a kernel's loop over vertices `0..n` (`n <= len()`) writes through: for SoA
+    /// columns, the columns cut to exactly `n` as locals (so a vector's `i..end`, `end <= n`,
+    /// needs no bounds test of its own, and the columns are not reloaded through `self`
+    /// every vector); for the other outputs, `self`.
+    type Cursor<'b>: Put
+    where
+        Self: 'b;
+    /// The [`Cursor`](Self::Cursor) over vertices `0..n`.
+    fn cursor(&mut self, n: usize) -> Self::Cursor<'_>;
+}
+
+/// One vector's results into an output ([`Out::put`]), through its [`Out::Cursor`].
+pub(crate) trait Put {
+    /// As [`Out::put`].
+    fn put<L: Lanes>(&mut self, i: usize, end: usize, p: [L; 3], n: [L; 3], t: [L; 4]);
+}
+
+impl<T: Out> Put for &mut T {
+    #[inline(always)]
+    fn put<L: Lanes>(&mut self, i: usize, end: usize, p: [L; 3], n: [L; 3], t: [L; 4]) {
+        T::put::<L>(self, i, end, p, n, t);
+    }
+}
+
+/// [`Soa`]'s [`Out::Cursor`]: its columns cut to the loop's vertices.
+pub(crate) struct SoaCursor<'b> {
+    pos: [&'b mut [f32]; 3],
+    nrm: Option<[&'b mut [f32]; 3]>,
+}
+
+impl Put for SoaCursor<'_> {
+    #[inline(always)]
+    fn put<L: Lanes>(&mut self, i: usize, end: usize, p: [L; 3], n: [L; 3], _t: [L; 4]) {
+        store_out(&mut self.pos, p, i, end);
+        if let Some(o) = self.nrm.as_mut() {
+            store_out(o, n, i, end);
+        }
+    }
 }
 
 /// SoA output columns: positions and, optionally, normals.
@@ -144,6 +182,21 @@ impl Out for Soa<'_> {
             for c in 0..3 {
                 o[c][i] = n[c];
             }
+        }
+    }
+    type Cursor<'b>
+        = SoaCursor<'b>
+    where
+        Self: 'b;
+    #[inline(always)]
+    fn cursor(&mut self, n: usize) -> SoaCursor<'_> {
+        let [a, b, c] = &mut self.pos;
+        SoaCursor {
+            pos: [&mut a[..n], &mut b[..n], &mut c[..n]],
+            nrm: self
+                .nrm
+                .as_mut()
+                .map(|[a, b, c]| [&mut a[..n], &mut b[..n], &mut c[..n]]),
         }
     }
 }
@@ -576,6 +629,29 @@ fn ld<L: Lanes>(s: &[f32], i: usize, end: usize) -> L {
 /// `$K` slots, its sign table (where [`sign_table_pays`]) on the calling kernel's stack:
 /// built in place, the local being written only in the branch that borrows it (a macro, so
 /// the table lives in the caller's frame, as [`walk`] and [`walk_src`] need).
+/// `$body` once for each slot `$s` below `$k` (at most [`SLOTS`]), `$s` a constant in each
+/// copy: the kernels' per-slot steps over arrays of columns, which a loop over a variable
+/// slot would keep in memory (and test every vector).
+macro_rules! each_slot {
+    ($s:ident, $k:expr, $body:block) => {{
+        const { assert!($k <= 8 && SLOTS == 8) };
+        each_slot!(@one $s, $k, $body, 0);
+        each_slot!(@one $s, $k, $body, 1);
+        each_slot!(@one $s, $k, $body, 2);
+        each_slot!(@one $s, $k, $body, 3);
+        each_slot!(@one $s, $k, $body, 4);
+        each_slot!(@one $s, $k, $body, 5);
+        each_slot!(@one $s, $k, $body, 6);
+        each_slot!(@one $s, $k, $body, 7);
+    }};
+    (@one $s:ident, $k:expr, $body:block, $v:literal) => {
+        if $v < $k {
+            let $s: usize = $v;
+            $body
+        }
+    };
+}
+
 macro_rules! blender {
     ($bl:ident, $L:ty, $K:expr, $n:expr, ($pal:expr, $table:expr, $cols:expr, $last:expr),
      ($signed:expr, $hi:expr, $fields:expr)) => {
@@ -630,11 +706,14 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MO
     // The columns as locals (not reloaded through `c` every vector), each cut to exactly
     // `n` (`drive` checked they hold that many): a vector's `i..end` (`end <= n`) then needs
     // no bounds test of its own.
+    // Slot by slot with a constant index (`each_slot!`), so the arrays can live in registers
+    // and their lengths stay known to be `n` (a loop over `s` kept them in memory and
+    // tested each slot's two slices every vector).
     let (mut idx, mut wts) = (c.idx, c.w);
-    for s in 0..K {
+    each_slot!(s, K, {
         idx[s] = &idx[s][..n];
         wts[s] = &wts[s][..n];
-    }
+    });
     let pos = [&c.pos[0][..n], &c.pos[1][..n], &c.pos[2][..n]];
     let nrm_in = match c.nrm {
         Some(s) if nrm => Some([&s[0][..n], &s[1][..n], &s[2][..n]]),
@@ -644,23 +723,25 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MO
         Some(s) if tan => Some([&s[0][..n], &s[1][..n], &s[2][..n], &s[3][..n]]),
         _ => None,
     };
+    let mut out = c.out.cursor(n);
     let mut i = 0;
     while i < n {
         let end = (i + L::N).min(n);
         let m = end - i;
         if m == L::N {
-            for s in 0..K {
+            each_slot!(s, K, {
                 st.stage_offsets(s, L::N, &idx[s][i..end]);
                 if s < used {
                     W::to_f32s(&wts[s][i..end], &mut st.ws[s][..L::N]);
                 }
-            }
+            });
         } else {
             // The last, partial vector: padding lanes are joint 0 with weight 1 (a valid
-            // vertex: no lane computes on garbage or divides by zero).
+            // vertex: no lane computes on garbage or divides by zero). (From `c`'s columns:
+            // a slot index that is not a constant would keep `idx` and `wts` in memory.)
             st.clear();
             for s in 0..used {
-                let (ix, wx) = (&idx[s][i..end], &wts[s][i..end]);
+                let (ix, wx) = (&c.idx[s][i..end], &c.w[s][i..end]);
                 for l in 0..m {
                     st.set_offset(s, l, ix[l].into());
                     st.ws[s][l] = wx[l].to_f32();
@@ -688,7 +769,7 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MO
         } else {
             dqs_vector(&f, !scaled, p, nv, t3, nrm, tan)
         };
-        c.out.put::<L>(i, end, p, nv, [t3[0], t3[1], t3[2], tv[3]]);
+        out.put::<L>(i, end, p, nv, [t3[0], t3[1], t3[2], tv[3]]);
         i = end;
     }
 }

@@ -308,6 +308,14 @@ impl<S: Sink> Out for Strided<S> {
             }
         }
     }
+    type Cursor<'b>
+        = &'b mut Self
+    where
+        Self: 'b;
+    #[inline(always)]
+    fn cursor(&mut self, _n: usize) -> &mut Self {
+        self
+    }
 }
 
 /// Skinned positions and normals into a float buffer whose layout puts the normal 4 floats
@@ -386,6 +394,14 @@ impl Out for Window8<'_> {
         if let Some(n) = n {
             self.buf[at + 4..at + 7].copy_from_slice(&n.to_array());
         }
+    }
+    type Cursor<'b>
+        = &'b mut Self
+    where
+        Self: 'b;
+    #[inline(always)]
+    fn cursor(&mut self, _n: usize) -> &mut Self {
+        self
     }
 }
 
