@@ -420,3 +420,95 @@ fn sign_table_call_follows_kavan() {
         }
     }
 }
+
+/// The sign table's bit rows (one `u64` a pivot joint, read in two 32-bit halves by AVX2)
+/// on a spread palette of 64 joints (random signs): vertices whose joints are only those
+/// either side of the halves (30, 31 | 32, 33) and the ends (0, 63), the pivot in any slot
+/// (zero and `-0` weights before it, on any of those joints), 2, 4 and 8 influences, u8 and
+/// u16 indices. A call large enough for the table against the same vertices 7 at a time (too
+/// few for it: the per-vertex dots), bit for bit, every backend, serial and split; and
+/// against the f64 Kavan blend.
+#[test]
+fn sign_table_bit_halves_and_late_pivots() {
+    let mut r = Rng(3131);
+    let mats = palette(&mut r, 64, 3.1);
+    let dqs: Vec<DualQuat> = DqPalette::from_affines(&mats)
+        .unwrap()
+        .dual_quats()
+        .iter()
+        .map(|&d| if r.next_u64() % 2 == 0 { -d } else { d })
+        .collect();
+    let pal = DqPalette::from_dual_quats(&dqs).unwrap();
+    assert!(!pal.is_coherent());
+    let edge = [0u16, 30, 31, 32, 33, 62, 63];
+    let n = 16000;
+    let pos: Vec<Vec3> = (0..n).map(|_| v3(&mut r, 2.0)).collect();
+    for (case, k) in [2usize, 4, 8].into_iter().enumerate() {
+        let mut jj = vec![[0u16; 8]; n];
+        let mut ww = vec![[0f32; 8]; n];
+        for i in 0..n {
+            // The pivot: slot `p` (every slot before it weight +0 or -0).
+            let p = below(&mut r, k);
+            for s in 0..8 {
+                jj[i][s] = edge[below(&mut r, edge.len())];
+                ww[i][s] = if s >= k {
+                    0.0
+                } else if s < p {
+                    if r.next_u64() % 2 == 0 {
+                        -0.0
+                    } else {
+                        0.0
+                    }
+                } else if s > p && r.next_u64() % 4 == 0 {
+                    // Zero weights after the pivot too (aligned like any other).
+                    -0.0
+                } else {
+                    r.range(0.05, 1.0) as f32
+                };
+            }
+        }
+        let u16_idx = case % 2 == 1;
+        let whole = skin(&pos, &jj, &ww, k, u16_idx, false);
+        assert_eq!(whole.influences(), k);
+        for be in Backend::available() {
+            for e in [Engine::new().serial(), Engine::new().parallel()] {
+                let e = e.with_backend(be).unwrap();
+                let got = run(&e, &whole, None, Some(&pal));
+                let (mut p, mut q) = (Vec::new(), Vec::new());
+                for c in (0..n).step_by(7) {
+                    let m = 7.min(n - c);
+                    let part = skin(
+                        &pos[c..c + m],
+                        &jj[c..c + m],
+                        &ww[c..c + m],
+                        k,
+                        u16_idx,
+                        false,
+                    );
+                    let v = run(&e, &part, None, Some(&pal));
+                    p.extend_from_slice(&v[..3 * m]);
+                    q.extend_from_slice(&v[3 * m..]);
+                }
+                p.extend(q);
+                assert!(
+                    got == p,
+                    "{be} k {k}: the whole call and the 7-vertex calls differ"
+                );
+                for i in (0..n).step_by(5) {
+                    let j: Vec<usize> = jj[i][..k].iter().map(|&x| usize::from(x)).collect();
+                    let want = kavan(pal.dual_quats(), &j, &ww[i][..k], pos[i]);
+                    let got = Vec3::new(
+                        f32::from_bits(got[3 * i]),
+                        f32::from_bits(got[3 * i + 1]),
+                        f32::from_bits(got[3 * i + 2]),
+                    )
+                    .as_dvec3();
+                    assert!(
+                        (got - want).abs().max_element() < 5e-5,
+                        "{be} k {k} vertex {i}: {got} vs {want}"
+                    );
+                }
+            }
+        }
+    }
+}

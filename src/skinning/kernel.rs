@@ -700,14 +700,16 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MO
 /// that is a part of an engine call). Both ways give the same weights bit for bit
 /// (`SignTable`), so the choice never changes a result.
 ///
-/// The rule, `n (k - 1) >= 3 J² + 2048`, from the AMD EPYC (Zen 3, AVX2, 64 joints, 4
-/// slots): a lookup saved ~9 instructions a vertex (71 -> 62) but, its gathers being slow,
-/// only ~0.35 ns of ~7.9 (about a cycle a vertex, a third of one a slot); the table costs
-/// ~2.3 instructions (~1 cycle) an entry plus zeroing its 16 KiB (~500 cycles). 64 joints:
-/// from ~4800 vertices of 4 slots; 16 joints: ~1000.
+/// The rule, `n (k - 1) >= 5 J² / N + 512` (`N` the lanes), fitted by timing on the AMD EPYC
+/// (Zen 3, AVX2, 64 joints, 4 slots, the spread palette, table forced on and off): the bit
+/// table's build (`J` rows of `J / N` dots and a `vmovmskps` each, ~6,700 instructions at 64
+/// joints, ~0.8 µs) against a saving of ~9.4 instructions, ~1.3 ns, a vertex (67.0 -> 57.6
+/// instructions; 8.9 -> 7.6 ns) broke even at 600 to 1,000 vertices; the portable backend
+/// (`N = 4`, one lane at a time) at ~2,000 (~3 µs against ~1.6 ns a vertex). 64 joints,
+/// 4 slots: from 1,024 vertices on AVX2, 1,878 portable; 16 joints: 224 and 278.
 #[inline(always)]
 fn sign_table_pays<L: Lanes>(signed: bool, j: usize, n: usize, k: usize) -> bool {
-    signed && L::SIGN_TABLE && j <= SIGN_JOINTS && n * k.saturating_sub(1) >= 3 * j * j + 2048
+    signed && L::SIGN_TABLE && j <= SIGN_JOINTS && n * k.saturating_sub(1) >= 5 * j * j / L::N + 512
 }
 
 /// Kavan's sign alignment of one staged vector: `st.sws` from `st.ws` and the rows' real
@@ -1553,7 +1555,7 @@ mod tests {
         }
 
         let mut s = 31u64;
-        for joints in [1usize, 2, 5, 16, 17, 33, 63, 64] {
+        for joints in [1usize, 2, 5, 16, 17, 31, 32, 33, 63, 64] {
             let mut table: Vec<Row> = (0..joints)
                 .map(|_| {
                     let mut r = Row([0.0; ROW]);
@@ -1592,8 +1594,15 @@ mod tests {
                 let mut x = Staged::new(joints as u32 - 1);
                 for sl in 0..SLOTS {
                     for l in 0..MAX_LANES {
-                        // Joints up to 3 past the palette: clamped to its last.
-                        let j = ((lcg(&mut s) + 1.0) * 0.5 * (joints + 3) as f32) as u32;
+                        // Joints up to 3 past the palette: clamped to its last. Every
+                        // fifth vector only the joints either side of the bit table's
+                        // halves (31 | 32) and its ends (0, 63), where the palette has them.
+                        let u = (lcg(&mut s) + 1.0) * 0.5;
+                        let j = if v % 5 == 3 {
+                            [0u32, 30, 31, 32, 33, 62, 63][(u * 6.99) as usize]
+                        } else {
+                            (u * (joints + 3) as f32) as u32
+                        };
                         x.set_offset(sl, l, j);
                         let r = lcg(&mut s);
                         x.ws[sl][l] = match v % 4 {

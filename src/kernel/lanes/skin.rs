@@ -121,21 +121,20 @@ impl Staged {
 /// pivot's.
 pub(crate) const SIGN_JOINTS: usize = 64;
 
-/// Kavan's flip of every ordered pair of a small palette's joints, for one kernel call:
-/// entry `(a << shift) | b` is `-0.0` where the real part of joint `b` has a negative dot with
-/// joint `a`'s (`a` the pivot), `+0.0` otherwise (a sign bit to XOR into `b`'s weight). The
-/// dot is the signed kernels' own, at the same lane type, the same operations in the same
-/// order with joint `b` in the slot's place and `a` in the pivot's
-/// (`q3 p3 + (q2 p2 + (q1 p1 + q0 p0))` by `mul_add`, `mul` innermost), so each entry
-/// says what the per-vertex dot says, bit for bit, NaN (never `< 0`) and `±0` included.
-/// Rows are `1 << shift` entries apart (the palette's length rounded up to a power of two,
-/// at least 16, so a vector of up to 16 lanes stores inside its row). The entries are
-/// private and written only by [`fill`](Self::fill), so every index from joints below
-/// [`joints`](Self::joints) is inside the table (what the x86 versions check once a vector).
+/// Kavan's flip of every ordered pair of a small palette's joints, for one kernel call, as
+/// bits: bit `b` of row `a` is set where the real part of joint `b` has a negative dot with
+/// joint `a`'s (`a` the pivot; the weight of `b` is then negated). The dot is the signed
+/// kernels' own, at the same lane type, the same operations in the same order with joint `b`
+/// in the slot's place and `a` in the pivot's (`q3 p3 + (q2 p2 + (q1 p1 + q0 p0))` by
+/// `mul_add`, `mul` innermost), and the bit is that vector's `d < 0` (by
+/// [`SkinLanes::neg_bits`] of the select the dot version makes), so each bit says what the
+/// per-vertex dot says, bit for bit, NaN (never `< 0`) and `±0` included. One `u64` a row
+/// ([`SIGN_JOINTS`] = 64 joints): 512 bytes, against the 16 KiB of the `f32` table of `-0.0`
+/// and `+0.0` entries this replaced. The rows are private and written only by
+/// [`new`](Self::new); bits of joints past the palette are 0 and rows past it are 0.
 #[repr(C, align(64))]
 pub(crate) struct SignTable {
-    signs: [f32; SIGN_JOINTS * SIGN_JOINTS],
-    shift: u32,
+    bits: [u64; SIGN_JOINTS],
     joints: u32,
 }
 
@@ -146,14 +145,12 @@ impl SignTable {
     pub(crate) fn new<L: Lanes>(table: &[Row]) -> Self {
         let joints = table.len();
         assert!(joints > 0 && joints <= SIGN_JOINTS && L::N <= 16);
-        let shift = joints.next_power_of_two().max(16).trailing_zeros();
+        const { assert!(SIGN_JOINTS % MAX_LANES == 0 && SIGN_JOINTS <= 64) };
         let mut t = Self {
-            signs: [0.0; SIGN_JOINTS * SIGN_JOINTS],
-            shift,
+            bits: [0; SIGN_JOINTS],
             joints: joints as u32,
         };
-        // The real parts by field (joints past the palette's zero: their entries are never
-        // read).
+        // The real parts by field (joints past the palette's zero: a dot of 0, bit 0).
         let mut re = [[0.0f32; SIGN_JOINTS]; 4];
         for (j, r) in table.iter().enumerate() {
             for (f, col) in re.iter_mut().enumerate() {
@@ -161,15 +158,16 @@ impl SignTable {
             }
         }
         let (zero, neg) = (L::zero(), L::splat(-0.0));
-        for (a, ra) in table.iter().enumerate() {
+        for (ra, row) in table.iter().zip(t.bits.iter_mut()) {
             let p = [
                 L::splat(ra.0[0]),
                 L::splat(ra.0[1]),
                 L::splat(ra.0[2]),
                 L::splat(ra.0[3]),
             ];
-            let row = &mut t.signs[a << shift..(a + 1) << shift];
+            let mut bits = 0u64;
             let mut b = 0;
+            // `b + N <= SIGN_JOINTS`: `b` a multiple of `N` (which divides 64) below it.
             while b < joints {
                 let q = [
                     L::load(&re[0][b..]),
@@ -179,27 +177,23 @@ impl SignTable {
                 ];
                 // `align_signs`'s dot: `q` the slot's real part, `p` the pivot's.
                 let d = q[3].mul_add(p[3], q[2].mul_add(p[2], q[1].mul_add(p[1], q[0].mul(p[0]))));
-                L::select(d.lt(zero), neg, zero).store(&mut row[b..]);
+                bits |= L::select(d.lt(zero), neg, zero).neg_bits() << b;
                 b += L::N;
             }
+            *row = bits;
         }
         t
     }
-    /// Entries from joint `a` (the pivot) start at `a << shift`.
-    #[inline(always)]
-    pub(crate) fn shift(&self) -> u32 {
-        self.shift
-    }
-    /// The palette's joints: every index `(a << shift) | b` with `a, b` below this is an
-    /// entry of the table.
+    /// The palette's joints: every staged joint below this has a row, and its bits below
+    /// this are its flips.
     #[inline(always)]
     pub(crate) fn joints(&self) -> u32 {
         self.joints
     }
-    /// The entries (`SIGN_JOINTS²` floats; those past the palette's rows are `+0.0`).
+    /// The rows ([`SIGN_JOINTS`] of them; those past the palette's are 0).
     #[inline(always)]
-    pub(crate) fn signs(&self) -> &[f32; SIGN_JOINTS * SIGN_JOINTS] {
-        &self.signs
+    pub(crate) fn bits(&self) -> &[u64; SIGN_JOINTS] {
+        &self.bits
     }
 }
 // ---- (end of the sign table) ----------------------------------------------------------------
@@ -333,7 +327,7 @@ pub(crate) trait SkinLanes: Copy {
     /// offsets of `st` index: `st.sws` from `st.ws`, the values the dot version
     /// (`skinning::kernel`'s `align_signs`) gives, bit for bit. Per lane, the pivot is the
     /// first slot with `0 < w`; every later slot's weight is negated (its sign bit flipped)
-    /// where the table's entry (pivot joint, slot joint) is `-0.0`; the pivot and the slots
+    /// where the table's bit (pivot joint, slot joint) is set; the pivot and the slots
     /// before it keep theirs. Every joint of `st` must be below `t.joints()` (a panic
     /// otherwise). This version: one lane at a time.
     #[allow(
@@ -345,7 +339,7 @@ pub(crate) trait SkinLanes: Copy {
     where
         Self: Lanes,
     {
-        let (signs, shift, joints) = (t.signs(), t.shift(), t.joints() as usize);
+        let (bits, joints) = (t.bits(), t.joints() as usize);
         for l in 0..Self::N {
             // The pivot's joint, once a slot with `0 < w` was seen.
             let mut pivot: Option<usize> = None;
@@ -354,7 +348,7 @@ pub(crate) trait SkinLanes: Copy {
                 assert!(j < joints);
                 let w = st.ws[s][l];
                 let flip = match pivot {
-                    Some(a) => signs[(a << shift) | j].is_sign_negative(),
+                    Some(a) => bits[a] >> j & 1 == 1,
                     None => false,
                 };
                 st.sws[s][l] = if flip { -w } else { w };
@@ -363,6 +357,21 @@ pub(crate) trait SkinLanes: Copy {
                 }
             }
         }
+    }
+    /// Bit `l` (`l < N`) set where lane `l`'s sign bit is; bits `N..` 0 (`vmovmskps` on x86).
+    /// This version: through a stack copy.
+    #[inline(always)]
+    fn neg_bits(self) -> u64
+    where
+        Self: Lanes,
+    {
+        let mut b = [0.0f32; MAX_LANES];
+        self.store(&mut b);
+        let mut m = 0u64;
+        for (l, x) in b.iter().enumerate().take(Self::N) {
+            m |= u64::from(x.is_sign_negative()) << l;
+        }
+        m
     }
     /// Joints up to which this backend's [`lookup`](Self::lookup) runs from registers (by
     /// permutes); 0 when it has no such lookup and the kernels blend rows instead.

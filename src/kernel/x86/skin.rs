@@ -76,12 +76,17 @@ impl SkinLanes for F32x8 {
     fn gather_real(table: &[lanes::Row], st: &Staged, s: usize) -> [Self; 4] {
         Self::gather_real_rows(table, st, s)
     }
-    /// Per slot one `vgatherdps` of the table's sign entries (index `pivot << shift | joint`
-    /// from the staged offsets, the pivot's joint kept by integer blends), ANDed with the
-    /// "pivot found" mask and XORed into the weight: no real parts, no dots.
+    /// The pivot's row of the bit table fetched once a vector (two `vpgatherdq`), then per
+    /// slot two variable shifts of its halves by the slot's joint: no real parts, no dots,
+    /// one gather of 4 qwords a lane quad instead of one of 8 dwords a slot.
     #[inline(always)]
     fn align_signs_table<const K: usize>(t: &SignTable, st: &mut Staged) {
-        Self::align_signs_gather::<K>(t, st);
+        Self::align_signs_bits::<K>(t, st);
+    }
+    #[inline(always)]
+    fn neg_bits(self) -> u64 {
+        // SAFETY: AVX present (module docs).
+        u64::from(unsafe { _mm256_movemask_ps(self.0) } as u32)
     }
     #[inline(always)]
     fn load_words4(bytes: &[u8], stride: usize) -> [Self; 4] {
@@ -558,58 +563,105 @@ impl F32x8 {
         }
     }
 
-    /// [`SkinLanes::align_signs_table`] for 8 lanes: the dot version's selects as bit
-    /// operations (`select(flip, -w, w)` is `w ^ (flip & -0.0)`, `neg` being that XOR).
+    /// [`SkinLanes::align_signs_table`] for 8 lanes by the bit table. Per lane the pivot is
+    /// the first slot with `0 < w` (`pos`); a slot `s` is aligned only where a slot before it
+    /// had `0 < w` ("found"), and then against that same first one, so one pivot vector (a
+    /// blend of the slots' joints, last to first) serves every slot. Its rows: two
+    /// `vpgatherdq` (lanes 0, 1, 4, 5 and 2, 3, 6, 7, so that a `vshufps` of the two gives
+    /// the rows' low and high dwords in lane order). Per slot `s >= 1`, with `j` its joint:
+    /// the half holding bit `j` (a blend on bit 5 of `j`), shifted right by `j & 31`, has the
+    /// flip in bit 0; moved to the sign bit, cleared where not found, and XORed into the
+    /// weight: `select(flip, -w, w)` bit for bit.
     #[inline(always)]
-    fn align_signs_gather<const K: usize>(t: &SignTable, st: &mut Staged) {
-        // Every staged joint is at most `st.max() / ROW`; below `t.joints()`, every index
-        // `(a << shift) | b` of two of them is an entry of the table (`SignTable`'s rows
-        // are `1 << shift >= joints` entries apart, `joints << shift` at most its length).
+    fn align_signs_bits<const K: usize>(t: &SignTable, st: &mut Staged) {
+        // Every staged joint is at most `st.max() / ROW`, below `t.joints() <= 64` (checked):
+        // a row of the table.
         assert!(st.max() / (ROW as u32) < t.joints());
-        let signs = t.signs();
-        assert!((t.joints() as usize) << t.shift() <= signs.len());
-        let base = signs.as_ptr();
-        // SAFETY: AVX2 present (module docs); every gather index is `(a << shift) | b` with
-        // `a, b` staged joints (offsets / ROW, both below `t.joints()`, checked above), so
-        // below `joints << shift <= signs.len()` (checked): every lane reads inside `signs`.
-        // The loads and stores are of `st`'s own arrays of at least 8 lanes; the offset
-        // loads read slot `s < K <= SLOTS` of `st.offs` (the `asm!` returns its pointer
-        // unchanged: it emits nothing), a `[u32; 16]` at a multiple of 64 bytes into the
-        // 64-byte aligned `Staged` (aligned for `__m256i`).
+        let bits = t.bits();
+        assert!(t.joints() as usize <= bits.len());
+        let base = bits.as_ptr().cast::<i64>();
+        // SAFETY: AVX2 present (module docs); every gather index is a staged joint (an
+        // offset / ROW, below `t.joints() <= bits.len()`, checked above), so each lane reads
+        // a row of `bits` (8-byte scale). The loads and stores are of `st`'s own arrays of
+        // at least 8 lanes; the offset loads read slot `s < K <= SLOTS` of `st.offs` (the
+        // `asm!` returns its pointer unchanged: it emits nothing), a `[u32; 16]` at a
+        // multiple of 64 bytes into the 64-byte aligned `Staged` (aligned for `__m256i`).
         unsafe {
-            let sh = _mm_cvtsi32_si128(t.shift() as i32);
             let zero = _mm256_setzero_ps();
-            let mut pw = _mm256_loadu_ps(st.ws[0].as_ptr());
-            _mm256_storeu_ps(st.sws[0].as_mut_ptr(), pw);
+            let w0 = _mm256_loadu_ps(st.ws[0].as_ptr());
+            _mm256_storeu_ps(st.sws[0].as_mut_ptr(), w0);
+            if K == 1 {
+                return;
+            }
             // Joints: offsets / ROW (a shift by 4). The offsets are read through a pointer
             // LLVM cannot see is `st.offs` (an empty `asm!` passes it through): with plain
             // (or volatile) loads of `st.offs` it took the blend's per-lane offsets
             // (`blend_fields8`'s scalar loads) out of these registers instead, by 16
             // `vpextrd`, spills and reloads a vector (~4.5 instructions a vertex).
-            const { assert!(ROW == 16) };
+            const { assert!(ROW == 16 && K <= SLOTS) };
             // (An address as `usize` through the `asm!`, which reads no memory; back to a
             // pointer by `as`, which takes the exposed provenance of `st.offs`.)
             let mut a = st.offs().as_ptr() as usize;
             core::arch::asm!("/* {0} */", inout(reg) a, options(pure, nomem, nostack, preserves_flags));
             let offs = a as *const [u32; lanes::MAX_LANES];
-            let mut pj = _mm256_srli_epi32::<4>(_mm256_load_si256(offs.cast::<__m256i>()));
-            for s in 1..K {
-                let j = _mm256_srli_epi32::<4>(_mm256_load_si256(offs.add(s).cast::<__m256i>()));
+            // (A macro, not a closure: everything inlines into the `#[target_feature]` entry.)
+            macro_rules! joint {
+                ($s:expr) => {
+                    _mm256_srli_epi32::<4>(_mm256_load_si256(offs.add($s).cast::<__m256i>()))
+                };
+            }
+            // `!(0 < w)` of slots 0..K-1 (NaN included), as integer masks.
+            let mut npos = [_mm256_setzero_si256(); SLOTS];
+            npos[0] = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_NLT_UQ>(zero, w0));
+            for s in 1..K - 1 {
                 let w = _mm256_loadu_ps(st.ws[s].as_ptr());
-                // Lanes whose pivot is found (a slot before this one had `0 < w`).
-                let found = _mm256_cmp_ps::<_CMP_LT_OQ>(zero, pw);
-                let idx = _mm256_or_si256(_mm256_sll_epi32(pj, sh), j);
-                let sg = _mm256_i32gather_ps::<4>(base, idx);
-                let flip = _mm256_and_ps(sg, found);
-                _mm256_storeu_ps(st.sws[s].as_mut_ptr(), _mm256_xor_ps(w, flip));
+                npos[s] = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_NLT_UQ>(zero, w));
+            }
+            // The pivot: the first of slots 0..K-1 with `0 < w` (lanes with none are never
+            // found, their pivot unread).
+            let mut pj = joint!(K - 2);
+            for s in (0..K - 2).rev() {
+                pj = _mm256_castps_si256(_mm256_blendv_ps(
+                    _mm256_castsi256_ps(joint!(s)),
+                    _mm256_castsi256_ps(pj),
+                    _mm256_castsi256_ps(npos[s]),
+                ));
+            }
+            // Lanes 0, 1, 4, 5 | 2, 3, 6, 7.
+            let pq = _mm256_permute4x64_epi64::<0b11_01_10_00>(pj);
+            let ga = _mm256_castsi256_ps(_mm256_i32gather_epi64::<8>(
+                base,
+                _mm256_castsi256_si128(pq),
+            ));
+            let gb = _mm256_castsi256_ps(_mm256_i32gather_epi64::<8>(
+                base,
+                _mm256_extracti128_si256::<1>(pq),
+            ));
+            let lo = _mm256_castps_si256(_mm256_shuffle_ps::<0b10_00_10_00>(ga, gb));
+            let hi = _mm256_castps_si256(_mm256_shuffle_ps::<0b11_01_11_01>(ga, gb));
+            let c31 = _mm256_set1_epi32(31);
+            // Not found before slot `s`: `npos` of every slot before it.
+            let mut nf = npos[0];
+            for s in 1..K {
+                let w = _mm256_loadu_ps(st.ws[s].as_ptr());
+                let j = joint!(s);
+                // The row's half of joint `j` (by its bit 5, moved to the sign bit), shifted
+                // by `j & 31`: counts below 32, so LLVM keeps the bare `vpsrlvd` (with
+                // counts it cannot bound it wraps the shift in a compare and a blend that
+                // give AVX2's 0 for counts of 32 and more, 4 instructions a shift).
+                let half = _mm256_castps_si256(_mm256_blendv_ps(
+                    _mm256_castsi256_ps(lo),
+                    _mm256_castsi256_ps(hi),
+                    _mm256_castsi256_ps(_mm256_slli_epi32::<26>(j)),
+                ));
+                let bit = _mm256_srlv_epi32(half, _mm256_and_si256(j, c31));
+                let flip = _mm256_andnot_si256(nf, _mm256_slli_epi32::<31>(bit));
+                _mm256_storeu_ps(
+                    st.sws[s].as_mut_ptr(),
+                    _mm256_xor_ps(w, _mm256_castsi256_ps(flip)),
+                );
                 if s + 1 < K {
-                    // Lanes not found yet take this slot as the pivot so far.
-                    pj = _mm256_castps_si256(_mm256_blendv_ps(
-                        _mm256_castsi256_ps(j),
-                        _mm256_castsi256_ps(pj),
-                        found,
-                    ));
-                    pw = _mm256_blendv_ps(w, pw, found);
+                    nf = _mm256_and_si256(nf, npos[s]);
                 }
             }
         }
