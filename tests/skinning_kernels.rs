@@ -436,7 +436,13 @@ fn sign_table_bit_halves_and_late_pivots() {
         .unwrap()
         .dual_quats()
         .iter()
-        .map(|&d| if r.next_u64() % 2 == 0 { -d } else { d })
+        .map(|&d| {
+            if r.next_u64().is_multiple_of(2) {
+                -d
+            } else {
+                d
+            }
+        })
         .collect();
     let pal = DqPalette::from_dual_quats(&dqs).unwrap();
     assert!(!pal.is_coherent());
@@ -454,12 +460,12 @@ fn sign_table_bit_halves_and_late_pivots() {
                 ww[i][s] = if s >= k {
                     0.0
                 } else if s < p {
-                    if r.next_u64() % 2 == 0 {
+                    if r.next_u64().is_multiple_of(2) {
                         -0.0
                     } else {
                         0.0
                     }
-                } else if s > p && r.next_u64() % 4 == 0 {
+                } else if s > p && r.next_u64().is_multiple_of(4) {
                     // Zero weights after the pivot too (aligned like any other).
                     -0.0
                 } else {

@@ -145,7 +145,7 @@ impl SignTable {
     pub(crate) fn new<L: Lanes>(table: &[Row]) -> Self {
         let joints = table.len();
         assert!(joints > 0 && joints <= SIGN_JOINTS && L::N <= 16);
-        const { assert!(SIGN_JOINTS % MAX_LANES == 0 && SIGN_JOINTS <= 64) };
+        const { assert!(SIGN_JOINTS.is_multiple_of(MAX_LANES) && SIGN_JOINTS <= 64) };
         let mut t = Self {
             bits: [0; SIGN_JOINTS],
             joints: joints as u32,

@@ -572,6 +572,10 @@ impl F32x8 {
     /// the half holding bit `j` (a blend on bit 5 of `j`), shifted right by `j & 31`, has the
     /// flip in bit 0; moved to the sign bit, cleared where not found, and XORed into the
     /// weight: `select(flip, -w, w)` bit for bit.
+    #[allow(
+        clippy::needless_range_loop,
+        reason = "slot-indexed parallel arrays (the masks, the staged slots)"
+    )]
     #[inline(always)]
     fn align_signs_bits<const K: usize>(t: &SignTable, st: &mut Staged) {
         // Every staged joint is at most `st.max() / ROW`, below `t.joints() <= 64` (checked):
