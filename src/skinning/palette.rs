@@ -259,22 +259,30 @@ impl DqPalette {
     /// in one hemisphere.
     pub(crate) fn build(&mut self) {
         let n = self.scratch.len();
-        self.dqs.clear();
-        self.scales.clear();
-        self.table.clear();
+        // Written in place (the lengths change only when the joint count does): one pass,
+        // no push.
+        self.dqs.resize(n, DualQuat::IDENTITY);
+        self.scales.resize(n, 1.0);
+        self.table.resize(n, Row([0.0; STRIDE]));
         let r0 = self.scratch.first().map_or(Quat::IDENTITY, |q| q.0.real);
-        for &(q, s) in &self.scratch {
-            self.dqs.push(q);
-            self.scales.push(s);
+        let mut unit = true;
+        for (((&(q, s), d), sc), row) in self
+            .scratch
+            .iter()
+            .zip(self.dqs.iter_mut())
+            .zip(self.scales.iter_mut())
+            .zip(self.table.iter_mut())
+        {
+            *d = q;
+            *sc = s;
+            unit &= s == 1.0;
             let q = if q.real.dot(r0) < 0.0 { -q } else { q };
-            let mut row = [0.0f32; STRIDE];
-            row[..4].copy_from_slice(&q.real.to_array());
-            row[4..8].copy_from_slice(&q.dual.to_array());
-            row[8] = s;
-            row[9] = 1.0;
-            self.table.push(Row(row));
+            let (a, b) = (q.real, q.dual);
+            *row = Row([
+                a.x, a.y, a.z, a.w, b.x, b.y, b.z, b.w, s, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+            ]);
         }
-        self.unit_scale = self.scales.iter().all(|&s| s == 1.0);
+        self.unit_scale = unit;
         self.coherent = coherent(&self.table);
         resize_columns(&mut self.cols, n);
         fill_columns(&mut self.cols, &self.table);

@@ -482,11 +482,7 @@ impl DqPalette {
     /// unchanged.
     pub fn update_from_local(&mut self, skeleton: &Skeleton, local: &[Trs]) -> Result<(), Error> {
         skeleton.check("local pose", local.len(), skeleton.len())?;
-        let fast = skeleton
-            .inverse_bind_sim
-            .as_deref()
-            .filter(|_| local.iter().all(|x| local_sim(x).is_some()));
-        let Some(ibm) = fast else {
+        let Some(ibm) = skeleton.inverse_bind_sim.as_deref() else {
             return self.update_slow(skeleton, local);
         };
         let model = &mut self.model;
@@ -498,19 +494,32 @@ impl DqPalette {
                 s: 1.0,
             },
         );
-        for (j, x) in local.iter().enumerate() {
-            let l = Sim {
-                r: x.rotation,
-                t: x.translation,
-                s: x.scale.x,
+        // Model space and the similarity test in one pass: a local scale that is not
+        // uniform and positive leaves for the matrix path (`model` is this call's own
+        // scratch: what it held is no result).
+        let mut sim = true;
+        for ((j, x), &parent) in local.iter().enumerate().zip(&skeleton.parents) {
+            let Some(l) = local_sim(x) else {
+                sim = false;
+                break;
             };
-            model[j] = match skeleton.parents[j] {
+            model[j] = match parent {
                 Some(p) => model[p].mul(&l),
                 None => l,
             };
         }
-        self.scratch.clear();
-        for (p, (&j, i)) in skeleton.palette_joints.iter().zip(ibm).enumerate() {
+        if !sim {
+            return self.update_slow(skeleton, local);
+        }
+        let n = skeleton.palette_len();
+        self.scratch.resize(n, (DualQuat::IDENTITY, 1.0));
+        for (p, ((&j, i), out)) in skeleton
+            .palette_joints
+            .iter()
+            .zip(ibm)
+            .zip(self.scratch.iter_mut())
+            .enumerate()
+        {
             let m = self.model[j].mul(i);
             let r = m.r.normalize();
             if !(r.is_finite() && m.t.is_finite() && m.s.is_finite() && m.s > 0.0) {
@@ -519,8 +528,7 @@ impl DqPalette {
                     reason: "non-finite or zero joint transform",
                 });
             }
-            self.scratch
-                .push((DualQuat::from_rotation_translation(r, m.t), m.s));
+            *out = (DualQuat::from_rotation_translation(r, m.t), m.s);
         }
         self.build();
         Ok(())
