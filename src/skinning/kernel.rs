@@ -648,20 +648,13 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MO
     while i < n {
         let end = (i + L::N).min(n);
         let m = end - i;
-        let f = if m == L::N {
-            // The weights first: the offsets of slots a vector then skips (`Blender::slots`,
-            // every lane at weight ±0 there) are not staged; those slots' stale offsets are
-            // never read (the blend of `from` slots reads slots `0..from` only).
-            for s in 0..used {
-                W::to_f32s(&wts[s][i..end], &mut st.ws[s][..L::N]);
-            }
-            let from = bl.slots::<L, K>(&st);
+        if m == L::N {
             for s in 0..K {
-                if s < from {
-                    st.stage_offsets(s, L::N, &idx[s][i..end]);
+                st.stage_offsets(s, L::N, &idx[s][i..end]);
+                if s < used {
+                    W::to_f32s(&wts[s][i..end], &mut st.ws[s][..L::N]);
                 }
             }
-            bl.blend_slots::<L, K>(from, &mut st, &mut rows)
         } else {
             // The last, partial vector: padding lanes are joint 0 with weight 1 (a valid
             // vertex: no lane computes on garbage or divides by zero).
@@ -673,8 +666,8 @@ fn walk<L: Lanes, I: JointIndex, W: WeightElem, O: Out, const K: usize, const MO
                     st.ws[s][l] = wx[l].to_f32();
                 }
             }
-            bl.blend::<L, K>(&mut st, &mut rows)
-        };
+        }
+        let f = bl.blend::<L, K>(&mut st, &mut rows);
         let p = [ld(pos[0], i, end), ld(pos[1], i, end), ld(pos[2], i, end)];
         let nv = match nrm_in {
             Some(s) => [ld(s[0], i, end), ld(s[1], i, end), ld(s[2], i, end)],
@@ -815,49 +808,6 @@ impl Blender<'_> {
             }
         }
         blend_used::<L, K>(self.skip, table, cols, joints, fields, self.sh, st, rows)
-    }
-
-    /// The slots a staged vector's blend reads (its weights staged, its offsets not yet):
-    /// 2 (or 4) where [`blend_used`] would skip the later ones (`skip`, every lane at
-    /// weight ±0 there), else `K`. Never fewer than `K` in the signed kernels (`skip` is
-    /// false there).
-    #[inline(always)]
-    fn slots<L: Lanes, const K: usize>(&self, st: &Staged) -> usize {
-        if self.skip && K > 2 {
-            if zero_from::<L, K>(st, 2) {
-                return 2;
-            }
-            if K > 4 && zero_from::<L, K>(st, 4) {
-                return 4;
-            }
-        }
-        K
-    }
-
-    /// [`blend`](Self::blend) of a vector whose slots `0..from` are staged (`from` from
-    /// [`slots`](Self::slots)): the same bits, the zero test not made again.
-    #[inline(always)]
-    fn blend_slots<L: Lanes, const K: usize>(
-        &self,
-        from: usize,
-        st: &mut Staged,
-        rows: &mut [Row; MAX_LANES],
-    ) -> [L; ROW] {
-        let (table, cols, joints, fields) = self.tab;
-        if self.sh.0 {
-            // `skip` is false here: `from == K`, every slot staged.
-            match self.flips {
-                Some(t) => L::align_signs_table::<K>(t, st),
-                None => align_signs::<L, K>(table, st),
-            }
-        }
-        if K > 2 && from == 2 {
-            blend::<L, 2>(table, cols, joints, fields, self.sh, st, rows)
-        } else if K > 4 && from == 4 {
-            blend::<L, 4>(table, cols, joints, fields, self.sh, st, rows)
-        } else {
-            blend::<L, K>(table, cols, joints, fields, self.sh, st, rows)
-        }
     }
 }
 
