@@ -898,8 +898,19 @@ mod team {
                     break;
                 }
                 spins += 1;
-                if !spins.is_multiple_of(64) || idle.elapsed() < spin {
+                if !spins.is_multiple_of(64) {
                     core::hint::spin_loop();
+                    continue;
+                }
+                if idle.elapsed() < spin {
+                    // Every 64 spins the core goes to whatever else is runnable on it: the
+                    // caller of the call just finished, where it shares this core (the other
+                    // cores busy, or the helper woken on the caller's core), waits in the
+                    // run queue to run the last block or to return, and a helper that only
+                    // spins would hold it there for the whole spin (the 100-Fox frame under
+                    // load: ~0.25 ms a frame). With nothing else runnable this returns at
+                    // once.
+                    std::thread::yield_now();
                     continue;
                 }
                 sleeping.store(true, SeqCst);
