@@ -351,15 +351,10 @@ fn slots_of_zero_weight_in_a_whole_vector_are_skipped_without_changing_a_bit() {
     }
 }
 
-/// A spread palette of 64 joints (rotations up to ±3.1 rad, random signs) on 12000 vertices
-/// of 4 influences, every third with a zero first weight: a call large enough for the sign
-/// table (the kernels' pair table of Kavan's flips), against the f64 Kavan blend, every
-/// backend, serial and split; and the same vertices skinned 7 at a time (too few for the
-/// table: the per-vertex dots), bit for bit.
-#[test]
-fn sign_table_call_follows_kavan() {
-    let mut r = Rng(4242);
-    let mats = palette(&mut r, 64, 3.1);
+/// A spread palette of 64 joints (rotations up to 3.1 rad) whose dual quaternions have random
+/// signs: no per-joint sign assignment makes it coherent, so the sign-aligning kernel runs.
+fn spread_signed_palette(r: &mut Rng) -> DqPalette {
+    let mats = palette(r, 64, 3.1);
     let dqs: Vec<DualQuat> = DqPalette::from_affines(&mats)
         .unwrap()
         .dual_quats()
@@ -374,6 +369,18 @@ fn sign_table_call_follows_kavan() {
         .collect();
     let pal = DqPalette::from_dual_quats(&dqs).unwrap();
     assert!(!pal.is_coherent());
+    pal
+}
+
+/// A spread palette of 64 joints (rotations up to ±3.1 rad, random signs) on 12000 vertices
+/// of 4 influences, every third with a zero first weight: a call large enough for the sign
+/// table (the kernels' pair table of Kavan's flips), against the f64 Kavan blend, every
+/// backend, serial and split; and the same vertices skinned 7 at a time (too few for the
+/// table: the per-vertex dots), bit for bit.
+#[test]
+fn sign_table_call_follows_kavan() {
+    let mut r = Rng(4242);
+    let pal = spread_signed_palette(&mut r);
     let n = 12000;
     let pos: Vec<Vec3> = (0..n).map(|_| v3(&mut r, 2.0)).collect();
     let (jj, ww) = influences(&mut r, n, 4, 64);
@@ -431,21 +438,7 @@ fn sign_table_call_follows_kavan() {
 #[test]
 fn sign_table_bit_halves_and_late_pivots() {
     let mut r = Rng(3131);
-    let mats = palette(&mut r, 64, 3.1);
-    let dqs: Vec<DualQuat> = DqPalette::from_affines(&mats)
-        .unwrap()
-        .dual_quats()
-        .iter()
-        .map(|&d| {
-            if r.next_u64().is_multiple_of(2) {
-                -d
-            } else {
-                d
-            }
-        })
-        .collect();
-    let pal = DqPalette::from_dual_quats(&dqs).unwrap();
-    assert!(!pal.is_coherent());
+    let pal = spread_signed_palette(&mut r);
     let edge = [0u16, 30, 31, 32, 33, 62, 63];
     let n = 16000;
     let pos: Vec<Vec3> = (0..n).map(|_| v3(&mut r, 2.0)).collect();

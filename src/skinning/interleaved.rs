@@ -831,14 +831,7 @@ impl Out for InPlace<'_> {
     fn put_one(&mut self, i: usize, p: glam::Vec3, n: Option<glam::Vec3>, t: Option<[f32; 4]>) {
         self.out.put_one(i, p, n, t);
     }
-    type Cursor<'b>
-        = &'b mut Self
-    where
-        Self: 'b;
-    #[inline(always)]
-    fn cursor(&mut self, _n: usize) -> &mut Self {
-        self
-    }
+    super::kernel::cursor_is_self!();
 }
 
 /// What [`InPlace::stage`](VertexSource::stage) reads besides the records.

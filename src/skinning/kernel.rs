@@ -104,6 +104,22 @@ pub(crate) trait Out: Split {
     fn cursor(&mut self, n: usize) -> Self::Cursor<'_>;
 }
 
+/// [`Out::Cursor`] and [`Out::cursor`] for an output that is its own cursor (every output
+/// but SoA columns).
+macro_rules! cursor_is_self {
+    () => {
+        type Cursor<'b>
+            = &'b mut Self
+        where
+            Self: 'b;
+        #[inline(always)]
+        fn cursor(&mut self, _n: usize) -> &mut Self {
+            self
+        }
+    };
+}
+pub(crate) use cursor_is_self;
+
 /// One vector's results into an output ([`Out::put`]), through its [`Out::Cursor`].
 pub(crate) trait Put {
     /// As [`Out::put`].

@@ -308,14 +308,7 @@ impl<S: Sink> Out for Strided<S> {
             }
         }
     }
-    type Cursor<'b>
-        = &'b mut Self
-    where
-        Self: 'b;
-    #[inline(always)]
-    fn cursor(&mut self, _n: usize) -> &mut Self {
-        self
-    }
+    super::kernel::cursor_is_self!();
 }
 
 /// Skinned positions and normals into a float buffer whose layout puts the normal 4 floats
@@ -395,14 +388,7 @@ impl Out for Window8<'_> {
             self.buf[at + 4..at + 7].copy_from_slice(&n.to_array());
         }
     }
-    type Cursor<'b>
-        = &'b mut Self
-    where
-        Self: 'b;
-    #[inline(always)]
-    fn cursor(&mut self, _n: usize) -> &mut Self {
-        self
-    }
+    super::kernel::cursor_is_self!();
 }
 
 /// What one output vertex costs the parallel decision: the SoA call's arithmetic (see
