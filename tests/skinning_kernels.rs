@@ -351,6 +351,35 @@ fn slots_of_zero_weight_in_a_whole_vector_are_skipped_without_changing_a_bit() {
     }
 }
 
+/// The DQS results of the vertices skinned 7 at a time (too few for the sign table: the
+/// per-vertex dots), positions then normals, as `run` lays out one call's.
+fn seven_at_a_time(
+    e: &Engine,
+    pal: &DqPalette,
+    (pos, jj, ww): (&[Vec3], &[[u16; 8]], &[[f32; 8]]),
+    k: usize,
+    u16_idx: bool,
+) -> Vec<u32> {
+    let n = pos.len();
+    let (mut p, mut q) = (Vec::new(), Vec::new());
+    for c in (0..n).step_by(7) {
+        let m = 7.min(n - c);
+        let part = skin(
+            &pos[c..c + m],
+            &jj[c..c + m],
+            &ww[c..c + m],
+            k,
+            u16_idx,
+            false,
+        );
+        let v = run(e, &part, None, Some(pal));
+        p.extend_from_slice(&v[..3 * m]);
+        q.extend_from_slice(&v[3 * m..]);
+    }
+    p.extend(q);
+    p
+}
+
 /// A spread palette of 64 joints (rotations up to 3.1 rad) whose dual quaternions have random
 /// signs: no per-joint sign assignment makes it coherent, so the sign-aligning kernel runs.
 fn spread_signed_palette(r: &mut Rng) -> DqPalette {
@@ -389,23 +418,7 @@ fn sign_table_call_follows_kavan() {
         for e in [Engine::new().serial(), Engine::new().parallel()] {
             let e = e.with_backend(be).unwrap();
             let got = run(&e, &whole, None, Some(&pal));
-            let mut p = Vec::new();
-            let mut q = Vec::new();
-            for c in (0..n).step_by(7) {
-                let m = 7.min(n - c);
-                let part = skin(
-                    &pos[c..c + m],
-                    &jj[c..c + m],
-                    &ww[c..c + m],
-                    4,
-                    false,
-                    false,
-                );
-                let v = run(&e, &part, None, Some(&pal));
-                p.extend_from_slice(&v[..3 * m]);
-                q.extend_from_slice(&v[3 * m..]);
-            }
-            p.extend(q);
+            let p = seven_at_a_time(&e, &pal, (&pos, &jj, &ww), 4, false);
             assert!(
                 got == p,
                 "{be}: the whole call and the 7-vertex calls differ"
@@ -473,22 +486,7 @@ fn sign_table_bit_halves_and_late_pivots() {
             for e in [Engine::new().serial(), Engine::new().parallel()] {
                 let e = e.with_backend(be).unwrap();
                 let got = run(&e, &whole, None, Some(&pal));
-                let (mut p, mut q) = (Vec::new(), Vec::new());
-                for c in (0..n).step_by(7) {
-                    let m = 7.min(n - c);
-                    let part = skin(
-                        &pos[c..c + m],
-                        &jj[c..c + m],
-                        &ww[c..c + m],
-                        k,
-                        u16_idx,
-                        false,
-                    );
-                    let v = run(&e, &part, None, Some(&pal));
-                    p.extend_from_slice(&v[..3 * m]);
-                    q.extend_from_slice(&v[3 * m..]);
-                }
-                p.extend(q);
+                let p = seven_at_a_time(&e, &pal, (&pos, &jj, &ww), k, u16_idx);
                 assert!(
                     got == p,
                     "{be} k {k}: the whole call and the 7-vertex calls differ"
