@@ -351,6 +351,16 @@ fn slots_of_zero_weight_in_a_whole_vector_are_skipped_without_changing_a_bit() {
     }
 }
 
+/// Position `i` of `run`'s result (positions first), in f64.
+fn position(bits: &[u32], i: usize) -> glam::DVec3 {
+    Vec3::new(
+        f32::from_bits(bits[3 * i]),
+        f32::from_bits(bits[3 * i + 1]),
+        f32::from_bits(bits[3 * i + 2]),
+    )
+    .as_dvec3()
+}
+
 /// The DQS results of the vertices skinned 7 at a time (too few for the sign table: the
 /// per-vertex dots), positions then normals, as `run` lays out one call's.
 fn seven_at_a_time(
@@ -426,12 +436,7 @@ fn sign_table_call_follows_kavan() {
             for i in 0..n {
                 let j: Vec<usize> = jj[i][..4].iter().map(|&x| usize::from(x)).collect();
                 let want = kavan(pal.dual_quats(), &j, &ww[i][..4], pos[i]);
-                let got = Vec3::new(
-                    f32::from_bits(got[3 * i]),
-                    f32::from_bits(got[3 * i + 1]),
-                    f32::from_bits(got[3 * i + 2]),
-                )
-                .as_dvec3();
+                let got = position(&got, i);
                 assert!(
                     (got - want).abs().max_element() < 5e-5,
                     "{be} vertex {i}: {got} vs {want}"
@@ -494,12 +499,7 @@ fn sign_table_bit_halves_and_late_pivots() {
                 for i in (0..n).step_by(5) {
                     let j: Vec<usize> = jj[i][..k].iter().map(|&x| usize::from(x)).collect();
                     let want = kavan(pal.dual_quats(), &j, &ww[i][..k], pos[i]);
-                    let got = Vec3::new(
-                        f32::from_bits(got[3 * i]),
-                        f32::from_bits(got[3 * i + 1]),
-                        f32::from_bits(got[3 * i + 2]),
-                    )
-                    .as_dvec3();
+                    let got = position(&got, i);
                     assert!(
                         (got - want).abs().max_element() < 5e-5,
                         "{be} k {k} vertex {i}: {got} vs {want}"
