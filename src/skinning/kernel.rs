@@ -184,11 +184,9 @@ impl Out for Soa<'_> {
         false
     }
     #[inline(always)]
-    fn put<L: Lanes>(&mut self, i: usize, end: usize, p: [L; 3], n: [L; 3], _t: [L; 4]) {
-        store_out(&mut self.pos, p, i, end);
-        if let Some(o) = self.nrm.as_mut() {
-            store_out(o, n, i, end);
-        }
+    fn put<L: Lanes>(&mut self, i: usize, end: usize, p: [L; 3], n: [L; 3], t: [L; 4]) {
+        let len = self.len();
+        self.cursor(len).put::<L>(i, end, p, n, t);
     }
     fn put_one(&mut self, i: usize, p: Vec3, n: Option<Vec3>, _t: Option<[f32; 4]>) {
         for c in 0..3 {

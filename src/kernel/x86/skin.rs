@@ -45,25 +45,13 @@ impl SkinLanes for F32x8 {
     /// records, so no access crosses a cache line ([`store_pos_nrm8_shifted`]).
     #[inline(always)]
     fn store_floats3x2(p: [Self; 3], n: [Self; 3], s: &mut [f32], stride: usize, m: usize) {
-        if m < 8 || stride < 8 || lanes::strided_span(8, stride, 8) > s.len() {
-            if m > 0 {
+        match WindowPlan::new(stride, s.as_ptr() as usize) {
+            Some(plan) => Self::store_window8(p, n, s, m, &plan),
+            None if m > 0 => {
                 Self::store_floats3(p, s, stride, m);
                 Self::store_floats3(n, &mut s[4..], stride, m);
             }
-            return;
-        }
-        let a = s.as_mut_ptr();
-        // SAFETY: AVX present (module docs); record `l < 8` reads and writes floats
-        // `l * stride..l * stride + 8`, inside `s` (checked above, `7 * stride` fits a
-        // slice length of floats); with stride 8 those are the 64 floats from `a`.
-        unsafe {
-            if stride != 8 {
-                store_pos_nrm8(p, n, a, stride);
-            } else if a as usize % 32 == 16 {
-                store_pos_nrm8_shifted(p, n, a);
-            } else {
-                store_pos_nrm8(p, n, a, 8);
-            }
+            None => {}
         }
     }
     /// One comparison of `m` and one of the plan's span with `s` for a whole vector, then the
